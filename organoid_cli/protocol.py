@@ -1,0 +1,42 @@
+"""Protocol functions of time and cell number (Methods, "Volume and active T1 rate rescaling")."""
+from __future__ import annotations
+
+import math
+
+from scipy.optimize import brentq
+
+#: Reference point of the rescaling: v_lumen(300) = 100.
+REFERENCE_N_CELLS = 300
+REFERENCE_V_LUMEN = 100.0
+
+
+def rescaled_lumen_volume(n_cells: float, n_ref: float = REFERENCE_N_CELLS,
+                          v_ref: float = REFERENCE_V_LUMEN) -> float:
+    """Preferred lumen volume v(N) solving (v + N)^(1/3) - v^(1/3) = (v_ref + n_ref)^(1/3) - v_ref^(1/3).
+
+    Units: cell volumes.  ``n_cells`` may be a total preferred tissue volume (growth).
+    Raises ValueError when no positive solution exists (N below about 21: the shell
+    cannot be that thick).
+    """
+    target = (v_ref + n_ref) ** (1 / 3) - v_ref ** (1 / 3)
+
+    def f(v: float) -> float:
+        return (v + n_cells) ** (1 / 3) - v ** (1 / 3) - target
+
+    # f decreases monotonically in v; f(0) = N^(1/3) - target.
+    if f(0.0) <= 0.0:
+        raise ValueError(
+            f"n_cells: no positive rescaled lumen volume for N = {n_cells:g} "
+            f"(needs N^(1/3) > {target:.4f}, i.e. N > {target ** 3:.1f})"
+        )
+    hi = max(1.0, v_ref)
+    while f(hi) > 0.0:
+        hi *= 2.0
+    return float(brentq(f, 0.0, hi, xtol=1e-14, rtol=1e-14, maxiter=500))
+
+
+def shell_radii(n_cells: int, v_lumen: float) -> tuple[float, float]:
+    """Apical and basal radii of the perfect shell: R_in = (3 v/4pi)^(1/3), R_out = (3 (v+N)/4pi)^(1/3)."""
+    r_in = (3.0 * v_lumen / (4.0 * math.pi)) ** (1 / 3)
+    r_out = (3.0 * (v_lumen + n_cells) / (4.0 * math.pi)) ** (1 / 3)
+    return r_in, r_out

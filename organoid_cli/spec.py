@@ -1,0 +1,182 @@
+"""Run specifications: pydantic models, YAML loading, dotted-key overrides.
+
+A run spec holds every model and protocol parameter of the paper (Rozman, Krajnc &
+Ziherl, Methods) with the paper's values as defaults.  Units follow MODEL.md: lengths
+in V_cell^(1/3), energies in Gamma_l V_cell^(2/3), time in tau_0 = 1/(Gamma_l mu).
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any, Optional
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+
+class SpecError(ValueError):
+    """A run spec that cannot be used; the message is one line naming the field."""
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+
+
+class ModelParams(_Strict):
+    """Mechanical parameters (dimensionless, MODEL.md "Energy")."""
+
+    n_cells: int = Field(300, ge=12, description="number of cells N_c")
+    alpha: float = Field(1.2, ge=0.0, description="apical tension alpha = Gamma_a / Gamma_l")
+    beta: float = Field(1.2, ge=0.0, description="basal tension beta = Gamma_b / Gamma_l")
+    v_lumen: Optional[float] = Field(
+        100.0, gt=0.0, description="preferred lumen volume in cell volumes; null with lumen_rescaling"
+    )
+    lumen_rescaling: bool = Field(
+        False, description="derive v_lumen from n_cells by the Methods rescaling (v(300) = 100)"
+    )
+    k_cell: float = Field(100.0, ge=0.0, description="cell-volume modulus K_cell (no factor 1/2)")
+    k_lumen: float = Field(100.0, ge=0.0, description="lumen-volume modulus K_lumen (no factor 1/2)")
+    v0_cell: float = Field(1.0, gt=0.0, description="preferred cell volume V0")
+
+    @model_validator(mode="after")
+    def _lumen(self) -> "ModelParams":
+        if not self.lumen_rescaling and self.v_lumen is None:
+            raise ValueError("v_lumen: required unless lumen_rescaling is true")
+        return self
+
+    def resolved_v_lumen(self) -> float:
+        """The preferred lumen volume in force (after the Methods rescaling, if asked)."""
+        if self.lumen_rescaling:
+            from .protocol import rescaled_lumen_volume
+
+            return rescaled_lumen_volume(self.n_cells)
+        return float(self.v_lumen)
+
+
+class ProtocolParams(_Strict):
+    """Time integration and protocol (MODEL.md "Dynamics")."""
+
+    dt: float = Field(1e-4, gt=0.0, description="Euler time step in tau_0")
+    t_pre: float = Field(5.0, ge=0.0, description="pre-relaxation time at k_T1 = 0")
+    t_max: float = Field(2000.0, ge=0.0, description="length of the main phase")
+    max_step: float = Field(
+        0.05, gt=0.0, description="largest vertex displacement per step before the run is declared unstable"
+    )
+
+    @model_validator(mode="after")
+    def _dt_small(self) -> "ProtocolParams":
+        if self.dt > max(self.t_pre, self.t_max, 1e-300) and (self.t_pre + self.t_max) > 0:
+            raise ValueError("dt: larger than the whole run")
+        return self
+
+
+class InitialParams(_Strict):
+    """Initial spherical shell (MODEL.md "Initial shell")."""
+
+    shell_seed: int = Field(0, ge=0, description="seed of the Thomson multi-starts")
+    thomson_starts: int = Field(8, ge=1, description="number of seeded Thomson starts")
+    min_junction: float = Field(
+        0.05, ge=0.0, description="junctions of the initial shell shorter than this are flipped before the run"
+    )
+
+
+class OutputParams(_Strict):
+    """What is recorded."""
+
+    trace_dt: float = Field(1.0, gt=0.0, description="time between trace rows")
+    snapshot_dt: Optional[float] = Field(None, gt=0.0, description="time between stored snapshots (null: none)")
+
+
+class RunSpec(_Strict):
+    """One simulation: model + protocol + initial shell + output."""
+
+    name: str = Field("run", description="free label")
+    seed: int = Field(0, ge=0, description="seed of every random draw of the run")
+    model: ModelParams = Field(default_factory=ModelParams)
+    protocol: ProtocolParams = Field(default_factory=ProtocolParams)
+    initial: InitialParams = Field(default_factory=InitialParams)
+    output: OutputParams = Field(default_factory=OutputParams)
+
+    def resolved(self) -> dict[str, Any]:
+        """The full spec with every default filled in and derived values resolved."""
+        d = self.model_dump(mode="json")
+        d["model"]["v_lumen"] = self.model.resolved_v_lumen()
+        return d
+
+    def to_json(self) -> str:
+        return json.dumps(self.resolved(), sort_keys=True)
+
+
+def _first_error_line(err: ValidationError) -> str:
+    e = err.errors()[0]
+    loc = ".".join(str(p) for p in e["loc"]) or "spec"
+    msg = e["msg"]
+    if e["type"] == "extra_forbidden":
+        msg = "unknown key"
+    return f"{loc}: {msg}"
+
+
+def parse_value(text: str) -> Any:
+    """Parse the value of a --set override as YAML (numbers, booleans, null, strings)."""
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError:
+        return text
+
+
+def apply_overrides(data: dict, overrides: list[str]) -> dict:
+    """Apply ``dotted.key=value`` overrides to a nested dict (in place; returns it)."""
+    for item in overrides:
+        if "=" not in item:
+            raise SpecError(f"--set {item!r}: expected dotted.key=value")
+        key, value = item.split("=", 1)
+        parts = key.strip().split(".")
+        if not all(parts):
+            raise SpecError(f"--set {item!r}: empty key")
+        node = data
+        for p in parts[:-1]:
+            child = node.get(p)
+            if child is None:
+                child = node[p] = {}
+            if not isinstance(child, dict):
+                raise SpecError(f"{key}: {p} is not a section")
+            node = child
+        node[parts[-1]] = parse_value(value)
+    return data
+
+
+def spec_from_dict(data: Any, overrides: list[str] | None = None) -> RunSpec:
+    """Validate a spec dict (plus overrides); raise SpecError with one line naming the field."""
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise SpecError("spec: expected a mapping at the top level")
+    data = apply_overrides(data, list(overrides or []))
+    try:
+        spec = RunSpec.model_validate(data)
+        spec.model.resolved_v_lumen()
+    except ValidationError as err:
+        raise SpecError(_first_error_line(err)) from None
+    except ValueError as err:
+        raise SpecError(str(err)) from None
+    return spec
+
+
+def load_spec(path: str | Path, overrides: list[str] | None = None) -> RunSpec:
+    """Read a YAML run spec; raise SpecError (one line) if missing, unreadable or invalid."""
+    path = Path(path)
+    if not path.is_file():
+        raise SpecError(f"{path}: no such spec file")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except (yaml.YAMLError, UnicodeDecodeError) as err:
+        first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+        raise SpecError(f"{path}: unreadable YAML ({first})") from None
+    return spec_from_dict(data, overrides)
+
+
+def run_id(spec: RunSpec) -> str:
+    """Content id of a run: the first 16 hex digits of sha256 of the resolved spec JSON."""
+    import hashlib
+
+    return hashlib.sha256(spec.to_json().encode()).hexdigest()[:16]
