@@ -1,0 +1,32 @@
+# Demo run: a small organoid that visibly changes shape in well under a minute.
+# 100 cells, rescaled lumen (v_lumen(100) = 8.534), a stomatocyte-side tension pair.
+# Run it with `make demo` or `organoid run configs/demo.yaml -o results/demo.h5`.
+# Units (MODEL.md): lengths V_cell^(1/3), energies Gamma_l V_cell^(2/3), time tau_0 = 1/(Gamma_l mu).
+
+name: demo                # free label, stored in the run file
+seed: 0                   # seed of every random draw of the run
+
+model:                    # mechanical parameters (MODEL.md "Energy")
+  n_cells: 100            # number of cells N_c (>= 12; >= 21 with lumen_rescaling)
+  alpha: 0.7              # apical tension Gamma_a / Gamma_l
+  beta: 0.5               # basal tension Gamma_b / Gamma_l
+  v_lumen: null           # preferred lumen volume in cell volumes; null: derived from n_cells
+  lumen_rescaling: true   # v_lumen from the Methods rescaling (v(300) = 100), here 8.534
+  k_cell: 100.0           # cell-volume modulus: K_cell (V_cell - V0)^2, no factor 1/2
+  k_lumen: 100.0          # lumen-volume modulus: K_lumen (V_lumen - v_lumen)^2, no factor 1/2
+  v0_cell: 1.0            # preferred cell volume V0 (the volume unit)
+
+protocol:                 # time integration (MODEL.md "Dynamics")
+  dt: 1.0e-4              # explicit-Euler time step
+  t_pre: 5.0              # pre-relaxation at k_T1 = 0 before the main phase
+  t_max: 50.0             # length of the main phase (550k steps in all)
+  max_step: 0.05          # a vertex moving farther than this in one step marks the run unstable
+
+initial:                  # initial spherical shell (MODEL.md "Initial shell")
+  shell_seed: 0           # seed of the Thomson multi-starts
+  thomson_starts: 8       # seeded Thomson (Coulomb) starts; the lowest energy wins
+  min_junction: 0.05      # shell junctions shorter than this are flipped (T1) before the run
+
+output:                   # what is recorded
+  trace_dt: 0.5           # time between rows of /trace (energy, volumes, ...)
+  snapshot_dt: 10.0       # time between stored shapes in /snapshots (null: none)

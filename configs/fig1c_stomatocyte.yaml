@@ -1,0 +1,38 @@
+# Fig. 1c of Rozman, Krajnc & Ziherl: stomatocyte shape without active T1 transitions
+# (k_T1^(0) = 0), N_c = 300, v_lumen = 100, run to t = 2000 (Methods: twice the
+# active runs, stomatocytes at alpha ~ beta need the time).
+# Which (alpha, beta)? The caption of Fig. 1c says stomatocyte at (0.7, 0.5), but
+# the text of Supplementary Movie 1 (the same three Fig. 1c organoids) says
+# (0.5, 1.1), as do Fig. 1d, Fig. 3b and Movies 2 and 4. Both pairs lie in the
+# k_T1 = 0 stomatocyte domain (0.9 < alpha + beta < 1.9, alpha < 1); we take
+# (0.5, 1.1): alpha < beta gives the negative spontaneous curvature of a cup,
+# whereas (0.7, 0.5) is the Fig. 1d branched pair (and our demo).
+# Units (MODEL.md): lengths V_cell^(1/3), energies Gamma_l V_cell^(2/3), time tau_0 = 1/(Gamma_l mu).
+
+name: fig1c_stomatocyte   # free label, stored in the run file
+seed: 0                   # seed of every random draw of the run
+
+model:                    # mechanical parameters (MODEL.md "Energy")
+  n_cells: 300            # number of cells N_c
+  alpha: 0.5              # apical tension Gamma_a / Gamma_l
+  beta: 1.1               # basal tension Gamma_b / Gamma_l
+  v_lumen: 100.0          # preferred lumen volume in cell volumes (the paper's reference value)
+  lumen_rescaling: false  # keep v_lumen as given (at N_c = 300 the rescaling gives 100 anyway)
+  k_cell: 100.0           # cell-volume modulus: K_cell (V_cell - V0)^2, no factor 1/2
+  k_lumen: 100.0          # lumen-volume modulus: K_lumen (V_lumen - v_lumen)^2, no factor 1/2
+  v0_cell: 1.0            # preferred cell volume V0 (the volume unit)
+
+protocol:                 # time integration (MODEL.md "Dynamics")
+  dt: 1.0e-4              # explicit-Euler time step (the paper's)
+  t_pre: 5.0              # pre-relaxation at k_T1 = 0 before the main phase
+  t_max: 2000.0           # length of the main phase (no activity: 2000, Methods)
+  max_step: 0.05          # a vertex moving farther than this in one step marks the run unstable
+
+initial:                  # initial spherical shell (MODEL.md "Initial shell")
+  shell_seed: 0           # seed of the Thomson multi-starts
+  thomson_starts: 8       # seeded Thomson (Coulomb) starts; the lowest energy wins
+  min_junction: 0.05      # shell junctions shorter than this are flipped (T1) before the run
+
+output:                   # what is recorded
+  trace_dt: 1.0           # time between rows of /trace (energy, volumes, ...)
+  snapshot_dt: 50.0       # time between stored shapes in /snapshots (null: none)

@@ -1,0 +1,223 @@
+"""The ``organoid`` command line (Typer).  Thin: parse, call library functions, print.
+
+Exit codes (DESIGN.md): 0 ok, 1 a run failed (the run file is still written and
+records status and message), 2 bad input (one line ``organoid: error: ...`` on
+stderr, nothing written).  Typer's own usage errors also exit with 2.
+
+Commands so far: run, bench.  Still to come, each in its own function below:
+sweep, analyze, classify, plot, export.
+"""
+from __future__ import annotations
+
+import importlib
+import json
+import math
+import os
+import sys
+from pathlib import Path
+from typing import Annotated, Any, Optional
+
+import typer
+
+from . import __version__
+
+app = typer.Typer(
+    name="organoid",
+    help="3D surface-tension vertex model of small organoids (Rozman, Krajnc & Ziherl).",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+
+
+def _fail(message: str, code: int = EXIT_BAD_INPUT) -> typer.Exit:
+    """Print exactly one error line to stderr; return the Exit to raise."""
+    line = " ".join(str(message).split())
+    typer.echo(f"organoid: error: {line}", err=True)
+    return typer.Exit(code)
+
+
+def _version_callback(value: bool) -> None:
+    if value:
+        typer.echo(f"organoid {__version__}")
+        raise typer.Exit(EXIT_OK)
+
+
+@app.callback()
+def main(
+    version: Annotated[
+        Optional[bool],
+        typer.Option("--version", callback=_version_callback, is_eager=True,
+                     help="Print the version and exit."),
+    ] = None,
+) -> None:
+    """3D surface-tension vertex model of small organoids (Rozman, Krajnc & Ziherl)."""
+
+
+# ------------------------------------------------------------------------------- run
+
+
+def _check_output(out: Path) -> None:
+    """Refuse an output path before any work is done (exit 2, nothing written)."""
+    if out.suffix.lower() != ".h5":
+        raise _fail(f"{out}: output file must end in .h5")
+    if out.is_dir():
+        raise _fail(f"{out}: is a directory")
+    parent = out.parent if str(out.parent) else Path(".")
+    if not parent.is_dir():
+        raise _fail(f"{out}: directory {parent} does not exist")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise _fail(f"{out}: directory {parent} is not writable")
+
+
+class _Progress:
+    """Progress display for ``simulate(progress=...)``: a rich bar on a terminal,
+    otherwise a plain line on stderr every 10 % (suits logs of cluster jobs)."""
+
+    def __init__(self, label: str, total: float, enabled: bool = True):
+        self.label = label
+        self.total = float(total)
+        self.enabled = enabled
+        self._bar = None
+        self._task = None
+        self._last_decile = -1
+
+    def __enter__(self) -> "_Progress":
+        if not self.enabled:
+            return self
+        try:
+            if not sys.stderr.isatty():
+                raise ImportError
+            from rich.console import Console
+            from rich.progress import (BarColumn, Progress, TaskProgressColumn, TextColumn,
+                                       TimeElapsedColumn, TimeRemainingColumn)
+        except ImportError:
+            return self
+        self._bar = Progress(
+            TextColumn("{task.description}"), BarColumn(), TaskProgressColumn(),
+            TextColumn("t = {task.completed:.1f}/{task.total:.1f}"),
+            TimeElapsedColumn(), TimeRemainingColumn(),
+            console=Console(stderr=True), transient=True,
+        )
+        self._bar.start()
+        self._task = self._bar.add_task(self.label, total=self.total)
+        return self
+
+    def __call__(self, t_done: float, t_total: float) -> None:
+        if not self.enabled:
+            return
+        if self._bar is not None:
+            self._bar.update(self._task, completed=t_done, total=t_total)
+            return
+        frac = t_done / t_total if t_total > 0 else 1.0
+        decile = int(math.floor(10 * min(max(frac, 0.0), 1.0)))
+        if decile > self._last_decile:
+            self._last_decile = decile
+            typer.echo(f"{self.label}: t = {t_done:.4g} / {t_total:.4g} ({100 * frac:.0f}%)", err=True)
+
+    def __exit__(self, *exc: Any) -> None:
+        if self._bar is not None:
+            self._bar.stop()
+
+
+def _summary(result) -> str:
+    """One line: status, final energy and reduced volume (from the trace), wall time, speed."""
+    trace = result.trace or {}
+
+    def last(name: str) -> str:
+        col = trace.get(name)
+        return f"{float(col[-1]):.6g}" if col is not None and len(col) else "n/a"
+
+    rate = result.steps / result.wall_s if result.wall_s > 0 else float("nan")
+    return (f"{result.status}: energy {last('energy')}, reduced volume {last('reduced_volume')}, "
+            f"wall {result.wall_s:.1f} s, {result.steps} steps, {rate:,.0f} steps/s")
+
+
+@app.command()
+def run(
+    spec: Annotated[Path, typer.Argument(help="Run spec (YAML file).", show_default=False)],
+    output: Annotated[Path, typer.Option("--output", "-o", metavar="OUT.h5",
+                                         help="Run file to write (HDF5, must end in .h5).",
+                                         show_default=False)],
+    overrides: Annotated[Optional[list[str]], typer.Option(
+        "--set", metavar="KEY=VALUE",
+        help="Override a spec field, e.g. --set model.alpha=0.9 (repeatable).")] = None,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress display.")] = False,
+) -> None:
+    """Run one simulation and write its final shape, traces and snapshots to OUT.h5."""
+    from .spec import SpecError, load_spec, run_id
+
+    _check_output(output)
+    try:
+        run_spec = load_spec(spec, list(overrides or []))
+    except SpecError as err:
+        raise _fail(str(err)) from None
+
+    simulate_mod = importlib.import_module("organoid_cli.simulate")
+    from .store import StoreError, write_run
+
+    rid = run_id(run_spec)
+    if not quiet:
+        m = run_spec.model
+        typer.echo(f"organoid: run {run_spec.name} ({rid}): Nc = {m.n_cells}, alpha = {m.alpha:g}, "
+                   f"beta = {m.beta:g}, v_lumen = {m.resolved_v_lumen():.4g}, "
+                   f"t = {run_spec.protocol.t_pre:g} + {run_spec.protocol.t_max:g}, dt = {run_spec.protocol.dt:g}",
+                   err=True)
+    try:
+        with _Progress(run_spec.name, run_spec.protocol.t_pre + run_spec.protocol.t_max, enabled=not quiet) as progress:
+            result = simulate_mod.simulate(run_spec, progress=progress)
+    except KeyboardInterrupt:
+        raise _fail("interrupted; nothing written", 130) from None
+
+    try:
+        path = write_run(output, run_spec, result)
+    except StoreError as err:
+        raise _fail(str(err), EXIT_FAILED) from None
+
+    typer.echo(f"wrote {path}")
+    typer.echo(_summary(result))
+    if result.status != "finished":
+        raise _fail(f"run {result.status}: {result.message} (recorded in {path})", EXIT_FAILED)
+
+
+# ----------------------------------------------------------------------------- bench
+
+
+def _bench_table(rows: list[dict]) -> str:
+    header = f"{'Nc':>6}  {'steps':>8}  {'steps/s (median)':>16}  {'us/step':>9}  {'compile s':>9}"
+    lines = [header, "-" * len(header)]
+    for r in rows:
+        lines.append(f"{r['n_cells']:>6}  {r['steps']:>8}  {r['steps_per_s']:>16,.0f}  "
+                     f"{r['us_per_step']:>9.2f}  {r['compile_s']:>9.2f}")
+    return "\n".join(lines)
+
+
+@app.command()
+def bench(
+    nc: Annotated[Optional[list[int]], typer.Option(
+        "--nc", metavar="N", help="Cell numbers to time (repeatable; default 100, 300 and 1000).")] = None,
+    steps: Annotated[int, typer.Option("--steps", min=1, help="Time steps per timed call.")] = 2000,
+    repeats: Annotated[int, typer.Option("--repeats", min=1, help="Timed calls per Nc (median reported).")] = 7,
+    as_json: Annotated[bool, typer.Option("--json", help="Print JSON instead of a table.")] = False,
+) -> None:
+    """Time the compiled time loop: steps/s and us/step per Nc (compile time apart)."""
+    cells = list(nc or [100, 300, 1000])
+    bad = [n for n in cells if n < 22]
+    if bad:
+        raise _fail(f"--nc {bad[0]}: at least 22 cells (the benchmark shell uses the rescaled lumen)")
+    bench_mod = importlib.import_module("organoid_cli.bench")
+    rows = bench_mod.run_benchmarks(cells, steps, repeats=repeats)
+    if as_json:
+        typer.echo(json.dumps(rows, indent=2))
+    else:
+        typer.echo(_bench_table(rows))
+
+
+# Later commands (DESIGN.md): sweep, analyze, classify, plot, export -- each a thin
+# @app.command() here over its library module (sweep.py, analysis/, plot/, store.py).
+
+
+if __name__ == "__main__":  # pragma: no cover
+    app()

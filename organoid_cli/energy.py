@@ -1,0 +1,48 @@
+"""Energy and exact gradient of a tissue (Python front of ``kernels.mechanics``).
+
+w = sum_cells (alpha A_a + beta A_b) + sum_junctions A_l
+    + K_cell sum_cells (V_c - V0)^2 + K_lumen (V_lumen - v_lumen)^2      (MODEL.md "Energy")
+
+Units: energy in Gamma_l V_cell^(2/3), gradient in Gamma_l V_cell^(1/3).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .kernels import mechanics as mk
+from .tissue import Tissue
+
+TERM_NAMES = ("apical", "basal", "lateral", "cell_volume", "lumen_volume")
+
+
+def tissue_energy(tissue: Tissue, alpha: float, beta: float, k_cell: float = 100.0,
+                  k_lumen: float = 100.0, v_lumen: float = 100.0):
+    """(w, terms, grad (2V,3)) of a Tissue; ``terms`` as in :func:`energy_and_gradient`."""
+    b = tissue.buffers()
+    w = mk.energy_gradient(tissue.pos, tissue.n_cells, b["fptr"], b["fidx"], b["fown"],
+                           float(alpha), float(beta), float(k_cell), tissue.v0_cell,
+                           float(k_lumen), float(v_lumen), b["grad"], b["cell_vol"],
+                           b["fgeo"], b["fu"], b["terms"])
+    t = b["terms"]
+    terms = {name: float(t[i]) for i, name in enumerate(TERM_NAMES)}
+    terms["v_lumen"] = float(t[mk.T_V_LUMEN])
+    terms["cell_volumes"] = b["cell_vol"].copy()
+    return float(w), terms, b["grad"].copy()
+
+
+def energy_and_gradient(apical, basal, cell_ptr, cell_verts, alpha, beta, k_cell=100.0,
+                        k_lumen=100.0, v_lumen=100.0):
+    """Energy of an organoid and its exact gradient with respect to every vertex.
+
+    Arguments: apical and basal vertex positions (V, 3) [V_cell^(1/3)], rings in CSR form
+    (cell_ptr (Nc+1,), cell_verts), tensions alpha, beta [Gamma_l], moduli K_cell, K_lumen
+    [Gamma_l V_cell^(-4/3)], preferred lumen volume v_lumen [V_cell]; V0 = 1.
+
+    Returns (w, terms, grad_apical (V,3), grad_basal (V,3)); ``terms`` holds the energies
+    "apical", "basal", "lateral", "cell_volume", "lumen_volume", the lumen volume
+    "v_lumen" and the cell volumes "cell_volumes" (Nc,).
+    """
+    tissue = Tissue.from_csr(apical, basal, cell_ptr, cell_verts)
+    w, terms, grad = tissue_energy(tissue, alpha, beta, k_cell, k_lumen, v_lumen)
+    nv = tissue.n_verts
+    return w, terms, grad[:nv].copy(), grad[nv:].copy()

@@ -1,0 +1,1 @@
+"""Numba kernels: the only compiled code of the package (geometry, energy, time loop)."""

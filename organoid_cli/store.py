@@ -1,0 +1,293 @@
+"""HDF5 run files: layout, atomic writes, reading back.
+
+One file per run (DESIGN.md, "HDF5 run file")::
+
+    /                 attrs: format, spec (resolved spec JSON), run_id, seed, version,
+                             status, message, wall_s, steps, rules (JSON), created (ISO 8601)
+    /final/apical     (V, 3) float64      /final/basal      (V, 3) float64
+    /final/cell_ptr   (Nc + 1,) int64     /final/cell_verts (sum of sides,) int64
+    /trace/<name>     (T,) one array per trace column, "t" first (creation order kept)
+    /snapshots/NNNN   same four datasets as /final, attr t
+    /analysis/...     written later by analyze / classify
+
+Files are written to a hidden temporary name in the target directory and renamed
+into place only once complete, so a file with the final name is always whole.
+Everything is plain HDF5: strings are UTF-8 attributes, JSON where a mapping is stored.
+"""
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import os
+import secrets
+from pathlib import Path
+from typing import Any
+
+import h5py
+import numpy as np
+
+from . import __version__
+
+#: Value of the root attribute ``format``; read_run refuses files without it.
+FORMAT = "organoid-run"
+FORMAT_VERSION = 1
+
+#: The four topology/position arrays of /final and of every snapshot.
+SHAPE_KEYS = ("apical", "basal", "cell_ptr", "cell_verts")
+
+#: Root attributes every complete run file carries.
+REQUIRED_ATTRS = ("format", "spec", "run_id", "seed", "version", "status", "message",
+                  "wall_s", "steps", "rules", "created")
+
+# Compress only arrays big enough for it to matter; small ones stay contiguous.
+_COMPRESS_MIN = 4096
+_COMPRESSION = dict(compression="gzip", compression_opts=4, shuffle=True)
+
+
+class StoreError(RuntimeError):
+    """A run file that cannot be read or written; the message is one line naming the file."""
+
+
+# ----------------------------------------------------------------------------- writing
+
+
+def _shape_arrays(obj: Any, where: str) -> dict[str, np.ndarray]:
+    """Validate and convert one shape (final or snapshot) to contiguous typed arrays."""
+    get = obj.get if isinstance(obj, dict) else (lambda k: getattr(obj, k, None))
+    out: dict[str, np.ndarray] = {}
+    for key in SHAPE_KEYS:
+        value = get(key)
+        if value is None:
+            raise StoreError(f"{where}: missing {key}")
+        dtype = np.float64 if key in ("apical", "basal") else np.int64
+        out[key] = np.ascontiguousarray(value, dtype=dtype)
+    a, b, ptr, verts = (out[k] for k in SHAPE_KEYS)
+    if a.ndim != 2 or a.shape[1] != 3 or b.shape != a.shape:
+        raise StoreError(f"{where}: apical/basal must both be (V, 3), got {a.shape} and {b.shape}")
+    if ptr.ndim != 1 or ptr.size < 1 or verts.ndim != 1 or ptr[0] != 0 or ptr[-1] != verts.size:
+        raise StoreError(f"{where}: cell_ptr/cell_verts are not a CSR ring list")
+    return out
+
+
+def _dataset(group: h5py.Group, name: str, data: np.ndarray, compress: bool) -> None:
+    kwargs = _COMPRESSION if compress and data.size >= _COMPRESS_MIN else {}
+    group.create_dataset(name, data=data, **kwargs)
+
+
+def _write_shape(group: h5py.Group, arrays: dict[str, np.ndarray], compress: bool) -> None:
+    for key in SHAPE_KEYS:
+        _dataset(group, key, arrays[key], compress)
+
+
+def _write_attrs(f: h5py.File, spec, result) -> None:
+    from .spec import run_id
+
+    attrs = f.attrs
+    attrs["format"] = FORMAT
+    attrs["format_version"] = FORMAT_VERSION
+    attrs["spec"] = spec.to_json()
+    attrs["run_id"] = run_id(spec)
+    attrs["seed"] = int(spec.seed)
+    attrs["version"] = __version__
+    attrs["status"] = str(result.status)
+    attrs["message"] = str(result.message or "")
+    attrs["wall_s"] = float(result.wall_s)
+    attrs["steps"] = int(result.steps)
+    attrs["rules"] = json.dumps(dict(result.rules or {}), sort_keys=True)
+    attrs["created"] = _dt.datetime.now(_dt.timezone.utc).astimezone().isoformat(timespec="seconds")
+
+
+def _write_final(f: h5py.File, final: dict[str, np.ndarray]) -> None:
+    _write_shape(f.create_group("final"), final, compress=False)
+
+
+def _write_trace(f: h5py.File, trace: dict[str, np.ndarray]) -> None:
+    group = f.create_group("trace", track_order=True)
+    for name, column in trace.items():
+        _dataset(group, name, column, compress=True)
+
+
+def _write_snapshots(f: h5py.File, snapshots: list[tuple[float, dict[str, np.ndarray]]]) -> None:
+    group = f.create_group("snapshots", track_order=True)
+    width = max(4, len(str(len(snapshots) - 1)))
+    for i, (t, arrays) in enumerate(snapshots):
+        snap = group.create_group(f"{i:0{width}d}")
+        snap.attrs["t"] = float(t)
+        _write_shape(snap, arrays, compress=True)
+
+
+def _prepare(result) -> tuple[dict, dict, list]:
+    """Check the whole result before touching the disk."""
+    final = _shape_arrays(result, "result")
+    trace: dict[str, np.ndarray] = {}
+    length = None
+    for name, column in (result.trace or {}).items():
+        if not name or "/" in name:
+            raise StoreError(f"result.trace: bad column name {name!r}")
+        arr = np.asarray(column)
+        if arr.ndim != 1:
+            raise StoreError(f"result.trace[{name!r}]: expected a 1D array, got shape {arr.shape}")
+        if length is not None and arr.size != length:
+            raise StoreError(f"result.trace[{name!r}]: length {arr.size}, other columns {length}")
+        length = arr.size
+        trace[name] = arr
+    snapshots = []
+    for i, snap in enumerate(result.snapshots or []):
+        if "t" not in snap:
+            raise StoreError(f"result.snapshots[{i}]: missing t")
+        snapshots.append((float(snap["t"]), _shape_arrays(snap, f"result.snapshots[{i}]")))
+    return final, trace, snapshots
+
+
+def _fsync(path: Path) -> None:
+    """Best-effort durability: flush a file (or a directory entry) to the disk."""
+    try:
+        fd = os.open(path, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+def temp_path_for(path: str | Path) -> Path:
+    """The temporary name a file is written under before it is renamed to ``path``."""
+    path = Path(path)
+    return path.with_name(f".{path.name}.tmp-{os.getpid()}-{secrets.token_hex(3)}")
+
+
+def write_run(path: str | Path, spec, result) -> Path:
+    """Write one run (a RunSpec and its SimulationResult) to ``path`` atomically.
+
+    The data go to a hidden temporary file in the same directory, which is flushed,
+    closed and then renamed over ``path``; on any error (or interrupt) the temporary
+    file is removed and an existing file at ``path`` is left untouched.
+    Returns the final path.  Raises StoreError for an inconsistent result or an
+    unwritable destination.
+    """
+    path = Path(path)
+    final, trace, snapshots = _prepare(result)
+    if not path.parent.is_dir():
+        raise StoreError(f"{path}: directory {path.parent} does not exist")
+    tmp = temp_path_for(path)
+    try:
+        with h5py.File(tmp, "w", track_order=True) as f:
+            _write_attrs(f, spec, result)
+            _write_final(f, final)
+            _write_trace(f, trace)
+            _write_snapshots(f, snapshots)
+            f.flush()
+        _fsync(tmp)
+        os.replace(tmp, path)
+    except BaseException as err:
+        try:
+            tmp.unlink()
+        except FileNotFoundError:
+            pass
+        if isinstance(err, OSError):
+            raise StoreError(f"{path}: cannot write ({err.strerror or err})") from err
+        raise
+    _fsync(path.parent)
+    return path
+
+
+# ----------------------------------------------------------------------------- reading
+
+
+def _decode(value: Any) -> Any:
+    if isinstance(value, bytes):
+        return value.decode("utf-8")
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist() if value.ndim else value.item()
+    return value
+
+
+def _open(path: Path) -> h5py.File:
+    if not path.is_file():
+        raise StoreError(f"{path}: no such run file")
+    try:
+        return h5py.File(path, "r")
+    except OSError as err:
+        first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+        raise StoreError(f"{path}: not a readable HDF5 file ({first})") from None
+
+
+def _attrs(f: h5py.File, path: Path) -> dict[str, Any]:
+    try:
+        raw = {k: _decode(v) for k, v in f.attrs.items()}
+    except (OSError, KeyError, RuntimeError) as err:
+        raise StoreError(f"{path}: damaged run file (attributes unreadable: {err})") from None
+    if raw.get("format") != FORMAT:
+        raise StoreError(f"{path}: not an organoid run file (no format={FORMAT!r} attribute)")
+    missing = [k for k in REQUIRED_ATTRS if k not in raw]
+    if missing:
+        raise StoreError(f"{path}: incomplete run file (missing attributes: {', '.join(missing)})")
+    for key in ("spec", "rules"):
+        try:
+            raw[key] = json.loads(raw[key])
+        except (TypeError, ValueError):
+            raise StoreError(f"{path}: incomplete run file (attribute {key} is not JSON)") from None
+    return raw
+
+
+def read_attrs(path: str | Path) -> dict[str, Any]:
+    """Only the root attributes (cheap; for resume checks and catalogs); spec/rules as dicts."""
+    path = Path(path)
+    with _open(path) as f:
+        return _attrs(f, path)
+
+
+def _read_shape(group: h5py.Group, where: str, path: Path) -> dict[str, np.ndarray]:
+    out = {}
+    for key in SHAPE_KEYS:
+        if key not in group:
+            raise StoreError(f"{path}: incomplete run file (missing {where}/{key})")
+        out[key] = group[key][()]
+    return out
+
+
+def _read_tree(group: h5py.Group) -> dict[str, Any]:
+    out: dict[str, Any] = {k: _decode(v) for k, v in group.attrs.items()}
+    for name, item in group.items():
+        out[name] = _read_tree(item) if isinstance(item, h5py.Group) else item[()]
+    return out
+
+
+def read_run(path: str | Path) -> dict[str, Any]:
+    """Read a run file back into plain Python / numpy objects.
+
+    Returns a dict with every root attribute at the top level (``spec`` and ``rules``
+    decoded from JSON to dicts), ``final`` (dict of the four shape arrays), ``trace``
+    (dict name -> 1D array, stored order), ``snapshots`` (list of dicts with ``t`` and
+    the four arrays), ``analysis`` (nested dict, empty if not analysed) and ``path``.
+    Raises StoreError (one line) for a missing, non-HDF5, foreign or incomplete file.
+    """
+    path = Path(path)
+    with _open(path) as f:
+        try:
+            run = _attrs(f, path)
+            if "final" not in f:
+                raise StoreError(f"{path}: incomplete run file (no /final group)")
+            run["final"] = _read_shape(f["final"], "/final", path)
+            run["trace"] = {name: ds[()] for name, ds in f["trace"].items()} if "trace" in f else {}
+            snapshots = []
+            if "snapshots" in f:
+                for name in sorted(f["snapshots"]):
+                    snap = f["snapshots"][name]
+                    entry = {"t": float(snap.attrs.get("t", np.nan))}
+                    entry.update(_read_shape(snap, f"/snapshots/{name}", path))
+                    snapshots.append(entry)
+            run["snapshots"] = snapshots
+            run["analysis"] = _read_tree(f["analysis"]) if "analysis" in f else {}
+        except StoreError:
+            raise
+        except (OSError, KeyError, RuntimeError, ValueError) as err:
+            first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+            raise StoreError(f"{path}: damaged run file ({first})") from None
+    run["path"] = str(path)
+    return run

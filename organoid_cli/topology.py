@@ -1,0 +1,65 @@
+"""Topology changes on a Tissue: T1 swaps (compiled in ``kernels.topology``)."""
+from __future__ import annotations
+
+import numpy as np
+
+from .kernels import topology as kt
+from .tissue import Tissue
+
+T1_REASONS = {
+    kt.T1_OK: "ok",
+    kt.T1_FORBIDDEN_SIDES: "a cell that would lose a side has 3 sides",
+    kt.T1_TOO_MANY_SIDES: "a cell that would gain a side is at the ring capacity",
+    kt.T1_BAD_TOPOLOGY: "the junction's neighbourhood is not 3-fold",
+}
+
+
+def junction_lengths(tissue: Tissue) -> np.ndarray:
+    """l = (l_apical + l_basal)/2 of every junction (E,), in V_cell^(1/3)."""
+    out = np.empty(tissue.n_junctions)
+    kt.junction_lengths(tissue.pos, tissue.n_verts, tissue.junctions, tissue.n_junctions, out)
+    return out
+
+
+def t1(tissue: Tissue, e: int, separation: float | None = None) -> int:
+    """T1 swap of junction e in place; returns a T1 status code (kt.T1_OK on success).
+
+    With ``separation`` the new junction's vertex pairs are placed by
+    :func:`kernels.topology.split_pair` (centred, ``separation`` apart, perpendicular to
+    the apico-basal axis); without it positions are left unchanged.
+    """
+    cells = np.zeros(4, dtype=np.int32)
+    status = kt.t1_swap(tissue.rings, tissue.n_sides, tissue.junctions, tissue.n_junctions, e, cells)
+    if status == kt.T1_OK:
+        tissue.topology_changed()
+    if status == kt.T1_OK and separation is not None:
+        j, k = tissue.junctions[e, 0], tissue.junctions[e, 1]
+        L, R = int(cells[0]), int(cells[1])
+        # j is the vertex kept by L; junction rows are stored with j < k, so find which
+        if kt.ring_position(tissue.rings, tissue.n_sides, L, j) < 0:
+            j, k = k, j
+        kt.split_pair(tissue.pos, tissue.n_verts, tissue.rings, tissue.n_sides, j, k, L, R,
+                      float(separation), np.zeros((4, 3)))
+    return int(status)
+
+
+def resolve_short_junctions(tissue: Tissue, min_length: float, max_passes: int = 1000) -> int:
+    """Flip junctions shorter than ``min_length`` (shortest first) until none is left.
+
+    Used on the initial shell (MODEL.md "Time-step stability": a nearly vanishing dual
+    edge sets a tiny stable dt; resolve it by a T1 rather than shrinking dt).  The new
+    junction gets length 2 * ``min_length``, well clear of the threshold.  Returns the number of swaps made.
+    """
+    flips = 0
+    refused: set[int] = set()
+    for _ in range(max_passes):
+        lengths = junction_lengths(tissue)
+        order = np.argsort(lengths)
+        e = next((int(q) for q in order if lengths[q] < min_length and int(q) not in refused), None)
+        if e is None:
+            return flips
+        if t1(tissue, e, separation=2.0 * min_length) == kt.T1_OK:
+            flips += 1
+        else:
+            refused.add(e)
+    raise RuntimeError(f"short junctions not resolved after {max_passes} passes")
