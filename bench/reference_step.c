@@ -2,8 +2,10 @@
  * vertex model (energy + exact gradient + update), for calibrating `organoid bench`.
  * Same mathematics as organoid_cli/kernels/mechanics.py: every face (apical polygon,
  * basal polygon, lateral quad) is a fan of triangles around its vertex mean.
- * Faces are given as a flat list (face_ptr, face_idx) with kind 0 apical, 1 basal,
- * 2 lateral and owners (cell, cell2).  Build: gcc -O2 -shared -fPIC. */
+ * Faces are the flat list of organoid_cli.kernels.mechanics.build_faces: faces 0..Nc-1
+ * apical, Nc..2Nc-1 basal, then the lateral quads; owners (cell, cell2) per face.
+ * Build: gcc -O2 -shared -fPIC -o libreference_step.so reference_step.c -lm
+ * (bench/compare_c.py does this and times it against the Numba kernel). */
 #include <math.h>
 
 static double face_pass1(const double *pos, const int *idx, int n, double *c, double *S,
@@ -34,7 +36,7 @@ static double face_pass1(const double *pos, const int *idx, int n, double *c, do
 }
 
 double reference_steps(double *pos, int n_rows, const int *fptr, const int *fidx, int n_faces,
-                       const signed char *kind, const int *own, int n_cells, double alpha, double beta,
+                       const int *own, int n_cells, double alpha, double beta,
                        double k_cell, const double *v0, double k_lumen, double v_lumen, double dt,
                        int n_steps, double *grad, double *cell_vol, double *fc, double *fs,
                        double *fd, double *fa, double *fu)
@@ -47,16 +49,16 @@ double reference_steps(double *pos, int n_rows, const int *fptr, const int *fidx
             int s0 = fptr[f], n = fptr[f + 1] - s0;
             fa[f] = face_pass1(pos, fidx + s0, n, fc + 3 * f, fs + 3 * f, fd + 3 * f, fu + 3 * s0);
             double vol = (fc[3*f] * fs[3*f] + fc[3*f+1] * fs[3*f+1] + fc[3*f+2] * fs[3*f+2]) / 6.0;
-            if (kind[f] == 0) { cell_vol[own[2*f]] -= vol; lumen += vol; }
-            else if (kind[f] == 1) cell_vol[own[2*f]] += vol;
+            if (f < n_cells) { cell_vol[own[2*f]] -= vol; lumen += vol; }
+            else if (f < 2 * n_cells) cell_vol[own[2*f]] += vol;
             else { cell_vol[own[2*f]] += vol; cell_vol[own[2*f+1]] -= vol; }
         }
         for (int i = 0; i < 3 * n_rows; i++) grad[i] = 0;
         double dl = lumen - v_lumen, pl = 2 * k_lumen * dl, ea = 0, eb = 0, el = 0, ecv = 0;
         for (int f = 0; f < n_faces; f++) {
             double t, vc; int o = own[2*f];
-            if (kind[f] == 0) { t = alpha; vc = pl - 2 * k_cell * (cell_vol[o] - v0[o]); ea += fa[f]; }
-            else if (kind[f] == 1) { t = beta; vc = 2 * k_cell * (cell_vol[o] - v0[o]); eb += fa[f]; }
+            if (f < n_cells) { t = alpha; vc = pl - 2 * k_cell * (cell_vol[o] - v0[o]); ea += fa[f]; }
+            else if (f < 2 * n_cells) { t = beta; vc = 2 * k_cell * (cell_vol[o] - v0[o]); eb += fa[f]; }
             else { int r = own[2*f+1]; t = 1; vc = 2 * k_cell * (cell_vol[o] - v0[o] - cell_vol[r] + v0[r]); el += fa[f]; }
             int s0 = fptr[f], n = fptr[f + 1] - s0; const int *idx = fidx + s0; const double *u = fu + 3 * s0;
             double cx = fc[3*f], cy = fc[3*f+1], cz = fc[3*f+2], v6 = vc / 6.0;

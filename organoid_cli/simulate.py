@@ -153,7 +153,7 @@ def simulate(spec, progress=None) -> SimulationResult:
                 break
             if k % trace_steps == 0 or k == n_phase:
                 rec.trace(t, phase)
-            if snap_steps and k % snap_steps == 0:
+            if snap_steps and (k % snap_steps == 0 or k == n_phase):
                 rec.snapshot(t)
             if progress is not None:
                 progress(done * dt, total_steps * dt)

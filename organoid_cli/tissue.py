@@ -162,7 +162,7 @@ def build_junctions(rings: np.ndarray, n_sides: np.ndarray) -> np.ndarray:
 def cell_volumes(tissue: Tissue) -> tuple[np.ndarray, float]:
     """(cell volumes (Nc,), lumen volume) by the divergence theorem on the fan triangles."""
     b = tissue.buffers()
-    lumen = mk.face_volumes(tissue.pos, tissue.n_cells, b["fptr"], b["fidx"], b["fown"],
+    lumen = mk.face_volumes(tissue.pos, tissue.n_cells, b["fptr"], b["fidx"], b["fown"], 1.0, 1.0,
                             b["fgeo"], b["fu"], b["cell_vol"])
     return b["cell_vol"].copy(), float(lumen)
 

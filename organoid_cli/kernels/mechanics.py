@@ -24,7 +24,9 @@ Every face is a fan of triangles around its vertex mean c = (1/n) sum_i p_i (MOD
     dA/dc     = 1/2 sum_i u_i x (a_{i+1} - a_i),
     dV_f/dp_k = 1/6 [S/n + c x (p_{k-1} - p_{k+1})],   S = sum_i m_i,
 
-with u_i = m_i / |m_i|.  The energy (MODEL.md "Energy", no factor 1/2 on the harmonic
+with u_i = m_i / |m_i|.  The gradient pass fuses both: with W_k = gamma u_k / 2 + P c / 6
+(gamma the face tension, P its signed pressure coefficient), the face adds
+W_{k-1} x a_{k-1} - W_k x a_{k+1} + (gamma dA/dc + P S / 6) / n to vertex k.  The energy (MODEL.md "Energy", no factor 1/2 on the harmonic
 terms):
 
     w = sum_cells (alpha A_a + beta A_b) + sum_junctions A_l
@@ -93,17 +95,19 @@ def build_faces(n_verts, rings, n_sides, junctions, n_junctions, fptr, fidx, fow
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def face_volumes(pos, n_cells, fptr, fidx, fown, fgeo, fu, cell_vol):
+def face_volumes(pos, n_cells, fptr, fidx, fown, alpha, beta, fgeo, fu, cell_vol):
     """Pass 1 over all faces: geometry into ``fgeo``/``fu``; cell volumes into ``cell_vol``.
 
-    For face f, ``fgeo[f]`` = (c, S, dA/dc, A) and ``fu[t]`` = u_t / 2 for its triangles.
-    Returns the lumen volume (enclosed by the apical faces, faces 0..Nc-1).
+    For face f with tension gamma (alpha apical, beta basal, 1 lateral), ``fgeo[f]`` =
+    (c, S, gamma dA/dc, A) and ``fu[t]`` = gamma u_t / 2 for its triangles.  Returns the
+    lumen volume (enclosed by the apical faces, faces 0..Nc-1).
     """
     n_faces = fptr.shape[0] - 1
     for c in range(n_cells):
         cell_vol[c] = 0.0
     lumen = 0.0
     for f in range(n_faces):
+        tension = alpha if f < n_cells else (beta if f < 2 * n_cells else 1.0)
         s0 = fptr[f]
         n = fptr[f + 1] - s0
         inv = 1.0 / n
@@ -142,7 +146,7 @@ def face_volumes(pos, n_cells, fptr, fidx, fown, fgeo, fu, cell_vol):
             sx += mx
             sy += my
             sz += mz
-            h = 0.5 / m if m > 0.0 else 0.0
+            h = 0.5 * tension / m if m > 0.0 else 0.0
             ux = mx * h
             uy = my * h
             uz = mz * h
@@ -191,7 +195,7 @@ def energy_gradient(pos, n_cells, fptr, fidx, fown, alpha, beta, k_cell, v0_cell
     are scratch.  No allocation.
     """
     n_faces = fptr.shape[0] - 1
-    lumen = face_volumes(pos, n_cells, fptr, fidx, fown, fgeo, fu, cell_vol)
+    lumen = face_volumes(pos, n_cells, fptr, fidx, fown, alpha, beta, fgeo, fu, cell_vol)
     for i in range(grad.shape[0]):
         grad[i, 0] = 0.0
         grad[i, 1] = 0.0
@@ -204,16 +208,13 @@ def energy_gradient(pos, n_cells, fptr, fidx, fown, alpha, beta, k_cell, v0_cell
     for f in range(n_faces):
         o = fown[f, 0]
         if f < n_cells:
-            tension = alpha
             vcoef = p_lumen - 2.0 * k_cell * (cell_vol[o] - v0_cell[o])
             area_a += fgeo[f, 9]
         elif f < 2 * n_cells:
-            tension = beta
             vcoef = 2.0 * k_cell * (cell_vol[o] - v0_cell[o])
             area_b += fgeo[f, 9]
         else:
             r = fown[f, 1]
-            tension = 1.0
             vcoef = 2.0 * k_cell * (cell_vol[o] - v0_cell[o] - cell_vol[r] + v0_cell[r])
             area_l += fgeo[f, 9]
         s0 = fptr[f]
@@ -223,35 +224,42 @@ def energy_gradient(pos, n_cells, fptr, fidx, fown, alpha, beta, k_cell, v0_cell
         cy = fgeo[f, 1]
         cz = fgeo[f, 2]
         v6 = vcoef / 6.0
-        ox = (tension * fgeo[f, 6] + v6 * fgeo[f, 3]) * inv
-        oy = (tension * fgeo[f, 7] + v6 * fgeo[f, 4]) * inv
-        oz = (tension * fgeo[f, 8] + v6 * fgeo[f, 5]) * inv
+        ox = (fgeo[f, 6] + v6 * fgeo[f, 3]) * inv
+        oy = (fgeo[f, 7] + v6 * fgeo[f, 4]) * inv
+        oz = (fgeo[f, 8] + v6 * fgeo[f, 5]) * inv
+        # g_k = W_{k-1} x a_{k-1} - W_k x a_{k+1} + o,  W_k = gamma u_k / 2 + vcoef c / 6
         vp = fidx[s0 + n - 1]
-        qx = fu[s0 + n - 1, 0]
-        qy = fu[s0 + n - 1, 1]
-        qz = fu[s0 + n - 1, 2]
+        px = pos[vp, 0] - cx
+        py = pos[vp, 1] - cy
+        pz = pos[vp, 2] - cz
+        wpx = fu[s0 + n - 1, 0] + v6 * cx
+        wpy = fu[s0 + n - 1, 1] + v6 * cy
+        wpz = fu[s0 + n - 1, 2] + v6 * cz
+        v0 = fidx[s0]
+        ax = pos[v0, 0] - cx
+        ay = pos[v0, 1] - cy
+        az = pos[v0, 2] - cz
         for i in range(n):
-            vi = fidx[s0 + i]
-            vn = fidx[s0 + i + 1] if i + 1 < n else fidx[s0]
-            px = pos[vp, 0] - cx
-            py = pos[vp, 1] - cy
-            pz = pos[vp, 2] - cz
+            vn = fidx[s0 + i + 1] if i + 1 < n else v0
             nx = pos[vn, 0] - cx
             ny = pos[vn, 1] - cy
             nz = pos[vn, 2] - cz
-            ux = fu[s0 + i, 0]
-            uy = fu[s0 + i, 1]
-            uz = fu[s0 + i, 2]
-            dx = px - nx
-            dy = py - ny
-            dz = pz - nz
-            grad[vi, 0] += tension * ((qy * pz - qz * py) - (uy * nz - uz * ny)) + v6 * (cy * dz - cz * dy) + ox
-            grad[vi, 1] += tension * ((qz * px - qx * pz) - (uz * nx - ux * nz)) + v6 * (cz * dx - cx * dz) + oy
-            grad[vi, 2] += tension * ((qx * py - qy * px) - (ux * ny - uy * nx)) + v6 * (cx * dy - cy * dx) + oz
-            vp = vi
-            qx = ux
-            qy = uy
-            qz = uz
+            wx = fu[s0 + i, 0] + v6 * cx
+            wy = fu[s0 + i, 1] + v6 * cy
+            wz = fu[s0 + i, 2] + v6 * cz
+            vi = fidx[s0 + i]
+            grad[vi, 0] += (wpy * pz - wpz * py) - (wy * nz - wz * ny) + ox
+            grad[vi, 1] += (wpz * px - wpx * pz) - (wz * nx - wx * nz) + oy
+            grad[vi, 2] += (wpx * py - wpy * px) - (wx * ny - wy * nx) + oz
+            px = ax
+            py = ay
+            pz = az
+            ax = nx
+            ay = ny
+            az = nz
+            wpx = wx
+            wpy = wy
+            wpz = wz
     e_cv = 0.0
     for c in range(n_cells):
         d = cell_vol[c] - v0_cell[c]
