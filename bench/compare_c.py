@@ -35,7 +35,8 @@ def build(flags: list[str], out_dir: Path) -> ctypes.CDLL:
 
 
 def c_runner(dll, tissue, v_lumen):
-    b = tissue.buffers()
+    b = {k: np.ascontiguousarray(v, dtype=np.int32) for k, v in tissue.buffers().items()
+         if k in ("fptr", "fidx", "fown")}
     n_faces = b["fptr"].shape[0] - 1
     scratch = dict(grad=np.zeros_like(tissue.pos), cell_vol=np.zeros(tissue.n_cells), fc=np.zeros((n_faces, 3)),
                    fs=np.zeros((n_faces, 3)), fd=np.zeros((n_faces, 3)), fa=np.zeros(n_faces),

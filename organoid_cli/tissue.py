@@ -106,9 +106,9 @@ class Tissue:
             self.scratch.clear()
             self.scratch.update(
                 key=key,
-                fptr=np.zeros(n_faces + 1, dtype=np.int32),
-                fidx=np.zeros(n_corners, dtype=np.int32),
-                fown=np.zeros((n_faces, 2), dtype=np.int32),
+                fptr=np.zeros(n_faces + 1, dtype=np.uint64),
+                fidx=np.zeros(n_corners, dtype=np.uint64),
+                fown=np.zeros((n_faces, 2), dtype=np.uint64),
                 fgeo=np.zeros((n_faces, mk.N_FGEO)),
                 fu=np.zeros((n_corners, 3)),
                 grad=np.zeros_like(self.pos),

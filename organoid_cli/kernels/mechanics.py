@@ -12,7 +12,8 @@ Layout (structure of arrays, see ``organoid_cli.tissue``):
 * the **face list** derived from them by :func:`build_faces`: faces 0..Nc-1 are the apical
   polygons, Nc..2Nc-1 the basal polygons, 2Nc..2Nc+E-1 the lateral quads; ``fptr``
   (F+1,) and ``fidx`` (8E,) hold each face's rows of ``pos`` in order (apical and basal
-  polygons counter-clockwise seen from outside), ``fown`` (F, 2) the owning cell(s).
+  polygons counter-clockwise seen from outside), ``fown`` (F, 2) the owning cell(s);
+  all three uint64.
 
 Every face is a fan of triangles around its vertex mean c = (1/n) sum_i p_i (MODEL.md
 "Mesh").  With a_i = p_i - c and m_i = a_i x a_{i+1}:
@@ -43,6 +44,11 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+# Face-list indices are unsigned (uint64): Numba then emits no negative-index
+# wrap-around on the hot gathers (about 20 % of the step at Nc = 300).
+U0 = np.uint64(0)
+U1 = np.uint64(1)
+
 # Safe fast-math: contraction and reassociation, but NaN / Inf stay observable so the
 # stability check keeps working.
 FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
@@ -71,14 +77,14 @@ def build_faces(n_verts, rings, n_sides, junctions, n_junctions, fptr, fidx, fow
             q += 1
         fptr[c + 1] = q
         fown[c, 0] = c
-        fown[c, 1] = -1
+        fown[c, 1] = c  # second owner: lateral faces only
     for c in range(n_cells):
         for i in range(n_sides[c]):
             fidx[q] = rings[c, i] + n_verts
             q += 1
         fptr[n_cells + c + 1] = q
         fown[n_cells + c, 0] = c
-        fown[n_cells + c, 1] = -1
+        fown[n_cells + c, 1] = c
     base = 2 * n_cells
     for e in range(n_junctions):
         j = junctions[e, 0]
@@ -94,7 +100,7 @@ def build_faces(n_verts, rings, n_sides, junctions, n_junctions, fptr, fidx, fow
     return q
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def face_volumes(pos, n_cells, fptr, fidx, fown, alpha, beta, fgeo, fu, cell_vol):
     """Pass 1 over all faces: geometry into ``fgeo``/``fu``; cell volumes into ``cell_vol``.
 
@@ -102,15 +108,16 @@ def face_volumes(pos, n_cells, fptr, fidx, fown, alpha, beta, fgeo, fu, cell_vol
     (c, S, gamma dA/dc, A) and ``fu[t]`` = gamma u_t / 2 for its triangles.  Returns the
     lumen volume (enclosed by the apical faces, faces 0..Nc-1).
     """
-    n_faces = fptr.shape[0] - 1
+    n_faces = np.uint64(fptr.shape[0] - 1)
+    nc = np.uint64(n_cells)
     for c in range(n_cells):
         cell_vol[c] = 0.0
     lumen = 0.0
     for f in range(n_faces):
-        tension = alpha if f < n_cells else (beta if f < 2 * n_cells else 1.0)
+        tension = alpha if f < nc else (beta if f < nc + nc else 1.0)
         s0 = fptr[f]
-        n = fptr[f + 1] - s0
-        inv = 1.0 / n
+        n = fptr[f + U1] - s0
+        inv = 1.0 / np.float64(n)
         cx = 0.0
         cy = 0.0
         cz = 0.0
@@ -134,7 +141,7 @@ def face_volumes(pos, n_cells, fptr, fidx, fown, alpha, beta, fgeo, fu, cell_vol
         dz = 0.0
         area2 = 0.0
         for i in range(n):
-            w = fidx[s0 + i + 1] if i + 1 < n else fidx[s0]
+            w = fidx[s0 + i + U1] if i + U1 < n else fidx[s0]
             bx = pos[w, 0] - cx
             by = pos[w, 1] - cy
             bz = pos[w, 2] - cz
@@ -173,18 +180,18 @@ def face_volumes(pos, n_cells, fptr, fidx, fown, alpha, beta, fgeo, fu, cell_vol
         fgeo[f, 8] = dz
         fgeo[f, 9] = 0.5 * area2
         vol = (cx * sx + cy * sy + cz * sz) / 6.0
-        if f < n_cells:  # apical: inward for the cell, outward for the lumen
-            cell_vol[fown[f, 0]] -= vol
+        if f < nc:  # apical: inward for the cell, outward for the lumen
+            cell_vol[fown[f, U0]] -= vol
             lumen += vol
-        elif f < 2 * n_cells:  # basal
-            cell_vol[fown[f, 0]] += vol
-        else:  # lateral quad, outward of fown[f, 0]
-            cell_vol[fown[f, 0]] += vol
-            cell_vol[fown[f, 1]] -= vol
+        elif f < nc + nc:  # basal
+            cell_vol[fown[f, U0]] += vol
+        else:  # lateral quad, outward of fown[f, U0]
+            cell_vol[fown[f, U0]] += vol
+            cell_vol[fown[f, U1]] -= vol
     return lumen
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def energy_gradient(pos, n_cells, fptr, fidx, fown, alpha, beta, k_cell, v0_cell, k_lumen,
                     v_lumen, grad, cell_vol, fgeo, fu, terms):
     """Energy w (returned) and its exact gradient (written into ``grad``, (2V, 3)).
@@ -194,7 +201,8 @@ def energy_gradient(pos, n_cells, fptr, fidx, fown, alpha, beta, k_cell, v0_cell
     lumen-volume energies and the lumen volume.  ``fgeo`` (F, N_FGEO) and ``fu`` (8E, 3)
     are scratch.  No allocation.
     """
-    n_faces = fptr.shape[0] - 1
+    n_faces = np.uint64(fptr.shape[0] - 1)
+    nc = np.uint64(n_cells)
     lumen = face_volumes(pos, n_cells, fptr, fidx, fown, alpha, beta, fgeo, fu, cell_vol)
     for i in range(grad.shape[0]):
         grad[i, 0] = 0.0
@@ -206,20 +214,20 @@ def energy_gradient(pos, n_cells, fptr, fidx, fown, alpha, beta, k_cell, v0_cell
     area_b = 0.0
     area_l = 0.0
     for f in range(n_faces):
-        o = fown[f, 0]
-        if f < n_cells:
+        o = fown[f, U0]
+        if f < nc:
             vcoef = p_lumen - 2.0 * k_cell * (cell_vol[o] - v0_cell[o])
             area_a += fgeo[f, 9]
-        elif f < 2 * n_cells:
+        elif f < nc + nc:
             vcoef = 2.0 * k_cell * (cell_vol[o] - v0_cell[o])
             area_b += fgeo[f, 9]
         else:
-            r = fown[f, 1]
+            r = fown[f, U1]
             vcoef = 2.0 * k_cell * (cell_vol[o] - v0_cell[o] - cell_vol[r] + v0_cell[r])
             area_l += fgeo[f, 9]
         s0 = fptr[f]
-        n = fptr[f + 1] - s0
-        inv = 1.0 / n
+        n = fptr[f + U1] - s0
+        inv = 1.0 / np.float64(n)
         cx = fgeo[f, 0]
         cy = fgeo[f, 1]
         cz = fgeo[f, 2]
@@ -228,19 +236,19 @@ def energy_gradient(pos, n_cells, fptr, fidx, fown, alpha, beta, k_cell, v0_cell
         oy = (fgeo[f, 7] + v6 * fgeo[f, 4]) * inv
         oz = (fgeo[f, 8] + v6 * fgeo[f, 5]) * inv
         # g_k = W_{k-1} x a_{k-1} - W_k x a_{k+1} + o,  W_k = gamma u_k / 2 + vcoef c / 6
-        vp = fidx[s0 + n - 1]
+        vp = fidx[s0 + n - U1]
         px = pos[vp, 0] - cx
         py = pos[vp, 1] - cy
         pz = pos[vp, 2] - cz
-        wpx = fu[s0 + n - 1, 0] + v6 * cx
-        wpy = fu[s0 + n - 1, 1] + v6 * cy
-        wpz = fu[s0 + n - 1, 2] + v6 * cz
+        wpx = fu[s0 + n - U1, 0] + v6 * cx
+        wpy = fu[s0 + n - U1, 1] + v6 * cy
+        wpz = fu[s0 + n - U1, 2] + v6 * cz
         v0 = fidx[s0]
         ax = pos[v0, 0] - cx
         ay = pos[v0, 1] - cy
         az = pos[v0, 2] - cz
         for i in range(n):
-            vn = fidx[s0 + i + 1] if i + 1 < n else v0
+            vn = fidx[s0 + i + U1] if i + U1 < n else v0
             nx = pos[vn, 0] - cx
             ny = pos[vn, 1] - cy
             nz = pos[vn, 2] - cz
@@ -280,7 +288,7 @@ STEP_NONFINITE = 1
 STEP_TOO_LARGE = 2
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def euler_steps(pos, n_cells, fptr, fidx, fown, alpha, beta, k_cell, v0_cell, k_lumen, v_lumen,
                 dt, n_steps, max_step, grad, cell_vol, fgeo, fu, terms, out):
     """Advance ``n_steps`` explicit Euler steps r <- r - dt grad w in place.
@@ -315,7 +323,7 @@ def euler_steps(pos, n_cells, fptr, fidx, fown, alpha, beta, k_cell, v0_cell, k_
     return STEP_OK
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def midplane_area_volume(pos, n_verts, rings, n_sides):
     """Area and enclosed volume of the midplane surface (vertices (a_j + b_j)/2, same rings)."""
     area = 0.0
