@@ -21,7 +21,8 @@ protocol:                 # time integration (MODEL.md "Dynamics")
   dt: 1.0e-4              # explicit-Euler time step (the paper's)
   t_pre: 5.0              # pre-relaxation at k_T1 = 0 before the main phase
   t_max: 2000.0           # length of the main phase (no activity: 2000, Methods)
-  max_step: 0.05          # a vertex moving farther than this in one step marks the run unstable
+  max_step: 0.5           # a vertex moving farther than this in one step marks the run unstable
+  rise_window: 100        # unstable when the energy rose in over a quarter of this many recent steps
 
 initial:                  # initial spherical shell (MODEL.md "Initial shell")
   shell_seed: 0           # seed of the Thomson multi-starts

@@ -35,9 +35,10 @@ def bench_tissue(n_cells: int, seed: int = 0) -> tuple[Tissue, float]:
 
 def _steps(tissue: Tissue, v_lumen: float, n_steps: int) -> int:
     b = tissue.buffers()
+    state = np.array([0.0, np.inf, 0.0])
     return mk.euler_steps(tissue.pos, tissue.n_cells, b["fptr"], b["fidx"], b["fown"], BENCH_ALPHA,
-                          BENCH_BETA, 100.0, tissue.v0_cell, 100.0, v_lumen, BENCH_DT, n_steps, 0.05,
-                          b["grad"], b["cell_vol"], b["fgeo"], b["fu"], b["terms"], b["out"])
+                          BENCH_BETA, 100.0, tissue.v0_cell, 100.0, v_lumen, BENCH_DT, n_steps, 0.5, 100,
+                          b["grad"], b["cell_vol"], b["fgeo"], b["fu"], b["terms"], state)
 
 
 def benchmark_step_rate(n_cells: int, steps: int = 2000, repeats: int = 7,

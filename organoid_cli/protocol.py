@@ -26,7 +26,7 @@ def rescaled_lumen_volume(n_cells: float, n_ref: float = REFERENCE_N_CELLS,
     # f decreases monotonically in v; f(0) = N^(1/3) - target.
     if f(0.0) <= 0.0:
         raise ValueError(
-            f"n_cells: no positive rescaled lumen volume for N = {n_cells:g} "
+            f"no positive rescaled lumen volume for N = {n_cells:g} "
             f"(needs N^(1/3) > {target:.4f}, i.e. N > {target ** 3:.1f})"
         )
     hi = max(1.0, v_ref)

@@ -68,7 +68,8 @@ def model_rules(spec, flips: int) -> dict[str, str]:
         "initial_shell": (f"dual of the lowest Thomson minimum of {spec.initial.thomson_starts} seeded starts; "
                           f"{flips} junction(s) shorter than {spec.initial.min_junction} flipped"),
         "lumen_rescaling": "Methods Eq. (rescale)" if spec.model.lumen_rescaling else "off",
-        "instability": f"stop when energy/gradient non-finite or dt*|grad| > {spec.protocol.max_step}",
+        "instability": (f"stop when energy/gradient non-finite, dt*|grad| > {spec.protocol.max_step}, "
+                        f"or energy rising in over 1/4 of a {spec.protocol.rise_window}-step window"),
     }
 
 
@@ -126,30 +127,35 @@ def simulate(spec, progress=None) -> SimulationResult:
     phases = [(PHASE_PRE, -p.t_pre, int(round(p.t_pre / dt))), (PHASE_MAIN, 0.0, int(round(p.t_max / dt)))]
     total_steps = sum(n for _, _, n in phases)
     status, message, done = "finished", "", 0
+    state = np.array([0.0, np.inf, 0.0])
+    reasons = {
+        mk.STEP_NONFINITE: "the energy or the gradient became non-finite",
+        mk.STEP_TOO_LARGE: f"a vertex would move more than max_step = {p.max_step:g} in one step",
+        mk.STEP_ENERGY_RISING: f"the energy kept rising (over a quarter of a {p.rise_window}-step window)",
+    }
     rec.trace(phases[0][1], PHASE_PRE)
     if snap_steps:
         rec.snapshot(phases[0][1])
     for phase, t0, n_phase in phases:
         k = 0
-        while k < n_phase and status == "finished":
-            nxt = n_phase
-            nxt = min(nxt, (k // trace_steps + 1) * trace_steps)
+        while k < n_phase:
+            nxt = min(n_phase, (k // trace_steps + 1) * trace_steps)
             if snap_steps:
                 nxt = min(nxt, (k // snap_steps + 1) * snap_steps)
             code = mk.euler_steps(tissue.pos, tissue.n_cells, buf["fptr"], buf["fidx"], buf["fown"],
                                   m.alpha, m.beta, m.k_cell, tissue.v0_cell, m.k_lumen, v_lumen,
-                                  dt, nxt - k, p.max_step, buf["grad"], buf["cell_vol"],
-                                  buf["fgeo"], buf["fu"], buf["terms"], buf["out"])
-            k += int(buf["out"][0])
-            done += int(buf["out"][0])
+                                  dt, nxt - k, p.max_step, p.rise_window, buf["grad"], buf["cell_vol"],
+                                  buf["fgeo"], buf["fu"], buf["terms"], state)
+            applied = int(state[mk.S_STEPS])
+            k += applied
+            done += applied
             t = t0 + k * dt
             if code != mk.STEP_OK:
-                what = ("energy or gradient became non-finite" if code == mk.STEP_NONFINITE
-                        else f"a vertex would move more than max_step = {p.max_step:g} in one step")
                 status = "unstable"
-                message = (f"unstable at t = {t:.6g}: {what}; dt = {dt:g} is too large for this "
-                           f"organoid (explicit Euler needs dt < 2/lambda_max): lower protocol.dt")
-                rec.trace(t, phase)
+                message = (f"unstable at t = {t:.6g}: {reasons[code]}; dt = {dt:g} is too large for "
+                           f"this organoid (explicit Euler needs dt < 2/lambda_max): lower protocol.dt")
+                if applied:
+                    rec.trace(t, phase)
                 break
             if k % trace_steps == 0 or k == n_phase:
                 rec.trace(t, phase)

@@ -7,6 +7,7 @@ in V_cell^(1/3), energies in Gamma_l V_cell^(2/3), time in tau_0 = 1/(Gamma_l mu
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 from typing import Any, Optional
 
@@ -16,6 +17,13 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 class SpecError(ValueError):
     """A run spec that cannot be used; the message is one line naming the field."""
+
+
+def check_multiple(value: float, dt: float, name: str) -> None:
+    """Raise ValueError unless ``value`` is a whole number of time steps ``dt`` (to 1e-9)."""
+    steps = value / dt
+    if abs(steps - round(steps)) > 1e-9 * max(1.0, steps):
+        raise ValueError(f"{name}: {value:g} is not a whole number of time steps dt = {dt:g}")
 
 
 class _Strict(BaseModel):
@@ -41,7 +49,7 @@ class ModelParams(_Strict):
     @model_validator(mode="after")
     def _lumen(self) -> "ModelParams":
         if not self.lumen_rescaling and self.v_lumen is None:
-            raise ValueError("v_lumen: required unless lumen_rescaling is true")
+            raise ValueError("model.v_lumen: required unless lumen_rescaling is true")
         return self
 
     def resolved_v_lumen(self) -> float:
@@ -60,13 +68,18 @@ class ProtocolParams(_Strict):
     t_pre: float = Field(5.0, ge=0.0, description="pre-relaxation time at k_T1 = 0")
     t_max: float = Field(2000.0, ge=0.0, description="length of the main phase")
     max_step: float = Field(
-        0.05, gt=0.0, description="largest vertex displacement per step before the run is declared unstable"
+        0.5, gt=0.0, description="largest vertex displacement per step before the run is declared unstable"
+    )
+    rise_window: int = Field(
+        100, ge=4, description="window (steps) of the rising-energy test: unstable when over a quarter of it rose"
     )
 
     @model_validator(mode="after")
     def _dt_small(self) -> "ProtocolParams":
         if self.dt > max(self.t_pre, self.t_max, 1e-300) and (self.t_pre + self.t_max) > 0:
-            raise ValueError("dt: larger than the whole run")
+            raise ValueError("protocol.dt: larger than the whole run")
+        for name in ("t_pre", "t_max"):
+            check_multiple(getattr(self, name), self.dt, f"protocol.{name}")
         return self
 
 
@@ -97,6 +110,13 @@ class RunSpec(_Strict):
     initial: InitialParams = Field(default_factory=InitialParams)
     output: OutputParams = Field(default_factory=OutputParams)
 
+    @model_validator(mode="after")
+    def _output_on_steps(self) -> "RunSpec":
+        check_multiple(self.output.trace_dt, self.protocol.dt, "output.trace_dt")
+        if self.output.snapshot_dt is not None:
+            check_multiple(self.output.snapshot_dt, self.protocol.dt, "output.snapshot_dt")
+        return self
+
     def resolved(self) -> dict[str, Any]:
         """The full spec with every default filled in and derived values resolved."""
         d = self.model_dump(mode="json")
@@ -113,6 +133,12 @@ def _first_error_line(err: ValidationError) -> str:
     msg = e["msg"]
     if e["type"] == "extra_forbidden":
         msg = "unknown key"
+    if e["type"] == "value_error":
+        # our validators name the full dotted field themselves
+        text = str(e.get("ctx", {}).get("error", msg))
+        if re.match(r"^[a-z_]+(\.[a-z_0-9]+)+: ", text):
+            return text
+        msg = text
     return f"{loc}: {msg}"
 
 
@@ -154,11 +180,12 @@ def spec_from_dict(data: Any, overrides: list[str] | None = None) -> RunSpec:
     data = apply_overrides(data, list(overrides or []))
     try:
         spec = RunSpec.model_validate(data)
-        spec.model.resolved_v_lumen()
     except ValidationError as err:
         raise SpecError(_first_error_line(err)) from None
+    try:
+        spec.model.resolved_v_lumen()
     except ValueError as err:
-        raise SpecError(str(err)) from None
+        raise SpecError(f"model.n_cells: {err}") from None
     return spec
 
 

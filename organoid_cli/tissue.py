@@ -214,6 +214,7 @@ def check_invariants(tissue: Tissue, *, check_volumes: bool = True) -> None:
     if euler != 2:
         problems.append(f"Euler characteristic V - E + F = {euler}, expected 2")
     if check_volumes and not problems:
+        tissue.topology_changed()  # never trust a face list cached from the arrays under test
         vols, lumen = cell_volumes(tissue)
         if lumen <= 0.0 or vols.sum() + lumen <= 0.0:
             problems.append("surfaces are oriented inward (non-positive enclosed volume)")

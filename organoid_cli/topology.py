@@ -44,7 +44,9 @@ def t1(tissue: Tissue, e: int, separation: float | None = None) -> int:
 
 
 def resolve_short_junctions(tissue: Tissue, min_length: float, max_passes: int = 1000) -> int:
-    """Flip junctions shorter than ``min_length`` (shortest first) until none is left.
+    """Flip junctions shorter than ``min_length`` (shortest first) until none is left
+    that can be flipped (a flip refused by :func:`t1`, e.g. next to a triangle, is
+    skipped and the junction left as it is).
 
     Used on the initial shell (MODEL.md "Time-step stability": a nearly vanishing dual
     edge sets a tiny stable dt; resolve it by a T1 rather than shrinking dt).  The new

@@ -1,0 +1,91 @@
+"""Shared helpers of test_energy.py, test_tissue.py and test_simulate.py.
+
+The helpers are exposed as fixtures (session scope) so that the test modules do not
+import this file.  Geometry here is written independently of ``organoid_cli.kernels``:
+enclosed volumes use the divergence theorem with the field F = (x - x0) e_x (not the
+package's c . (p_i x p_{i+1}) / 6 cone formula), on the same fan triangulation around
+each face's vertex mean (MODEL.md "Mesh").
+"""
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+
+def _rings_from_csr(cell_ptr, cell_verts):
+    cell_ptr = np.asarray(cell_ptr)
+    return [np.asarray(cell_verts[cell_ptr[c]: cell_ptr[c + 1]]) for c in range(len(cell_ptr) - 1)]
+
+
+def _face_flux_x(points, ring, x0):
+    """Flux of F = (x - x0) e_x through the fan triangles of one polygon (oriented by ring order).
+
+    Each triangle (m, q_i, q_{i+1}) has area vector N = (q_i - m) x (q_{i+1} - m) / 2 and, F
+    being linear, flux N_x * mean(x - x0) over its three corners.
+    """
+    q = points[ring]
+    m = q.mean(axis=0)
+    q1 = np.roll(q, -1, axis=0)
+    n_x = 0.5 * ((q[:, 1] - m[1]) * (q1[:, 2] - m[2]) - (q[:, 2] - m[2]) * (q1[:, 1] - m[1]))
+    xbar = (m[0] + q[:, 0] + q1[:, 0]) / 3.0 - x0
+    return float(np.sum(n_x * xbar))
+
+
+def enclosed_volume(points, rings, x0=0.37):
+    """Volume enclosed by the closed polygon surface (rings CCW seen from outside)."""
+    return sum(_face_flux_x(points, np.asarray(r), x0) for r in rings)
+
+
+def cell_volumes_independent(apical, basal, rings, x0=-0.61):
+    """Volume of each cell as a closed polyhedron: basal face (outward), apical face
+    (reversed), one lateral quad (a_j, a_k, b_k, b_j) per ring edge j -> k."""
+    nv = apical.shape[0]
+    pts = np.vstack([apical, basal])
+    out = np.empty(len(rings))
+    for c, ring in enumerate(rings):
+        ring = np.asarray(ring)
+        v = _face_flux_x(pts, ring + nv, x0) + _face_flux_x(pts, ring[::-1], x0)
+        for j, k in zip(ring, np.roll(ring, -1)):
+            v += _face_flux_x(pts, np.array([j, k, k + nv, j + nv]), x0)
+        out[c] = v
+    return out
+
+
+def fan_area(points, ring):
+    """Area of the fan of triangles around the polygon's vertex mean."""
+    q = points[np.asarray(ring)]
+    m = q.mean(axis=0)
+    q1 = np.roll(q, -1, axis=0)
+    return float(0.5 * np.linalg.norm(np.cross(q - m, q1 - m), axis=1).sum())
+
+
+def perturbed_shell(n_cells, v_lumen, sigma=0.05, seed=1):
+    """spherical_shell(n_cells, v_lumen) with every apical and basal coordinate moved by
+    an independent N(0, sigma^2) draw of ``np.random.default_rng(seed)``."""
+    import organoid_cli
+
+    a, b, ptr, verts = organoid_cli.spherical_shell(n_cells, v_lumen=v_lumen)
+    rng = np.random.default_rng(seed)
+    a = a + sigma * rng.standard_normal(a.shape)
+    b = b + sigma * rng.standard_normal(b.shape)
+    return a, b, ptr, verts
+
+
+def sides_balance(n_sides):
+    """sum_n (6 - n) count_n; 12 on a closed shell of 3-fold vertices."""
+    return int(np.sum(6 - np.asarray(n_sides, dtype=np.int64)))
+
+
+@pytest.fixture(scope="session")
+def geom():
+    """Namespace of independent geometry helpers (see module docstring)."""
+    return SimpleNamespace(
+        rings_from_csr=_rings_from_csr,
+        enclosed_volume=enclosed_volume,
+        cell_volumes_independent=cell_volumes_independent,
+        fan_area=fan_area,
+        perturbed_shell=perturbed_shell,
+        sides_balance=sides_balance,
+    )

@@ -1,0 +1,142 @@
+"""Physics smoke tests of organoid_cli.simulate (MODEL.md "Dynamics").
+
+Runs are short (Nc = 100, lumen rescaling on, i.e. v_lumen = 8.534; dt = 1e-4;
+t_pre = 0.5, t_max = 1.0: 15000 steps, about 0.6 s).  Measured on this spec: the
+cell volumes relax within t ~ 0.5 (std 0.021 -> 6e-4) to a mean of 0.98679, below 1
+because the tensions compress the cells against K_cell; the reduced volume stays
+0.984.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from organoid_cli import energy_and_gradient
+from organoid_cli.protocol import rescaled_lumen_volume
+from organoid_cli.simulate import TRACE_COLUMNS, simulate
+from organoid_cli.spec import spec_from_dict
+
+T_PRE, T_MAX, TRACE_DT, DT = 0.5, 1.0, 0.05, 1e-4
+
+
+def _spec(**changes):
+    data = {
+        "model": {"n_cells": 100, "alpha": 1.2, "beta": 1.2, "lumen_rescaling": True, "v_lumen": None},
+        "protocol": {"t_pre": T_PRE, "t_max": T_MAX, "dt": DT},
+        "output": {"trace_dt": TRACE_DT},
+    }
+    for key, value in changes.items():
+        section, name = key.split("__")
+        data[section][name] = value
+    return spec_from_dict(data)
+
+
+@pytest.fixture(scope="module")
+def relaxed_run():
+    return simulate(_spec())
+
+
+def test_shell_stays_spherical_and_cell_volumes_relax(relaxed_run):
+    r = relaxed_run
+    assert r.status == "finished" and r.message == ""
+    tr = r.trace
+    assert tr["reduced_volume"][-1] > 0.98
+    assert abs(tr["cell_volume_mean"][-1] - 1.0) < 0.02
+    assert tr["cell_volume_std"][-1] < 0.02
+    # it really relaxed: the initial faceted shell has std 0.021 and mean 0.956 ...
+    assert tr["cell_volume_std"][0] > 0.015 and tr["cell_volume_mean"][0] < 0.96
+    # ... and by the end the volumes are uniform and stationary
+    assert tr["cell_volume_std"][-1] < 0.002
+    half = np.flatnonzero(np.isclose(tr["t"], T_MAX - 0.5))[0]
+    assert abs(tr["cell_volume_mean"][-1] - tr["cell_volume_mean"][half]) < 1e-5
+    # lumen at its preferred volume to 0.1 %
+    assert tr["v_lumen"][-1] == pytest.approx(rescaled_lumen_volume(100), rel=1e-3)
+
+
+def test_energy_never_increases(relaxed_run):
+    e = relaxed_run.trace["energy"]
+    assert e.size == 31
+    assert np.all(np.diff(e) <= 1e-9 * np.abs(e[1:]))
+    assert e[-1] < e[0] - 20.0  # and it did go down (426.0 -> 397.0)
+
+
+def test_trace_grid_and_phases(relaxed_run):
+    tr = relaxed_run.trace
+    assert list(tr)[: len(TRACE_COLUMNS)] == list(TRACE_COLUMNS)
+    n = tr["t"].size
+    assert all(tr[c].shape == (n,) for c in TRACE_COLUMNS)
+    expected_t = np.round(np.arange(-T_PRE, T_MAX + TRACE_DT / 2, TRACE_DT), 12)
+    assert n == expected_t.size == 31
+    np.testing.assert_allclose(tr["t"], expected_t, rtol=0, atol=1e-9)
+    n_pre = int(round(T_PRE / TRACE_DT)) + 1  # -t_pre ... 0 inclusive
+    assert np.array_equal(tr["phase"], np.r_[np.zeros(n_pre), np.ones(n - n_pre)].astype(np.int8))
+    assert relaxed_run.steps == int(round((T_PRE + T_MAX) / DT))
+    terms = tr["e_apical"] + tr["e_basal"] + tr["e_lateral"] + tr["e_cell_volume"] + tr["e_lumen_volume"]
+    np.testing.assert_allclose(tr["energy"], terms, rtol=1e-12)
+
+
+def test_final_state_matches_last_trace_row(relaxed_run):
+    r = relaxed_run
+    w, terms, _, _ = energy_and_gradient(r.apical, r.basal, r.cell_ptr, r.cell_verts, 1.2, 1.2,
+                                         v_lumen=rescaled_lumen_volume(100))
+    assert w == pytest.approx(r.trace["energy"][-1], rel=1e-12)
+    assert terms["v_lumen"] == pytest.approx(r.trace["v_lumen"][-1], rel=1e-12)
+    assert terms["cell_volumes"].std() == pytest.approx(r.trace["cell_volume_std"][-1], rel=1e-9)
+
+
+def test_same_spec_is_bit_identical(relaxed_run):
+    again = simulate(_spec())
+    assert again.status == relaxed_run.status and again.steps == relaxed_run.steps
+    for name in ("apical", "basal", "cell_ptr", "cell_verts"):
+        assert np.array_equal(getattr(again, name), getattr(relaxed_run, name)), name
+    assert list(again.trace) == list(relaxed_run.trace)
+    for c in again.trace:
+        assert np.array_equal(again.trace[c], relaxed_run.trace[c]), c
+
+
+def test_unstable_run_is_reported():
+    """Nc = 32 at the unrescaled v_lumen = 100 with dt = 1e-3 (MODEL.md: at v_lumen = 100
+    even dt = 1e-4 is unstable below Nc ~ 50)."""
+    r = simulate(spec_from_dict({
+        "model": {"n_cells": 32, "v_lumen": 100.0},
+        "protocol": {"t_pre": 0.5, "t_max": 1.0, "dt": 1e-3},
+        "output": {"trace_dt": 0.1},
+    }))
+    assert r.status == "unstable"
+    assert "dt" in r.message
+    assert np.all(np.isfinite(r.apical)) and np.all(np.isfinite(r.basal))
+    assert r.steps < int(round(1.5 / 1e-3))
+    assert np.all(np.isfinite(r.trace["energy"]))
+
+
+def test_growing_instability_is_caught_before_positions_blow_up():
+    """Nc = 100 rescaled at dt = 5e-3 (MODEL.md: limit about 5e-3): a few steps are taken,
+    then an oscillation grows and the guard stops the run; the returned state is the last
+    one before the refused update (finite, and it is the state of the last trace row)."""
+    r = simulate(_spec(protocol__dt=5e-3, protocol__t_max=2.0, output__trace_dt=0.1))
+    assert r.status == "unstable"
+    assert "dt" in r.message
+    assert 0 < r.steps < int(round(2.5 / 5e-3))
+    assert np.all(np.isfinite(r.apical)) and np.all(np.isfinite(r.basal))
+    assert r.trace["t"][-1] == pytest.approx(-0.5 + r.steps * 5e-3, abs=1e-12)
+    w, _, _, _ = energy_and_gradient(r.apical, r.basal, r.cell_ptr, r.cell_verts, 1.2, 1.2,
+                                     v_lumen=rescaled_lumen_volume(100))
+    assert w == pytest.approx(r.trace["energy"][-1], rel=1e-12)
+
+
+def test_one_step_is_explicit_euler():
+    """t_pre = 0, t_max = dt: exactly one step r <- r - dt grad w from the initial shell
+    (spherical_shell(100) at the rescaled lumen; no junction of it is below
+    min_junction, so no flip), to 1e-14 absolute."""
+    import organoid_cli
+
+    v_l = rescaled_lumen_volume(100)
+    r = simulate(_spec(protocol__t_pre=0.0, protocol__t_max=DT, output__trace_dt=DT))
+    assert r.status == "finished" and r.steps == 1
+    a, b, ptr, verts = organoid_cli.spherical_shell(100, v_lumen=v_l)
+    assert np.array_equal(r.cell_ptr, ptr) and np.array_equal(r.cell_verts, verts)
+    _, _, ga, gb = energy_and_gradient(a, b, ptr, verts, 1.2, 1.2, v_lumen=v_l)
+    assert np.abs(r.apical - (a - DT * ga)).max() <= 1e-14
+    assert np.abs(r.basal - (b - DT * gb)).max() <= 1e-14
+    assert np.abs(r.apical - a).max() > 1e-5  # the step did move the vertices
+    np.testing.assert_allclose(r.trace["t"], [0.0, DT], atol=1e-15)
