@@ -1,11 +1,12 @@
 """Step-rate benchmark of the compiled time loop (``organoid bench``).
 
-Measures the full explicit-Euler step (energy + exact gradient + stability check +
-update) on a relaxed shell: the initial shell of Nc cells with the paper's lumen
-v_lumen = 100 (the rescaled lumen below Nc = 100, where dt = 1e-4 is unstable with
-v_lumen = 100; MODEL.md "Time-step stability"), relaxed for ``relax_steps`` at alpha = beta = 1.2, then
-``repeats`` timed calls of ``steps`` steps each.  Reported: the median rate and the
-time of the first call (compilation, or loading the on-disk kernel cache).
+Measures the full time step -- energy + exact gradient + stability checks + update, and
+with T1s the passive detection, active events, rosettes and face-list rebuilds -- on a
+relaxed shell: the initial shell of Nc cells with the paper's lumen v_lumen = 100 (the
+rescaled lumen below Nc = 100, where dt = 1e-4 is unstable with v_lumen = 100;
+MODEL.md "Time-step stability"), relaxed for ``relax_steps`` at alpha = beta = 1.2,
+then ``repeats`` timed calls of ``steps`` steps each.  Reported: the median rate and
+the time of the first call (compilation, or loading the on-disk kernel cache).
 """
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ import time
 
 import numpy as np
 
-from .kernels import mechanics as mk
+from .dynamics import Integrator, Mechanics, T1Rule
 from .protocol import rescaled_lumen_volume
 from .tissue import Tissue
 
@@ -33,35 +34,44 @@ def bench_tissue(n_cells: int, seed: int = 0) -> tuple[Tissue, float]:
     return tissue, v_lumen
 
 
-def _steps(tissue: Tissue, v_lumen: float, n_steps: int) -> int:
-    b = tissue.buffers()
-    state = np.array([0.0, np.inf, 0.0])
-    return mk.euler_steps(tissue.pos, tissue.n_cells, b["fptr"], b["fidx"], b["fown"], BENCH_ALPHA,
-                          BENCH_BETA, 100.0, tissue.v0_cell, 100.0, v_lumen, BENCH_DT, n_steps, 0.5, 100,
-                          b["grad"], b["cell_vol"], b["fgeo"], b["fu"], b["terms"], state)
+def bench_integrator(n_cells: int, k_t1: float = 0.0, seed: int = 0) -> Integrator:
+    """Integrator of the benchmark: no T1s at all when k_t1 = 0, else passive T1s and a
+    constant active rate k_t1."""
+    tissue, v_lumen = bench_tissue(n_cells, seed)
+    rule = (T1Rule(passive=True, profile="constant", k0=k_t1) if k_t1 > 0
+            else T1Rule(passive=False, profile="none"))
+    return Integrator(tissue, Mechanics(BENCH_ALPHA, BENCH_BETA, v_lumen=v_lumen), rule, BENCH_DT, seed)
 
 
-def benchmark_step_rate(n_cells: int, steps: int = 2000, repeats: int = 7,
-                        relax_steps: int = 2000) -> dict:
+def benchmark_step_rate(n_cells: int, steps: int = 2000, repeats: int = 7, relax_steps: int = 2000,
+                        k_t1: float = 0.0) -> dict:
     """Median steps/s of the full time step at ``n_cells`` (one thread)."""
-    tissue, v_lumen = bench_tissue(n_cells)
+    integ = bench_integrator(n_cells, k_t1)
     t0 = time.perf_counter()
-    _steps(tissue, v_lumen, 1)
+    integ.advance(1)
     first_call = time.perf_counter() - t0
-    code = _steps(tissue, v_lumen, relax_steps)
-    if code != mk.STEP_OK:
+    code, _ = integ.advance(relax_steps)
+    if code != 0:
         raise RuntimeError(f"benchmark shell at Nc = {n_cells} went unstable while relaxing")
+    t1_before = integ.t1_counts()
     times = []
     for _ in range(repeats):
         t0 = time.perf_counter()
-        _steps(tissue, v_lumen, steps)
+        integ.advance(steps)
         times.append(time.perf_counter() - t0)
     med = float(np.median(times))
-    return dict(n_cells=n_cells, n_vertices=tissue.pos.shape[0], n_junctions=tissue.n_junctions,
-                steps=steps, repeats=repeats, compile_s=first_call, steps_per_s=steps / med,
-                us_per_step=med / steps * 1e6, best_us_per_step=min(times) / steps * 1e6)
+    t1_after = integ.t1_counts()
+    return dict(n_cells=n_cells, k_t1=k_t1, n_vertices=integ.tissue.pos.shape[0],
+                n_junctions=integ.tissue.n_junctions, steps=steps, repeats=repeats, compile_s=first_call,
+                steps_per_s=steps / med, us_per_step=med / steps * 1e6,
+                best_us_per_step=min(times) / steps * 1e6,
+                t1_per_1000_steps=1000.0 * ((t1_after["t1_active"] + t1_after["t1_passive"])
+                                            - (t1_before["t1_active"] + t1_before["t1_passive"]))
+                / (steps * repeats))
 
 
-def run_benchmarks(n_cells: list[int], steps: int = 2000, repeats: int = 7) -> list[dict]:
-    """One :func:`benchmark_step_rate` row per cell number."""
-    return [benchmark_step_rate(n, steps=steps, repeats=repeats) for n in n_cells]
+def run_benchmarks(n_cells: list[int], steps: int = 2000, repeats: int = 7, k_t1: float = 0.0) -> list[dict]:
+    """One :func:`benchmark_step_rate` row per cell number (and per rate when k_t1 > 0:
+    the no-T1 row first, then the row with T1s at rate k_t1)."""
+    rates = [0.0] + ([k_t1] if k_t1 > 0 else [])
+    return [benchmark_step_rate(n, steps=steps, repeats=repeats, k_t1=k) for n in n_cells for k in rates]

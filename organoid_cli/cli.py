@@ -186,11 +186,12 @@ def run(
 
 
 def _bench_table(rows: list[dict]) -> str:
-    header = f"{'Nc':>6}  {'steps':>8}  {'steps/s (median)':>16}  {'us/step':>9}  {'compile s':>9}"
+    header = (f"{'Nc':>6}  {'k_T1':>6}  {'steps':>8}  {'steps/s (median)':>16}  {'us/step':>9}  "
+              f"{'T1/1000 steps':>13}  {'compile s':>9}")
     lines = [header, "-" * len(header)]
     for r in rows:
-        lines.append(f"{r['n_cells']:>6}  {r['steps']:>8}  {r['steps_per_s']:>16,.0f}  "
-                     f"{r['us_per_step']:>9.2f}  {r['compile_s']:>9.2f}")
+        lines.append(f"{r['n_cells']:>6}  {r.get('k_t1', 0.0):>6g}  {r['steps']:>8}  {r['steps_per_s']:>16,.0f}  "
+                     f"{r['us_per_step']:>9.2f}  {r.get('t1_per_1000_steps', 0.0):>13.2f}  {r['compile_s']:>9.2f}")
     return "\n".join(lines)
 
 
@@ -200,6 +201,8 @@ def bench(
         "--nc", metavar="N", help="Cell numbers to time (repeatable; default 100, 300 and 1000).")] = None,
     steps: Annotated[int, typer.Option("--steps", min=1, help="Time steps per timed call.")] = 2000,
     repeats: Annotated[int, typer.Option("--repeats", min=1, help="Timed calls per Nc (median reported).")] = 7,
+    k_t1: Annotated[float, typer.Option(
+        "--k-t1", min=0.0, help="Also time with T1s on: passive T1s and a constant active rate k_T1.")] = 0.0,
     as_json: Annotated[bool, typer.Option("--json", help="Print JSON instead of a table.")] = False,
 ) -> None:
     """Time the compiled time loop: steps/s and us/step per Nc (compile time apart)."""
@@ -208,7 +211,7 @@ def bench(
     if bad:
         raise _fail(f"--nc {bad[0]}: at least 22 cells (the benchmark shell uses the rescaled lumen)")
     bench_mod = importlib.import_module("organoid_cli.bench")
-    rows = bench_mod.run_benchmarks(cells, steps, repeats=repeats)
+    rows = bench_mod.run_benchmarks(cells, steps, repeats=repeats, k_t1=k_t1)
     if as_json:
         typer.echo(json.dumps(rows, indent=2))
     else:

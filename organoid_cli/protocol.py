@@ -40,3 +40,13 @@ def shell_radii(n_cells: int, v_lumen: float) -> tuple[float, float]:
     r_in = (3.0 * v_lumen / (4.0 * math.pi)) ** (1 / 3)
     r_out = (3.0 * (v_lumen + n_cells) / (4.0 * math.pi)) ** (1 / 3)
     return r_in, r_out
+
+
+def n_junctions(n_cells: int) -> int:
+    """Junctions of a closed shell of 3-fold vertices: E = 3 N_c - 6."""
+    return 3 * int(n_cells) - 6
+
+
+def junction_rate_scale(n_cells: int, n_ref: int = REFERENCE_N_CELLS) -> float:
+    """Active-rate rescaling E(N_c)/E(300) (Methods): equal per-junction T1 probability."""
+    return n_junctions(n_cells) / n_junctions(n_ref)

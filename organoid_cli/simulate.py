@@ -23,11 +23,16 @@ class SimulationResult:
     rules: dict[str, str] = field(default_factory=dict)
 
 
+SIDE_CLASSES = tuple(range(3, 13))
 TRACE_COLUMNS = (
     "t", "phase", "energy", "e_apical", "e_basal", "e_lateral", "e_cell_volume",
     "e_lumen_volume", "v_lumen", "cell_volume_mean", "cell_volume_std", "reduced_volume",
+    "k_t1", "t1_passive", "t1_active", "t1_refused", "t1_active_lost", "n_rosettes",
+    *[f"cells_n{n}" for n in SIDE_CLASSES], "cells_n13plus",
 )
 PHASE_PRE, PHASE_MAIN = 0, 1
+INT_COLUMNS = ("phase", "t1_passive", "t1_active", "t1_refused", "t1_active_lost", "n_rosettes",
+               *[f"cells_n{n}" for n in SIDE_CLASSES], "cells_n13plus")
 
 
 def reduced_volume(tissue) -> float:
@@ -57,6 +62,16 @@ def initial_tissue(spec):
     return tissue, flips
 
 
+def t1_rule(spec):
+    """The T1 rule of a spec (rates already rescaled with N_c when asked)."""
+    from .dynamics import T1Rule
+
+    act = spec.activity
+    return T1Rule(passive=spec.t1.passive, dl=spec.t1.dl, rosette_time=spec.t1.rosette_time,
+                  split_length=spec.t1.split_length, profile=act.profile,
+                  k0=act.k_t1 * act.rate_scale(spec.model.n_cells), t_max=spec.protocol.t_max)
+
+
 def model_rules(spec, flips: int) -> dict[str, str]:
     """The rule choices in force, recorded in every output (MODEL.md)."""
     return {
@@ -68,6 +83,10 @@ def model_rules(spec, flips: int) -> dict[str, str]:
         "initial_shell": (f"dual of the lowest Thomson minimum of {spec.initial.thomson_starts} seeded starts; "
                           f"{flips} junction(s) shorter than {spec.initial.min_junction} flipped"),
         "lumen_rescaling": "Methods Eq. (rescale)" if spec.model.lumen_rescaling else "off",
+        "t1": t1_rule(spec).describe(),
+        "t1_rate_rescaling": ("k_T1 -> k_T1 E(N_c)/E(300)" if spec.activity.rescale_with_n_cells else "off"),
+        "final_rosettes": "rosettes still open at the end are resolved before the final shape is stored",
+        "random": "xoshiro256** seeded by splitmix64(seed)",
         "instability": (f"stop when energy/gradient non-finite, dt*|grad| > {spec.protocol.max_step}, "
                         f"or energy rising in over 1/4 of a {spec.protocol.rise_window}-step window"),
     }
@@ -82,24 +101,37 @@ class _Recorder:
         self.rows: list[tuple] = []
         self.snapshots: list[dict] = []
 
-    def trace(self, t: float, phase: int) -> float:
+    def trace(self, t: float, phase: int, integrator, replace_last: bool = False) -> float:
         from .energy import tissue_energy
+        from .kernels.dynamics import k_t1
 
         m = self.spec.model
         w, terms, _ = tissue_energy(self.tissue, m.alpha, m.beta, m.k_cell, m.k_lumen, m.resolved_v_lumen())
         vols = terms["cell_volumes"]
+        rule = integrator.rule
+        c = integrator.t1_counts()
+        if replace_last and self.rows:
+            self.rows.pop()
+        sides = np.bincount(self.tissue.n_sides, minlength=SIDE_CLASSES[-1] + 2)
         self.rows.append((t, phase, w, terms["apical"], terms["basal"], terms["lateral"],
                           terms["cell_volume"], terms["lumen_volume"], terms["v_lumen"],
-                          float(vols.mean()), float(vols.std()), reduced_volume(self.tissue)))
+                          float(vols.mean()), float(vols.std()), reduced_volume(self.tissue),
+                          k_t1(t, {"none": 0, "constant": 1, "linear": 2, "step": 3}[rule.profile], rule.k0,
+                               rule.t_max),
+                          c["t1_passive"], c["t1_active"], c["t1_refused"], c["t1_active_lost"],
+                          c["n_rosettes"], *[int(sides[n]) for n in SIDE_CLASSES],
+                          int(sides[SIDE_CLASSES[-1] + 1:].sum())))
         return w
 
-    def snapshot(self, t: float) -> None:
-        a, b, ptr, verts = self.tissue.to_csr()
+    def snapshot(self, t: float, integrator) -> None:
+        a, b, ptr, verts = integrator.resolved_csr()
         self.snapshots.append(dict(t=t, apical=a, basal=b, cell_ptr=ptr, cell_verts=verts))
 
     def table(self) -> dict[str, np.ndarray]:
         arr = np.asarray(self.rows, dtype=np.float64).reshape(-1, len(TRACE_COLUMNS))
         out = {name: arr[:, i].copy() for i, name in enumerate(TRACE_COLUMNS)}
+        for name in INT_COLUMNS:
+            out[name] = out[name].astype(np.int64)
         out["phase"] = out["phase"].astype(np.int8)
         return out
 
@@ -109,58 +141,57 @@ def simulate(spec, progress=None) -> SimulationResult:
 
     ``progress(t_done, t_total)`` is called after every compiled chunk.  The run stops
     with status "unstable" (message naming dt) when the energy or the positions stop
-    being finite or a vertex would move more than ``protocol.max_step`` in one step.
+    being finite, a vertex would move more than ``protocol.max_step`` in one step, or
+    the energy keeps rising (``protocol.rise_window``).  T1 transitions follow the
+    spec's ``t1`` and ``activity`` blocks (kernels/dynamics.py).
     """
     import time
 
-    from .kernels import mechanics as mk
+    from .dynamics import STEP_MESSAGES, Integrator, Mechanics
 
     t_start = time.perf_counter()
     m, p, o = spec.model, spec.protocol, spec.output
-    v_lumen = m.resolved_v_lumen()
     tissue, flips = initial_tissue(spec)
-    rec = _Recorder(tissue, spec)
-    buf = tissue.buffers()
     dt = p.dt
+    integ = Integrator(tissue, Mechanics(m.alpha, m.beta, m.k_cell, m.k_lumen, m.resolved_v_lumen()),
+                       t1_rule(spec), dt, spec.seed, t0=-p.t_pre, max_step=p.max_step,
+                       rise_window=p.rise_window)
+    rec = _Recorder(tissue, spec)
     trace_steps = max(1, int(round(o.trace_dt / dt)))
     snap_steps = max(1, int(round(o.snapshot_dt / dt))) if o.snapshot_dt else 0
     phases = [(PHASE_PRE, -p.t_pre, int(round(p.t_pre / dt))), (PHASE_MAIN, 0.0, int(round(p.t_max / dt)))]
     total_steps = sum(n for _, _, n in phases)
     status, message, done = "finished", "", 0
-    state = np.array([0.0, np.inf, 0.0])
-    reasons = {
-        mk.STEP_NONFINITE: "the energy or the gradient became non-finite",
-        mk.STEP_TOO_LARGE: f"a vertex would move more than max_step = {p.max_step:g} in one step",
-        mk.STEP_ENERGY_RISING: f"the energy kept rising (over a quarter of a {p.rise_window}-step window)",
-    }
-    rec.trace(phases[0][1], PHASE_PRE)
+    rec.trace(phases[0][1], PHASE_PRE, integ)
     if snap_steps:
-        rec.snapshot(phases[0][1])
+        rec.snapshot(phases[0][1], integ)
     for phase, t0, n_phase in phases:
         k = 0
+        integ.dstate[0] = t0  # exact phase start, free of accumulated rounding
         while k < n_phase:
             nxt = min(n_phase, (k // trace_steps + 1) * trace_steps)
             if snap_steps:
                 nxt = min(nxt, (k // snap_steps + 1) * snap_steps)
-            code = mk.euler_steps(tissue.pos, tissue.n_cells, buf["fptr"], buf["fidx"], buf["fown"],
-                                  m.alpha, m.beta, m.k_cell, tissue.v0_cell, m.k_lumen, v_lumen,
-                                  dt, nxt - k, p.max_step, p.rise_window, buf["grad"], buf["cell_vol"],
-                                  buf["fgeo"], buf["fu"], buf["terms"], state)
-            applied = int(state[mk.S_STEPS])
+            code, applied = integ.advance(nxt - k)
             k += applied
             done += applied
             t = t0 + k * dt
-            if code != mk.STEP_OK:
+            integ.dstate[0] = t
+            if code != 0:
                 status = "unstable"
-                message = (f"unstable at t = {t:.6g}: {reasons[code]}; dt = {dt:g} is too large for "
+                message = (f"unstable at t = {t:.6g}: {STEP_MESSAGES[code]}; dt = {dt:g} is too large for "
                            f"this organoid (explicit Euler needs dt < 2/lambda_max): lower protocol.dt")
-                if applied:
-                    rec.trace(t, phase)
+                had_rosettes = integ.n_rosettes > 0
+                integ.resolve_rosettes()
+                if applied or had_rosettes:  # the stored final state is the last trace row
+                    rec.trace(t, phase, integ, replace_last=not applied)
                 break
+            if k == n_phase and phase == PHASE_MAIN:
+                integ.resolve_rosettes()
             if k % trace_steps == 0 or k == n_phase:
-                rec.trace(t, phase)
+                rec.trace(t, phase, integ)
             if snap_steps and (k % snap_steps == 0 or k == n_phase):
-                rec.snapshot(t)
+                rec.snapshot(t, integ)
             if progress is not None:
                 progress(done * dt, total_steps * dt)
         if status != "finished":

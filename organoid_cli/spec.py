@@ -9,7 +9,7 @@ from __future__ import annotations
 import json
 import re
 from pathlib import Path
-from typing import Any, Optional
+from typing import Any, Literal, Optional
 
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
@@ -93,6 +93,37 @@ class InitialParams(_Strict):
     )
 
 
+class T1Params(_Strict):
+    """Threshold T1 scheme (MODEL.md "T1 transitions")."""
+
+    passive: bool = Field(True, description="passive T1s: l < dl and l decreased over the last step")
+    dl: float = Field(0.15, gt=0.0, description="passive threshold delta l on l = (l_apical + l_basal)/2")
+    rosette_time: float = Field(2e-3, gt=0.0, description="time a rosette (merged 4-fold vertex) lasts")
+    split_length: float = Field(5e-4, gt=0.0, description="length of the fresh junction when a rosette resolves")
+
+
+class ActivityParams(_Strict):
+    """Active T1 rate k_T1(t) of the main phase (Results, Methods)."""
+
+    profile: Literal["none", "constant", "linear", "step"] = Field(
+        "none", description="linear: k0 (t_max - t)/t_max; step: k0 then 0 at t_max/2; constant: k0")
+    k_t1: float = Field(0.0, ge=0.0, description="k_T1^(0), the rate at t = 0 [1/tau_0]")
+    rescale_with_n_cells: bool = Field(
+        False, description="k_T1 -> k_T1 E(N_c)/E(300), E = 3 N_c - 6 junctions (Methods)")
+
+    @model_validator(mode="after")
+    def _profile(self) -> "ActivityParams":
+        if self.profile == "none" and self.k_t1 > 0.0:
+            raise ValueError(f"activity.profile: 'none' with k_t1 = {self.k_t1:g}; choose constant, linear or step")
+        return self
+
+    def rate_scale(self, n_cells: int) -> float:
+        """Factor E(N_c)/E(300) when rescaling is on, else 1."""
+        from .protocol import junction_rate_scale
+
+        return junction_rate_scale(n_cells) if self.rescale_with_n_cells else 1.0
+
+
 class OutputParams(_Strict):
     """What is recorded."""
 
@@ -108,6 +139,8 @@ class RunSpec(_Strict):
     model: ModelParams = Field(default_factory=ModelParams)
     protocol: ProtocolParams = Field(default_factory=ProtocolParams)
     initial: InitialParams = Field(default_factory=InitialParams)
+    t1: T1Params = Field(default_factory=T1Params)
+    activity: ActivityParams = Field(default_factory=ActivityParams)
     output: OutputParams = Field(default_factory=OutputParams)
 
     @model_validator(mode="after")
@@ -136,7 +169,7 @@ def _first_error_line(err: ValidationError) -> str:
     if e["type"] == "value_error":
         # our validators name the full dotted field themselves
         text = str(e.get("ctx", {}).get("error", msg))
-        if re.match(r"^[a-z_]+(\.[a-z_0-9]+)+: ", text):
+        if re.match(r"^[a-z_][a-z_0-9]*(\.[a-z_0-9]+)+: ", text):
             return text
         msg = text
     return f"{loc}: {msg}"

@@ -32,6 +32,9 @@ class Tissue:
     n_sides    (Nc,) int32
     junctions  (E, 4) int32  (j, k, left, right): ``left`` has j -> k in its ring
     v0_cell    (Nc,) float64  preferred cell volumes [V_cell]
+    alias      (V,) int32  representative of each vertex: itself, or j for the partner k
+               of a junction (j, k) collapsed into a rosette while the rosette lasts
+    in_rosette (E,) int8  1 for a junction collapsed into a rosette (its quad is left out)
     """
 
     pos: np.ndarray
@@ -39,7 +42,15 @@ class Tissue:
     n_sides: np.ndarray
     junctions: np.ndarray
     v0_cell: np.ndarray
+    alias: np.ndarray = None
+    in_rosette: np.ndarray = None
     scratch: dict = field(default_factory=dict, repr=False, compare=False)
+
+    def __post_init__(self):
+        if self.alias is None:
+            self.alias = np.arange(self.pos.shape[0] // 2, dtype=np.int32)
+        if self.in_rosette is None:
+            self.in_rosette = np.zeros(self.junctions.shape[0], dtype=np.int8)
 
     @property
     def n_verts(self) -> int:
@@ -114,13 +125,13 @@ class Tissue:
                 grad=np.zeros_like(self.pos),
                 cell_vol=np.zeros(self.n_cells),
                 terms=np.zeros(mk.N_TERMS),
-                out=np.zeros(2),
                 faces_stale=True,
             )
         if self.scratch["faces_stale"]:
             b = self.scratch
-            mk.build_faces(self.n_verts, self.rings, self.n_sides, self.junctions, self.n_junctions,
-                           b["fptr"], b["fidx"], b["fown"])
+            b["n_faces"] = mk.build_faces(self.n_verts, self.rings, self.n_sides, self.junctions,
+                                          self.n_junctions, self.alias, self.in_rosette,
+                                          b["fptr"], b["fidx"], b["fown"])
             b["faces_stale"] = False
         return self.scratch
 
@@ -162,8 +173,8 @@ def build_junctions(rings: np.ndarray, n_sides: np.ndarray) -> np.ndarray:
 def cell_volumes(tissue: Tissue) -> tuple[np.ndarray, float]:
     """(cell volumes (Nc,), lumen volume) by the divergence theorem on the fan triangles."""
     b = tissue.buffers()
-    lumen = mk.face_volumes(tissue.pos, tissue.n_cells, b["fptr"], b["fidx"], b["fown"], 1.0, 1.0,
-                            b["fgeo"], b["fu"], b["cell_vol"])
+    lumen = mk.face_volumes(tissue.pos, tissue.n_cells, b["n_faces"], b["fptr"], b["fidx"], b["fown"],
+                            1.0, 1.0, b["fgeo"], b["fu"], b["cell_vol"])
     return b["cell_vol"].copy(), float(lumen)
 
 

@@ -235,7 +235,7 @@ def test_run_fake_unstable_exit_1_file_written(tiny, outdir, fake_simulate):
 def fake_bench(monkeypatch):
     calls = []
 
-    def run_benchmarks(n_cells, steps, repeats=5):
+    def run_benchmarks(n_cells, steps, repeats=5, k_t1=0.0):
         calls.append((list(n_cells), steps, repeats))
         return [dict(n_cells=n, steps=steps, repeats=repeats, compile_s=1.5,
                      steps_per_s=1e6 / n, us_per_step=n / 1.0) for n in n_cells]

@@ -27,7 +27,7 @@ def _spec(**changes):
     }
     for key, value in changes.items():
         section, name = key.split("__")
-        data[section][name] = value
+        data.setdefault(section, {})[name] = value
     return spec_from_dict(data)
 
 
@@ -127,11 +127,11 @@ def test_growing_instability_is_caught_before_positions_blow_up():
 def test_one_step_is_explicit_euler():
     """t_pre = 0, t_max = dt: exactly one step r <- r - dt grad w from the initial shell
     (spherical_shell(100) at the rescaled lumen; no junction of it is below
-    min_junction, so no flip), to 1e-14 absolute."""
+    min_junction, so no flip; passive T1s off: the Euler step alone), to 1e-14 absolute."""
     import organoid_cli
 
     v_l = rescaled_lumen_volume(100)
-    r = simulate(_spec(protocol__t_pre=0.0, protocol__t_max=DT, output__trace_dt=DT))
+    r = simulate(_spec(protocol__t_pre=0.0, protocol__t_max=DT, output__trace_dt=DT, t1__passive=False))
     assert r.status == "finished" and r.steps == 1
     a, b, ptr, verts = organoid_cli.spherical_shell(100, v_lumen=v_l)
     assert np.array_equal(r.cell_ptr, ptr) and np.array_equal(r.cell_verts, verts)

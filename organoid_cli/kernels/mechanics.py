@@ -63,57 +63,75 @@ N_FGEO = 10
 
 
 @njit(cache=True)
-def build_faces(n_verts, rings, n_sides, junctions, n_junctions, fptr, fidx, fown):
-    """Fill the face list (fptr (F+1,), fidx (>= 8E,), fown (F, 2)) from rings and junctions.
+def _emit_ring(rings, n_sides, c, alias, off, fidx, q):
+    """Write cell c's ring (aliased, consecutive repeats dropped) at fidx[q:]; returns new q."""
+    start = q
+    for i in range(n_sides[c]):
+        v = alias[rings[c, i]] + off
+        if q > start and fidx[q - 1] == v:
+            continue
+        fidx[q] = v
+        q += 1
+    if q - start > 1 and fidx[q - 1] == fidx[start]:
+        q -= 1
+    return q
 
-    F = 2 Nc + E.  Called once at start and again after every topology change.
+
+@njit(cache=True)
+def build_faces(n_verts, rings, n_sides, junctions, n_junctions, alias, in_rosette, fptr, fidx, fown):
+    """Fill the face list from rings and junctions; returns the number of faces F.
+
+    ``fptr`` (>= 2Nc+E+1,), ``fidx`` (>= 8E,), ``fown`` (>= 2Nc+E, 2).  Rosettes
+    (MODEL.md "T1 transitions"): while junction e = (j, k) is collapsed
+    (``in_rosette[e]`` != 0, ``alias[k] == j``) its lateral quad is left out and every
+    ring refers to the merged vertex j, so the four cells meet at one true 4-fold vertex
+    and the energy stays a smooth function of its position (no degenerate triangles).
+    F = 2 Nc + E - (number of rosettes).  Called at start and after every topology change.
     """
     n_cells = n_sides.shape[0]
     q = 0
     fptr[0] = 0
     for c in range(n_cells):
-        for i in range(n_sides[c]):
-            fidx[q] = rings[c, i]
-            q += 1
+        q = _emit_ring(rings, n_sides, c, alias, 0, fidx, q)
         fptr[c + 1] = q
         fown[c, 0] = c
         fown[c, 1] = c  # second owner: lateral faces only
     for c in range(n_cells):
-        for i in range(n_sides[c]):
-            fidx[q] = rings[c, i] + n_verts
-            q += 1
+        q = _emit_ring(rings, n_sides, c, alias, n_verts, fidx, q)
         fptr[n_cells + c + 1] = q
         fown[n_cells + c, 0] = c
         fown[n_cells + c, 1] = c
-    base = 2 * n_cells
+    f = 2 * n_cells
     for e in range(n_junctions):
-        j = junctions[e, 0]
-        k = junctions[e, 1]
+        if in_rosette[e] != 0:
+            continue
+        j = alias[junctions[e, 0]]
+        k = alias[junctions[e, 1]]
         fidx[q] = j
         fidx[q + 1] = k
         fidx[q + 2] = k + n_verts
         fidx[q + 3] = j + n_verts
         q += 4
-        fptr[base + e + 1] = q
-        fown[base + e, 0] = junctions[e, 2]
-        fown[base + e, 1] = junctions[e, 3]
-    return q
+        fptr[f + 1] = q
+        fown[f, 0] = junctions[e, 2]
+        fown[f, 1] = junctions[e, 3]
+        f += 1
+    return f
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
-def face_volumes(pos, n_cells, fptr, fidx, fown, alpha, beta, fgeo, fu, cell_vol):
+def face_volumes(pos, n_cells, n_faces, fptr, fidx, fown, alpha, beta, fgeo, fu, cell_vol):
     """Pass 1 over all faces: geometry into ``fgeo``/``fu``; cell volumes into ``cell_vol``.
 
     For face f with tension gamma (alpha apical, beta basal, 1 lateral), ``fgeo[f]`` =
     (c, S, gamma dA/dc, A) and ``fu[t]`` = gamma u_t / 2 for its triangles.  Returns the
     lumen volume (enclosed by the apical faces, faces 0..Nc-1).
     """
-    n_faces = np.uint64(fptr.shape[0] - 1)
     nc = np.uint64(n_cells)
     for c in range(n_cells):
         cell_vol[c] = 0.0
     lumen = 0.0
-    for f in range(n_faces):
+    for f in range(np.uint64(n_faces)):
         tension = alpha if f < nc else (beta if f < nc + nc else 1.0)
         s0 = fptr[f]
         n = fptr[f + U1] - s0
@@ -192,7 +210,7 @@ def face_volumes(pos, n_cells, fptr, fidx, fown, alpha, beta, fgeo, fu, cell_vol
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
-def energy_gradient(pos, n_cells, fptr, fidx, fown, alpha, beta, k_cell, v0_cell, k_lumen,
+def energy_gradient(pos, n_cells, n_faces, fptr, fidx, fown, alpha, beta, k_cell, v0_cell, k_lumen,
                     v_lumen, grad, cell_vol, fgeo, fu, terms):
     """Energy w (returned) and its exact gradient (written into ``grad``, (2V, 3)).
 
@@ -201,9 +219,8 @@ def energy_gradient(pos, n_cells, fptr, fidx, fown, alpha, beta, k_cell, v0_cell
     lumen-volume energies and the lumen volume.  ``fgeo`` (F, N_FGEO) and ``fu`` (8E, 3)
     are scratch.  No allocation.
     """
-    n_faces = np.uint64(fptr.shape[0] - 1)
     nc = np.uint64(n_cells)
-    lumen = face_volumes(pos, n_cells, fptr, fidx, fown, alpha, beta, fgeo, fu, cell_vol)
+    lumen = face_volumes(pos, n_cells, n_faces, fptr, fidx, fown, alpha, beta, fgeo, fu, cell_vol)
     for i in range(grad.shape[0]):
         grad[i, 0] = 0.0
         grad[i, 1] = 0.0
@@ -213,7 +230,7 @@ def energy_gradient(pos, n_cells, fptr, fidx, fown, alpha, beta, k_cell, v0_cell
     area_a = 0.0
     area_b = 0.0
     area_l = 0.0
-    for f in range(n_faces):
+    for f in range(np.uint64(n_faces)):
         o = fown[f, U0]
         if f < nc:
             vcoef = p_lumen - 2.0 * k_cell * (cell_vol[o] - v0_cell[o])

@@ -1,0 +1,142 @@
+"""The state of a running simulation and its advance in compiled chunks.
+
+:class:`Integrator` owns everything the compiled loop (``kernels.dynamics.run_steps``)
+reads and writes between calls -- the tissue, the rosette table, the previous junction
+lengths, the random stream, the clock and the T1 counters -- so that Python only calls
+``advance(n)`` for thousands of steps at a time (DESIGN.md "Hot path rules").
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .kernels import dynamics as kd
+from .kernels import mechanics as mk
+from .kernels import rng
+from .topology import junction_lengths
+
+STEP_MESSAGES = {
+    mk.STEP_NONFINITE: "the energy or the gradient became non-finite",
+    mk.STEP_TOO_LARGE: "a vertex would move more than max_step in one step",
+    mk.STEP_ENERGY_RISING: "the energy kept rising (over a quarter of the rise window)",
+}
+
+
+@dataclass(frozen=True)
+class Mechanics:
+    """Parameters of the energy (MODEL.md "Energy")."""
+
+    alpha: float
+    beta: float
+    k_cell: float = 100.0
+    k_lumen: float = 100.0
+    v_lumen: float = 100.0
+
+
+@dataclass(frozen=True)
+class T1Rule:
+    """Threshold T1 scheme (MODEL.md "T1 transitions")."""
+
+    passive: bool = True
+    dl: float = 0.15
+    rosette_time: float = 2e-3
+    split_length: float = 5e-4
+    profile: str = "none"  # none | constant | linear | step
+    k0: float = 0.0  # k_T1^(0), already rescaled with N_c if asked [1/tau_0]
+    t_max: float = 0.0  # length of the main phase, for the linear and step profiles
+
+    def describe(self) -> str:
+        passive = (f"passive T1 when l = (l_a + l_b)/2 < {self.dl:g} and l decreased over the last step"
+                   if self.passive else "no passive T1s")
+        return (f"threshold scheme: {passive}; active T1s as a Poisson process of rate k_T1(t) "
+                f"(profile {self.profile}, k0 = {self.k0:g}, next-event sampling, uniform junction); "
+                f"refused if a cell losing a side has 3 sides or a cell is in a rosette; rosette "
+                f"(merged 4-fold vertex) for {self.rosette_time:g}, then split by {self.split_length:g} "
+                f"along the L -> R face-centroid direction perpendicular to the apico-basal axis")
+
+
+class Integrator:
+    """Explicit-Euler dynamics with T1 transitions of one tissue (in place)."""
+
+    def __init__(self, tissue, mechanics: Mechanics, rule: T1Rule, dt: float, seed: int,
+                 t0: float = 0.0, max_step: float = 0.5, rise_window: int = 100):
+        self.tissue = tissue
+        self.mechanics = mechanics
+        self.rule = rule
+        self.dt = dt
+        b = tissue.buffers()
+        self.buf = b
+        n_e = tissue.n_junctions
+        self.cell_ros = np.zeros(tissue.n_cells, dtype=np.int32)
+        self.ros_e = np.zeros(n_e, dtype=np.int32)
+        self.ros_cells = np.zeros((n_e, 4), dtype=np.int32)
+        self.ros_t = np.zeros(n_e)
+        self.prev_len = junction_lengths(tissue)
+        self.work = np.zeros((4, 3))
+        self.rng_state = rng.new_state(seed)
+        self.fpar = np.zeros(kd.N_FPAR)
+        self.fpar[[kd.F_ALPHA, kd.F_BETA, kd.F_K_CELL, kd.F_K_LUMEN, kd.F_V_LUMEN]] = (
+            mechanics.alpha, mechanics.beta, mechanics.k_cell, mechanics.k_lumen, mechanics.v_lumen)
+        self.fpar[[kd.F_DT, kd.F_MAX_STEP, kd.F_RISE_WINDOW]] = dt, max_step, rise_window
+        self.fpar[[kd.F_DL, kd.F_ROSETTE_TIME, kd.F_SPLIT, kd.F_K0, kd.F_T_MAX]] = (
+            rule.dl, rule.rosette_time, rule.split_length, rule.k0, rule.t_max)
+        self.ipar = np.array([int(rule.passive), kd.PROFILES[rule.profile]], dtype=np.int64)
+        self.dstate = np.zeros(kd.N_DSTATE)
+        self.dstate[kd.D_T] = t0
+        self.dstate[kd.D_ENERGY] = np.inf
+        self.dstate[kd.D_TAU] = rng.exponential(self.rng_state)
+        self.counts = np.zeros(kd.N_COUNTS, dtype=np.int64)
+        self.counts[kd.C_N_FACES] = b["n_faces"]
+
+    @property
+    def t(self) -> float:
+        return float(self.dstate[kd.D_T])
+
+    @property
+    def n_rosettes(self) -> int:
+        return int(self.counts[kd.C_N_ROSETTES])
+
+    def advance(self, n_steps: int) -> tuple[int, int]:
+        """Run up to ``n_steps`` steps; returns (STEP_* code, steps applied)."""
+        tis, b = self.tissue, self.buf
+        code = kd.run_steps(tis.pos, tis.n_verts, tis.rings, tis.n_sides, tis.junctions, tis.v0_cell,
+                            tis.alias, tis.in_rosette, self.cell_ros, self.ros_e, self.ros_cells, self.ros_t,
+                            self.prev_len, b["fptr"], b["fidx"], b["fown"], self.fpar, self.ipar,
+                            int(n_steps), self.rng_state, self.dstate, self.counts, b["grad"],
+                            b["cell_vol"], b["fgeo"], b["fu"], b["terms"], self.work)
+        b["n_faces"] = int(self.counts[kd.C_N_FACES])
+        return int(code), int(self.dstate[kd.D_STEPS])
+
+    def resolved_csr(self):
+        """(apical, basal, cell_ptr, cell_verts) of the current shape with every open rosette
+        split, computed on copies: the run itself is not touched (for snapshots)."""
+        from .tissue import Tissue
+
+        tis = self.tissue
+        if not self.n_rosettes:
+            return tis.to_csr()
+        copy = Tissue(tis.pos.copy(), tis.rings.copy(), tis.n_sides.copy(), tis.junctions.copy(),
+                      tis.v0_cell.copy(), tis.alias.copy(), tis.in_rosette.copy())
+        kd.resolve_all(copy.pos, copy.n_verts, copy.rings, copy.n_sides, copy.junctions, copy.alias,
+                       copy.in_rosette, self.cell_ros.copy(), self.ros_e.copy(), self.ros_cells.copy(),
+                       self.ros_t.copy(), self.counts.copy(), self.rule.split_length, np.zeros((4, 3)),
+                       self.prev_len.copy())
+        return copy.to_csr()
+
+    def resolve_rosettes(self) -> None:
+        """Split every open rosette now (used at the end of a run) and rebuild the faces."""
+        tis = self.tissue
+        if self.n_rosettes:
+            kd.resolve_all(tis.pos, tis.n_verts, tis.rings, tis.n_sides, tis.junctions, tis.alias,
+                           tis.in_rosette, self.cell_ros, self.ros_e, self.ros_cells, self.ros_t,
+                           self.counts, self.rule.split_length, self.work, self.prev_len)
+            tis.topology_changed()
+            self.buf = tis.buffers()
+            self.counts[kd.C_N_FACES] = self.buf["n_faces"]
+
+    def t1_counts(self) -> dict[str, int]:
+        c = self.counts
+        return {"t1_passive": int(c[kd.C_PASSIVE]), "t1_active": int(c[kd.C_ACTIVE]),
+                "t1_refused": int(c[kd.C_REFUSED]), "t1_active_lost": int(c[kd.C_ACTIVE_LOST]),
+                "n_rosettes": int(c[kd.C_N_ROSETTES])}

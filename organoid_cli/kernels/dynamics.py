@@ -1,0 +1,286 @@
+"""The compiled time loop: explicit Euler + T1 transitions with rosettes (Numba only).
+
+One call advances ``n_steps`` steps without returning to Python.  Each step
+(MODEL.md "Dynamics", "T1 transitions"):
+
+1. energy and exact gradient (``mechanics.energy_gradient``) on the face list;
+2. stability checks, then r <- r - dt grad w (a collapsed pair moves as one vertex:
+   its partner is copied onto it);
+3. t <- t + dt; rosettes older than ``rosette_time`` are resolved: the pair is split by
+   ``split_length`` along the direction from cell L's face centroid to cell R's (L, R:
+   the cells that lost a side), perpendicular to the local apico-basal axis;
+4. passive T1s: every junction not in a rosette with l = (l_a + l_b)/2 < dl whose length
+   decreased over the last step (the rule against flip-flop: a fresh junction that the
+   forces open survives, one they close flips back);
+5. active T1s: a Poisson process of total rate k_T1(t) (per unit time) drawn by
+   next-event sampling -- the integrated rate is compared with an Exp(1) threshold,
+   and each event picks a uniformly random junction, which is the same as a probability
+   k_T1 dt / E per junction and step without a random number per junction;
+6. after any topology change the face list is rebuilt (no allocation).
+
+A T1 on junction e = (j, k, L, R) (``topology.t1_swap``) is refused when L or R has 3
+sides or when one of the four cells is in a rosette.  Otherwise the apical pair and the
+basal pair move to their midpoints and collapse: ``alias[k] = j`` and the junction's
+quad is dropped from the face list, so the four cells share one true 4-fold vertex for
+``rosette_time`` and energy and gradient stay exact.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from . import mechanics as mk
+from . import rng
+from . import topology as kt
+
+# float parameters (fpar)
+F_ALPHA, F_BETA, F_K_CELL, F_K_LUMEN, F_V_LUMEN, F_DT, F_MAX_STEP, F_RISE_WINDOW = 0, 1, 2, 3, 4, 5, 6, 7
+F_DL, F_ROSETTE_TIME, F_SPLIT, F_K0, F_T_MAX = 8, 9, 10, 11, 12
+N_FPAR = 13
+# integer parameters (ipar)
+I_PASSIVE, I_PROFILE = 0, 1
+N_IPAR = 2
+# activity profiles k_T1(t)
+PROFILE_NONE, PROFILE_CONSTANT, PROFILE_LINEAR, PROFILE_STEP = 0, 1, 2, 3
+PROFILES = {"none": PROFILE_NONE, "constant": PROFILE_CONSTANT, "linear": PROFILE_LINEAR, "step": PROFILE_STEP}
+# dynamic state (dstate, float64), kept between calls
+D_T, D_ENERGY, D_RISING, D_LAMBDA, D_TAU, D_STEPS = 0, 1, 2, 3, 4, 5
+N_DSTATE = 6
+# counters (counts, int64), kept between calls
+C_PASSIVE, C_ACTIVE, C_REFUSED, C_N_ROSETTES, C_N_FACES, C_ACTIVE_LOST = 0, 1, 2, 3, 4, 5
+N_COUNTS = 6
+
+
+@njit(cache=True)
+def k_t1(t, profile, k0, t_max):
+    """Active T1 rate k_T1(t) [1/tau_0] of the main phase (t >= 0); zero before it (t < 0).
+
+    linear: k0 (t_max - t)/t_max;  step: k0 for t < t_max/2, then 0;  constant: k0.
+    """
+    if t < 0.0 or profile == PROFILE_NONE:
+        return 0.0
+    if profile == PROFILE_CONSTANT:
+        return k0
+    if profile == PROFILE_LINEAR:
+        return max(0.0, k0 * (t_max - t) / t_max) if t_max > 0.0 else 0.0
+    return k0 if t < 0.5 * t_max else 0.0
+
+
+@njit(cache=True)
+def t1_allowed(junctions, n_junctions, n_sides, cell_ros, e):
+    """True when junction e may flip: L, R have > 3 sides and none of L, R, C, D is in a rosette."""
+    left = junctions[e, 2]
+    right = junctions[e, 3]
+    if n_sides[left] <= 3 or n_sides[right] <= 3:
+        return False
+    if cell_ros[left] != 0 or cell_ros[right] != 0:
+        return False
+    c = kt._third_cell(junctions, n_junctions, junctions[e, 0], left, right)
+    d = kt._third_cell(junctions, n_junctions, junctions[e, 1], left, right)
+    if c < 0 or d < 0 or cell_ros[c] != 0 or cell_ros[d] != 0:
+        return False
+    return True
+
+
+@njit(cache=True)
+def start_rosette(pos, n_verts, rings, n_sides, junctions, n_junctions, alias, in_rosette, cell_ros,
+                  ros_e, ros_cells, ros_t, counts, e, t_end):
+    """T1 on junction e and collapse of its pairs into a rosette; returns a T1 status code."""
+    if in_rosette[e] != 0 or not t1_allowed(junctions, n_junctions, n_sides, cell_ros, e):
+        return kt.T1_FORBIDDEN_SIDES
+    j = junctions[e, 0]
+    k = junctions[e, 1]
+    r = counts[C_N_ROSETTES]
+    cells = ros_cells[r]
+    status = kt.t1_swap(rings, n_sides, junctions, n_junctions, e, cells)
+    if status != kt.T1_OK:
+        return status
+    for layer in range(2):
+        a = j + layer * n_verts
+        b = k + layer * n_verts
+        for d in range(3):
+            m = 0.5 * (pos[a, d] + pos[b, d])
+            pos[a, d] = m
+            pos[b, d] = m
+    alias[k] = j
+    in_rosette[e] = 1
+    for q in range(4):
+        cell_ros[cells[q]] += 1
+    ros_e[r] = e
+    ros_t[r] = t_end
+    counts[C_N_ROSETTES] = r + 1
+    return kt.T1_OK
+
+
+@njit(cache=True)
+def resolve_rosette(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, cell_ros,
+                    ros_e, ros_cells, ros_t, counts, r, split, work, prev_len):
+    """Split rosette r (table row) and remove it from the table (last row moves to r)."""
+    e = ros_e[r]
+    j = junctions[e, 0]
+    k = junctions[e, 1]
+    if alias[k] != j:  # the row stores (min, max); the collapsed partner is the aliased one
+        j, k = k, j
+    alias[k] = k
+    in_rosette[e] = 0
+    left = ros_cells[r, 0]
+    right = ros_cells[r, 1]
+    # j stays with L (it is the vertex L kept in the swap): place j on L's side
+    if kt.ring_position(rings, n_sides, left, j) < 0:
+        j, k = k, j
+    kt.split_pair(pos, n_verts, rings, n_sides, j, k, left, right, split, work)
+    for q in range(4):
+        cell_ros[ros_cells[r, q]] -= 1
+    prev_len[e] = split
+    last = counts[C_N_ROSETTES] - 1
+    if r != last:
+        ros_e[r] = ros_e[last]
+        ros_t[r] = ros_t[last]
+        for q in range(4):
+            ros_cells[r, q] = ros_cells[last, q]
+    counts[C_N_ROSETTES] = last
+
+
+@njit(cache=True)
+def resolve_all(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, cell_ros,
+                ros_e, ros_cells, ros_t, counts, split, work, prev_len):
+    """Resolve every open rosette now (end of a run)."""
+    while counts[C_N_ROSETTES] > 0:
+        resolve_rosette(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, cell_ros,
+                        ros_e, ros_cells, ros_t, counts, counts[C_N_ROSETTES] - 1, split, work, prev_len)
+
+
+@njit(cache=True, fastmath=mk.FASTMATH, error_model="numpy")
+def run_steps(pos, n_verts, rings, n_sides, junctions, v0_cell, alias, in_rosette, cell_ros,
+              ros_e, ros_cells, ros_t, prev_len, fptr, fidx, fown, fpar, ipar, n_steps,
+              rng_state, dstate, counts, grad, cell_vol, fgeo, fu, terms, work):
+    """Advance ``n_steps`` steps (see the module docstring); returns a mechanics.STEP_* code.
+
+    ``dstate`` carries (t, last energy, leaky rise count, integrated active rate since the
+    last event, next Exp(1) threshold, steps applied in this call); ``counts`` the T1
+    counters, the number of open rosettes and of faces.  A refused step is not applied.
+    """
+    n_cells = n_sides.shape[0]
+    n_junctions = junctions.shape[0]
+    n_rows = pos.shape[0]
+    alpha = fpar[F_ALPHA]
+    beta = fpar[F_BETA]
+    k_cell = fpar[F_K_CELL]
+    k_lumen = fpar[F_K_LUMEN]
+    v_lumen = fpar[F_V_LUMEN]
+    dt = fpar[F_DT]
+    lim = (fpar[F_MAX_STEP] / dt) ** 2
+    leak = 1.0 - 1.0 / fpar[F_RISE_WINDOW]
+    rise_limit = 0.25 * fpar[F_RISE_WINDOW]
+    dl = fpar[F_DL]
+    rosette_time = fpar[F_ROSETTE_TIME]
+    split = fpar[F_SPLIT]
+    passive = ipar[I_PASSIVE] != 0
+    profile = ipar[I_PROFILE]
+    k0 = fpar[F_K0]
+    t_max = fpar[F_T_MAX]
+    t = dstate[D_T]
+    w_prev = dstate[D_ENERGY]
+    rising = dstate[D_RISING]
+    lam = dstate[D_LAMBDA]
+    tau = dstate[D_TAU]
+    n_faces = counts[C_N_FACES]
+    status = mk.STEP_OK
+    done = 0
+    for s in range(n_steps):
+        w = mk.energy_gradient(pos, n_cells, n_faces, fptr, fidx, fown, alpha, beta, k_cell, v0_cell,
+                               k_lumen, v_lumen, grad, cell_vol, fgeo, fu, terms)
+        gmax = 0.0
+        for i in range(n_rows):
+            g2 = grad[i, 0] * grad[i, 0] + grad[i, 1] * grad[i, 1] + grad[i, 2] * grad[i, 2]
+            gmax = max(gmax, g2)
+        rising *= leak
+        if w > w_prev + 1e-12 * abs(w_prev):
+            rising += 1.0
+        w_prev = w
+        if not (np.isfinite(w) and np.isfinite(gmax)):
+            status = mk.STEP_NONFINITE
+            break
+        if gmax > lim:
+            status = mk.STEP_TOO_LARGE
+            break
+        if rising > rise_limit:
+            status = mk.STEP_ENERGY_RISING
+            break
+        for i in range(n_rows):
+            pos[i, 0] -= dt * grad[i, 0]
+            pos[i, 1] -= dt * grad[i, 1]
+            pos[i, 2] -= dt * grad[i, 2]
+        n_ros = counts[C_N_ROSETTES]
+        for r in range(n_ros):  # collapsed partners ride on their representative
+            e = ros_e[r]
+            a = junctions[e, 0]
+            b = junctions[e, 1]
+            if alias[b] != a:
+                a, b = b, a
+            for d in range(3):
+                pos[b, d] = pos[a, d]
+                pos[b + n_verts, d] = pos[a + n_verts, d]
+        t += dt
+        done += 1
+        changed = False
+        r = 0
+        while r < counts[C_N_ROSETTES]:
+            if ros_t[r] <= t + 0.5 * dt:
+                resolve_rosette(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, cell_ros,
+                                ros_e, ros_cells, ros_t, counts, r, split, work, prev_len)
+                changed = True
+            else:
+                r += 1
+        if passive:
+            for e in range(n_junctions):
+                if in_rosette[e] != 0:
+                    continue
+                j = junctions[e, 0]
+                k = junctions[e, 1]
+                la = 0.0
+                lb = 0.0
+                for d in range(3):
+                    x = pos[j, d] - pos[k, d]
+                    y = pos[j + n_verts, d] - pos[k + n_verts, d]
+                    la += x * x
+                    lb += y * y
+                length = 0.5 * (np.sqrt(la) + np.sqrt(lb))
+                if length < dl and length < prev_len[e]:
+                    code = start_rosette(pos, n_verts, rings, n_sides, junctions, n_junctions, alias,
+                                         in_rosette, cell_ros, ros_e, ros_cells, ros_t, counts, e,
+                                         t + rosette_time)
+                    if code == kt.T1_OK:
+                        counts[C_PASSIVE] += 1
+                        changed = True
+                    else:
+                        counts[C_REFUSED] += 1
+                prev_len[e] = length
+        rate = k_t1(t, profile, k0, t_max)
+        if rate > 0.0:
+            lam += rate * dt
+            while lam >= tau:
+                lam -= tau
+                tau = rng.exponential(rng_state)
+                e = rng.below(rng_state, n_junctions)
+                code = start_rosette(pos, n_verts, rings, n_sides, junctions, n_junctions, alias,
+                                     in_rosette, cell_ros, ros_e, ros_cells, ros_t, counts, e,
+                                     t + rosette_time)
+                if code == kt.T1_OK:
+                    counts[C_ACTIVE] += 1
+                    changed = True
+                else:
+                    counts[C_ACTIVE_LOST] += 1
+        if changed:
+            n_faces = mk.build_faces(n_verts, rings, n_sides, junctions, n_junctions, alias, in_rosette,
+                                     fptr, fidx, fown)
+            counts[C_N_FACES] = n_faces
+            # the rise test keeps counting across topology changes: T1s are rare (a few per
+            # hundred steps at k_T1 = 200), whereas an unstable organoid flips on most steps
+    dstate[D_T] = t
+    dstate[D_ENERGY] = w_prev
+    dstate[D_RISING] = rising
+    dstate[D_LAMBDA] = lam
+    dstate[D_TAU] = tau
+    dstate[D_STEPS] = done
+    return status
