@@ -34,6 +34,17 @@ initial:                  # initial spherical shell (MODEL.md "Initial shell")
   thomson_starts: 8       # seeded Thomson (Coulomb) starts; the lowest energy wins
   min_junction: 0.05      # shell junctions shorter than this are flipped (T1) before the run
 
+t1:                       # threshold T1 scheme (MODEL.md "T1 transitions")
+  passive: true           # passive T1 when l = (l_apical + l_basal)/2 < dl and l decreased over the last step
+  dl: 0.15                # passive threshold delta l (the paper's)
+  rosette_time: 2.0e-3    # a T1 leaves a four-way rosette (merged vertex) for this long
+  split_length: 5.0e-4    # then splits it into a fresh junction of this length
+
+activity:                 # active T1 rate k_T1(t) of the main phase
+  profile: none          # none | constant | linear (k0 (t_max - t)/t_max) | step (k0, then 0 at t_max/2)
+  k_t1: 0.0             # k_T1^(0) [1/tau_0]
+  rescale_with_n_cells: false  # k_T1 -> k_T1 E(N_c)/E(300) (Methods; no-op at N_c = 300)
+
 output:                   # what is recorded
   trace_dt: 1.0           # time between rows of /trace (energy, volumes, ...)
   snapshot_dt: 50.0       # time between stored shapes in /snapshots (null: none)

@@ -4,8 +4,9 @@ One call advances ``n_steps`` steps without returning to Python.  Each step
 (MODEL.md "Dynamics", "T1 transitions"):
 
 1. energy and exact gradient (``mechanics.energy_gradient``) on the face list;
-2. stability checks, then r <- r - dt grad w (a collapsed pair moves as one vertex:
-   its partner is copied onto it);
+2. stability checks (as in ``mechanics.euler_steps``; the rising-energy window skips the
+   step right after a topology change), then r <- r - dt grad w (a collapsed pair moves
+   as one vertex: its partner is copied onto it);
 3. t <- t + dt; rosettes older than ``rosette_time`` are resolved: the pair is split by
    ``split_length`` along the direction from cell L's face centroid to cell R's (L, R:
    the cells that lost a side), perpendicular to the local apico-basal axis;
@@ -44,8 +45,8 @@ N_IPAR = 2
 PROFILE_NONE, PROFILE_CONSTANT, PROFILE_LINEAR, PROFILE_STEP = 0, 1, 2, 3
 PROFILES = {"none": PROFILE_NONE, "constant": PROFILE_CONSTANT, "linear": PROFILE_LINEAR, "step": PROFILE_STEP}
 # dynamic state (dstate, float64), kept between calls
-D_T, D_ENERGY, D_RISING, D_LAMBDA, D_TAU, D_STEPS = 0, 1, 2, 3, 4, 5
-N_DSTATE = 6
+D_T, D_ENERGY, D_RISING, D_LAMBDA, D_TAU, D_STEPS, D_T1_RATE = 0, 1, 2, 3, 4, 5, 6
+N_DSTATE = 7
 # counters (counts, int64), kept between calls
 C_PASSIVE, C_ACTIVE, C_REFUSED, C_N_ROSETTES, C_N_FACES, C_ACTIVE_LOST = 0, 1, 2, 3, 4, 5
 N_COUNTS = 6
@@ -157,8 +158,12 @@ def run_steps(pos, n_verts, rings, n_sides, junctions, v0_cell, alias, in_rosett
     """Advance ``n_steps`` steps (see the module docstring); returns a mechanics.STEP_* code.
 
     ``dstate`` carries (t, last energy, leaky rise count, integrated active rate since the
-    last event, next Exp(1) threshold, steps applied in this call); ``counts`` the T1
-    counters, the number of open rosettes and of faces.  A refused step is not applied.
+    last event, next Exp(1) threshold, steps applied in this call, leaky T1 count);
+    ``counts`` the T1 counters, the number of open rosettes and of faces.  A refused step
+    is not applied.  Besides the mechanical checks, a T1 storm -- more than one T1 per step
+    averaged over the rise window, the signature of an organoid shaken by an unstable
+    mode (a paper run at k_T1 = 200 makes about 0.1 per step) -- stops the run with
+    STEP_T1_STORM after the step that crossed the limit.
     """
     n_cells = n_sides.shape[0]
     n_junctions = junctions.shape[0]
@@ -184,6 +189,8 @@ def run_steps(pos, n_verts, rings, n_sides, junctions, v0_cell, alias, in_rosett
     rising = dstate[D_RISING]
     lam = dstate[D_LAMBDA]
     tau = dstate[D_TAU]
+    t1_rate = dstate[D_T1_RATE]
+    t1_before = counts[C_PASSIVE] + counts[C_ACTIVE]
     n_faces = counts[C_N_FACES]
     status = mk.STEP_OK
     done = 0
@@ -194,9 +201,10 @@ def run_steps(pos, n_verts, rings, n_sides, junctions, v0_cell, alias, in_rosett
         for i in range(n_rows):
             g2 = grad[i, 0] * grad[i, 0] + grad[i, 1] * grad[i, 1] + grad[i, 2] * grad[i, 2]
             gmax = max(gmax, g2)
-        rising *= leak
-        if w > w_prev + 1e-12 * abs(w_prev):
-            rising += 1.0
+        if w_prev < np.inf:  # not right after a topology change, which may raise the energy
+            rising *= leak
+            if w > w_prev + 1e-12 * abs(w_prev):
+                rising += 1.0
         w_prev = w
         if not (np.isfinite(w) and np.isfinite(gmax)):
             status = mk.STEP_NONFINITE
@@ -271,16 +279,25 @@ def run_steps(pos, n_verts, rings, n_sides, junctions, v0_cell, alias, in_rosett
                     changed = True
                 else:
                     counts[C_ACTIVE_LOST] += 1
+        t1_now = counts[C_PASSIVE] + counts[C_ACTIVE]
+        t1_rate = t1_rate * leak + (t1_now - t1_before)
+        t1_before = t1_now
         if changed:
             n_faces = mk.build_faces(n_verts, rings, n_sides, junctions, n_junctions, alias, in_rosette,
                                      fptr, fidx, fown)
             counts[C_N_FACES] = n_faces
-            # the rise test keeps counting across topology changes: T1s are rare (a few per
-            # hundred steps at k_T1 = 200), whereas an unstable organoid flips on most steps
+            # the rise test skips the next comparison (a T1 may raise the energy) and its
+            # leaky window only advances on compared steps, so an unstable organoid that
+            # flips on most steps is still caught on the steps in between
+            w_prev = np.inf
+        if t1_rate > fpar[F_RISE_WINDOW]:  # more than one T1 per step, window-averaged
+            status = mk.STEP_T1_STORM
+            break
     dstate[D_T] = t
     dstate[D_ENERGY] = w_prev
     dstate[D_RISING] = rising
     dstate[D_LAMBDA] = lam
     dstate[D_TAU] = tau
     dstate[D_STEPS] = done
+    dstate[D_T1_RATE] = t1_rate
     return status

@@ -304,6 +304,7 @@ STEP_OK = 0
 STEP_NONFINITE = 1
 STEP_TOO_LARGE = 2
 STEP_ENERGY_RISING = 3
+STEP_T1_STORM = 4  # kernels.dynamics only
 
 #: slots of the ``state`` array of euler_steps (kept between calls)
 S_STEPS, S_ENERGY, S_RISING = 0, 1, 2
