@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from organoid_cli.bench import BENCH_ALPHA, BENCH_BETA, BENCH_DT, _steps, bench_tissue
+from organoid_cli.bench import BENCH_ALPHA, BENCH_BETA, BENCH_DT, bench_integrator
 
 HERE = Path(__file__).resolve().parent
 
@@ -62,8 +62,9 @@ def main() -> int:
     if shutil.which("gcc") is None:
         print("compare_c: gcc not found", file=sys.stderr)
         return 2
-    tissue, v_lumen = bench_tissue(args.nc)
-    _steps(tissue, v_lumen, 2000)  # relax, as organoid bench does
+    integ = bench_integrator(args.nc)  # no T1s: the C reference has none
+    tissue, v_lumen = integ.tissue, integ.mechanics.v_lumen
+    integ.advance(2000)  # relax, as organoid bench does
     with tempfile.TemporaryDirectory() as tmp:
         variants = {"C gcc -O2": build(["-O2"], Path(tmp)),
                     "C gcc -O3 -march=native": build(["-O3", "-march=native"], Path(tmp))}
@@ -73,7 +74,7 @@ def main() -> int:
             x = start.copy()
             run(x, 1)
             tissue.pos[:] = start
-            _steps(tissue, v_lumen, 1)
+            integ.advance(1)
             err = np.abs(x - tissue.pos).max()
             tissue.pos[:] = start
             if err > 1e-12:
@@ -83,7 +84,7 @@ def main() -> int:
         pos_c = {name: start.copy() for name in runners}
         for _ in range(args.repeats):
             t0 = time.perf_counter()
-            _steps(tissue, v_lumen, args.steps)
+            integ.advance(args.steps)
             times["numba"].append(time.perf_counter() - t0)
             for name, run in runners.items():
                 t0 = time.perf_counter()

@@ -4,9 +4,13 @@ One call advances ``n_steps`` steps without returning to Python.  Each step
 (MODEL.md "Dynamics", "T1 transitions"):
 
 1. energy and exact gradient (``mechanics.energy_gradient``) on the face list;
-2. stability checks (as in ``mechanics.euler_steps``; the rising-energy window skips the
-   step right after a topology change), then r <- r - dt grad w (a collapsed pair moves
-   as one vertex: its partner is copied onto it);
+2. stability checks -- the step is refused, not applied, when the energy or gradient is
+   not finite, when a vertex would move more than ``max_step``, or when the energy keeps
+   rising: a stable explicit-Euler step never raises the energy of a gradient flow, so
+   steps with w > w_prev + 1e-12 |w_prev| are counted in a leaky window of
+   ``rise_window`` steps (r <- r (1 - 1/N) + 1 per rise; the step right after a topology
+   change is not compared) and the run stops when r > N/4 -- then r <- r - dt grad w (a
+   collapsed pair moves as one vertex: its partner is copied onto it);
 3. t <- t + dt; rosettes older than ``rosette_time`` are resolved: the pair is split by
    ``split_length`` along the direction from cell L's face centroid to cell R's (L, R:
    the cells that lost a side), perpendicular to the local apico-basal axis;
@@ -244,21 +248,11 @@ def run_steps(pos, n_verts, rings, n_sides, junctions, v0_cell, alias, in_rosett
             for e in range(n_junctions):
                 if in_rosette[e] != 0:
                     continue
-                j = junctions[e, 0]
-                k = junctions[e, 1]
-                la = 0.0
-                lb = 0.0
-                for d in range(3):
-                    x = pos[j, d] - pos[k, d]
-                    y = pos[j + n_verts, d] - pos[k + n_verts, d]
-                    la += x * x
-                    lb += y * y
-                length = 0.5 * (np.sqrt(la) + np.sqrt(lb))
+                length = kt.junction_length(pos, n_verts, junctions[e, 0], junctions[e, 1])
                 if length < dl and length < prev_len[e]:
-                    code = start_rosette(pos, n_verts, rings, n_sides, junctions, n_junctions, alias,
-                                         in_rosette, cell_ros, ros_e, ros_cells, ros_t, counts, e,
-                                         t + rosette_time)
-                    if code == kt.T1_OK:
+                    if start_rosette(pos, n_verts, rings, n_sides, junctions, n_junctions, alias, in_rosette,
+                                     cell_ros, ros_e, ros_cells, ros_t, counts, e,
+                                     t + rosette_time) == kt.T1_OK:
                         counts[C_PASSIVE] += 1
                         changed = True
                     else:
@@ -271,10 +265,8 @@ def run_steps(pos, n_verts, rings, n_sides, junctions, v0_cell, alias, in_rosett
                 lam -= tau
                 tau = rng.exponential(rng_state)
                 e = rng.below(rng_state, n_junctions)
-                code = start_rosette(pos, n_verts, rings, n_sides, junctions, n_junctions, alias,
-                                     in_rosette, cell_ros, ros_e, ros_cells, ros_t, counts, e,
-                                     t + rosette_time)
-                if code == kt.T1_OK:
+                if start_rosette(pos, n_verts, rings, n_sides, junctions, n_junctions, alias, in_rosette,
+                                 cell_ros, ros_e, ros_cells, ros_t, counts, e, t + rosette_time) == kt.T1_OK:
                     counts[C_ACTIVE] += 1
                     changed = True
                 else:
@@ -286,9 +278,8 @@ def run_steps(pos, n_verts, rings, n_sides, junctions, v0_cell, alias, in_rosett
             n_faces = mk.build_faces(n_verts, rings, n_sides, junctions, n_junctions, alias, in_rosette,
                                      fptr, fidx, fown)
             counts[C_N_FACES] = n_faces
-            # the rise test skips the next comparison (a T1 may raise the energy) and its
-            # leaky window only advances on compared steps, so an unstable organoid that
-            # flips on most steps is still caught on the steps in between
+            # the rise test skips the next comparison (a T1 may raise the energy); an
+            # organoid that flips on most steps is caught by the T1-storm test below
             w_prev = np.inf
         if t1_rate > fpar[F_RISE_WINDOW]:  # more than one T1 per step, window-averaged
             status = mk.STEP_T1_STORM

@@ -299,66 +299,12 @@ def energy_gradient(pos, n_cells, n_faces, fptr, fidx, fown, alpha, beta, k_cell
             + terms[T_CELL_VOLUME] + terms[T_LUMEN_VOLUME])
 
 
-# status codes of euler_steps
+# status codes of the time loop (kernels.dynamics.run_steps)
 STEP_OK = 0
 STEP_NONFINITE = 1
 STEP_TOO_LARGE = 2
 STEP_ENERGY_RISING = 3
-STEP_T1_STORM = 4  # kernels.dynamics only
-
-#: slots of the ``state`` array of euler_steps (kept between calls)
-S_STEPS, S_ENERGY, S_RISING = 0, 1, 2
-N_STATE = 3
-
-
-@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
-def euler_steps(pos, n_cells, fptr, fidx, fown, alpha, beta, k_cell, v0_cell, k_lumen, v_lumen,
-                dt, n_steps, max_step, rise_window, grad, cell_vol, fgeo, fu, terms, state):
-    """Advance ``n_steps`` explicit Euler steps r <- r - dt grad w in place.
-
-    Each step is checked before it is applied; the loop stops, without applying it, when
-    the energy or gradient is not finite, when a vertex would move more than
-    ``max_step`` (dt |grad_j w| > max_step), or when the energy keeps rising: an explicit
-    Euler step with dt < 2/lambda_max never raises the energy of a gradient flow, so
-    steps with w > w_prev + 1e-12 |w_prev| are counted in a leaky window of
-    ``rise_window`` steps (r <- r (1 - 1/N) + 1 per rise) and the run stops when
-    r > N/4 (about 29 consecutive rises, or a period-2 oscillation of an unstable mode).
-    ``state`` (N_STATE,) float64 carries (steps applied in this call, energy at the last
-    evaluated state, r) between calls; set it to (0, inf, 0) before the first call.
-    Returns a STEP_* code.
-    """
-    n_rows = pos.shape[0]
-    lim = (max_step / dt) ** 2
-    w_prev = state[S_ENERGY]
-    rising = state[S_RISING]
-    leak = 1.0 - 1.0 / rise_window
-    rise_limit = 0.25 * rise_window
-    for s in range(n_steps):
-        w = energy_gradient(pos, n_cells, fptr, fidx, fown, alpha, beta, k_cell, v0_cell,
-                            k_lumen, v_lumen, grad, cell_vol, fgeo, fu, terms)
-        gmax = 0.0
-        for i in range(n_rows):
-            g2 = grad[i, 0] * grad[i, 0] + grad[i, 1] * grad[i, 1] + grad[i, 2] * grad[i, 2]
-            gmax = max(gmax, g2)
-        rising *= leak
-        if w > w_prev + 1e-12 * abs(w_prev):
-            rising += 1.0
-        w_prev = w
-        state[S_STEPS] = s
-        state[S_ENERGY] = w
-        state[S_RISING] = rising
-        if not (np.isfinite(w) and np.isfinite(gmax)):
-            return STEP_NONFINITE
-        if gmax > lim:
-            return STEP_TOO_LARGE
-        if rising > rise_limit:
-            return STEP_ENERGY_RISING
-        for i in range(n_rows):
-            pos[i, 0] -= dt * grad[i, 0]
-            pos[i, 1] -= dt * grad[i, 1]
-            pos[i, 2] -= dt * grad[i, 2]
-    state[S_STEPS] = n_steps
-    return STEP_OK
+STEP_T1_STORM = 4
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")

@@ -137,20 +137,24 @@ def t1_swap(rings, n_sides, junctions, n_junctions, e, cells_out):
     return T1_OK
 
 
+@njit(cache=True, inline="always")
+def junction_length(pos, n_verts, j, k):
+    """Junction length l = (l_apical + l_basal)/2 of the junction (j, k) [V_cell^(1/3)]."""
+    la = 0.0
+    lb = 0.0
+    for d in range(3):
+        x = pos[j, d] - pos[k, d]
+        y = pos[j + n_verts, d] - pos[k + n_verts, d]
+        la += x * x
+        lb += y * y
+    return 0.5 * (np.sqrt(la) + np.sqrt(lb))
+
+
 @njit(cache=True)
 def junction_lengths(pos, n_verts, junctions, n_junctions, out):
     """Junction length l = (l_apical + l_basal)/2 of every junction into ``out``."""
     for e in range(n_junctions):
-        j = junctions[e, 0]
-        k = junctions[e, 1]
-        la = 0.0
-        lb = 0.0
-        for d in range(3):
-            x = pos[j, d] - pos[k, d]
-            y = pos[j + n_verts, d] - pos[k + n_verts, d]
-            la += x * x
-            lb += y * y
-        out[e] = 0.5 * (np.sqrt(la) + np.sqrt(lb))
+        out[e] = junction_length(pos, n_verts, junctions[e, 0], junctions[e, 1])
 
 
 @njit(cache=True)
