@@ -39,7 +39,8 @@ def reduced_volume(tissue) -> float:
     """Reduced volume of the midplane, v = 6 sqrt(pi) V / A^(3/2) (MODEL.md "Observables")."""
     from .kernels import mechanics as mk
 
-    area, vol = mk.midplane_area_volume(tissue.pos, tissue.n_verts, tissue.rings, tissue.n_sides)
+    b = tissue.buffers()
+    area, vol = mk.midplane_area_volume(tissue.pos, tissue.n_verts, tissue.n_cells, b["fptr"], b["fidx"])
     return float(6.0 * np.sqrt(np.pi) * vol / area ** 1.5)
 
 

@@ -308,29 +308,32 @@ STEP_T1_STORM = 4
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
-def midplane_area_volume(pos, n_verts, rings, n_sides):
-    """Area and enclosed volume of the midplane surface (vertices (a_j + b_j)/2, same rings)."""
+def midplane_area_volume(pos, n_verts, n_cells, fptr, fidx):
+    """Area and enclosed volume of the midplane surface: vertices (a_j + b_j)/2 on the
+    apical faces of the face list (so a rosette's merged vertex counts once), fan
+    triangulated like every face."""
     area = 0.0
     vol = 0.0
-    for c in range(n_sides.shape[0]):
-        n = n_sides[c]
+    for c in range(n_cells):
+        s0 = fptr[c]
+        n = fptr[c + 1] - s0
         cx = 0.0
         cy = 0.0
         cz = 0.0
         for i in range(n):
-            j = rings[c, i]
+            j = fidx[s0 + i]
             cx += 0.5 * (pos[j, 0] + pos[j + n_verts, 0])
             cy += 0.5 * (pos[j, 1] + pos[j + n_verts, 1])
             cz += 0.5 * (pos[j, 2] + pos[j + n_verts, 2])
         cx /= n
         cy /= n
         cz /= n
-        j = rings[c, n - 1]
+        j = fidx[s0 + n - 1]
         ax = 0.5 * (pos[j, 0] + pos[j + n_verts, 0]) - cx
         ay = 0.5 * (pos[j, 1] + pos[j + n_verts, 1]) - cy
         az = 0.5 * (pos[j, 2] + pos[j + n_verts, 2]) - cz
         for i in range(n):
-            j = rings[c, i]
+            j = fidx[s0 + i]
             bx = 0.5 * (pos[j, 0] + pos[j + n_verts, 0]) - cx
             by = 0.5 * (pos[j, 1] + pos[j + n_verts, 1]) - cy
             bz = 0.5 * (pos[j, 2] + pos[j + n_verts, 2]) - cz
