@@ -136,7 +136,7 @@ def resolve_rosette(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, 
     kt.split_pair(pos, n_verts, rings, n_sides, j, k, left, right, split, work)
     for q in range(4):
         cell_ros[ros_cells[r, q]] -= 1
-    prev_len[e] = split
+    prev_len[e] = 0.0  # no "last step" for a fresh junction: it cannot flip in this step
     last = counts[C_N_ROSETTES] - 1
     if r != last:
         ros_e[r] = ros_e[last]
@@ -233,6 +233,7 @@ def run_steps(pos, n_verts, rings, n_sides, junctions, v0_cell, alias, in_rosett
             for d in range(3):
                 pos[b, d] = pos[a, d]
                 pos[b + n_verts, d] = pos[a + n_verts, d]
+        t_step = t  # the active rate of this step is k_T1 at its start
         t += dt
         done += 1
         changed = False
@@ -258,7 +259,7 @@ def run_steps(pos, n_verts, rings, n_sides, junctions, v0_cell, alias, in_rosett
                     else:
                         counts[C_REFUSED] += 1
                 prev_len[e] = length
-        rate = k_t1(t, profile, k0, t_max)
+        rate = k_t1(t_step, profile, k0, t_max)
         if rate > 0.0:
             lam += rate * dt
             while lam >= tau:
