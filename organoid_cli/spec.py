@@ -7,7 +7,9 @@ in V_cell^(1/3), energies in Gamma_l V_cell^(2/3), time in tau_0 = 1/(Gamma_l mu
 from __future__ import annotations
 
 import json
+import math
 import re
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal, Optional
 
@@ -240,3 +242,161 @@ def run_id(spec: RunSpec) -> str:
     import hashlib
 
     return hashlib.sha256(spec.to_json().encode()).hexdigest()[:16]
+
+
+# ----------------------------------------------------------------------------- sweeps
+
+
+class Range(_Strict):
+    """An axis given as start, stop (inclusive, to 1e-9 of a step) and step."""
+
+    start: float
+    stop: float
+    step: float = Field(gt=0.0)
+
+    def values(self) -> list[float]:
+        n = int(math.floor((self.stop - self.start) / self.step + 1e-9)) + 1
+        if n < 1:
+            raise ValueError(f"empty range {self.start:g}..{self.stop:g}")
+        return [round(self.start + i * self.step, 10) for i in range(n)]
+
+
+class Override(_Strict):
+    """Conditional override: ``set`` applies to every run whose resolved spec satisfies ``when``."""
+
+    when: str
+    set: dict[str, Any]
+
+
+class SweepSpec(_Strict):
+    """A campaign: a base run spec, axes over any run-spec field, replicas, constraints."""
+
+    name: str = Field("sweep", description="free label")
+    base: str | dict = Field(default_factory=dict, description="run spec: a path (relative to the sweep file) or a mapping")
+    set: dict[str, Any] = Field(default_factory=dict, description="dotted overrides applied to the base")
+    axes: dict[str, list[Any] | Range] = Field(default_factory=dict, description="dotted field -> values")
+    replicas: int = Field(1, ge=1, description="runs per grid point, each with its own seed")
+    sweep_seed: int = Field(0, ge=0, description="seed from which the replica seeds are derived")
+    constraints: list[str] = Field(default_factory=list, description="expressions every run must satisfy")
+    overrides: list[Override] = Field(default_factory=list, description="conditional overrides, in order")
+
+
+@dataclass(frozen=True)
+class SweepRun:
+    """One expanded run of a sweep."""
+
+    index: int  # position in the deterministic expansion order
+    run_id: str
+    point: dict  # axis -> value
+    replica: int
+    seed: int
+    spec: "RunSpec"
+
+
+def replica_seed(sweep_seed: int, replica: int) -> int:
+    """Seed of replica r: the first 8 bytes of sha256("sweep_seed:r"), below 2^63."""
+    import hashlib
+
+    digest = hashlib.sha256(f"{sweep_seed}:{replica}".encode()).digest()
+    return int.from_bytes(digest[:8], "big") >> 1
+
+
+def load_sweep(path: str | Path) -> tuple[SweepSpec, Path]:
+    """Read a YAML sweep spec; returns (spec, directory it lives in).  SpecError on bad input."""
+    path = Path(path)
+    if not path.is_file():
+        raise SpecError(f"{path}: no such sweep file")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except (yaml.YAMLError, UnicodeDecodeError) as err:
+        first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+        raise SpecError(f"{path}: unreadable YAML ({first})") from None
+    if not isinstance(data, dict):
+        raise SpecError(f"{path}: expected a mapping at the top level")
+    try:
+        return SweepSpec.model_validate(data), path.parent
+    except ValidationError as err:
+        raise SpecError(_first_error_line(err)) from None
+
+
+def expand_sweep(sweep: SweepSpec, base_dir: str | Path = ".") -> list[SweepRun]:
+    """All runs of a sweep, in a deterministic order (axes in the order given, the last
+    varying fastest; replicas innermost).  Runs failing a constraint are left out.  Each
+    run's id is the hash of its resolved spec, so a rerun finds its file.  Raises
+    SpecError (one line naming the axis or field) when a run's spec is invalid."""
+    import copy
+    import itertools
+
+    from .expressions import Expression, ExpressionError
+
+    if isinstance(sweep.base, str):
+        base_path = Path(base_dir) / sweep.base
+        if not base_path.is_file():
+            raise SpecError(f"base: no such run spec {base_path}")
+        try:
+            base = yaml.safe_load(base_path.read_text()) or {}
+        except yaml.YAMLError as err:
+            raise SpecError(f"base: unreadable YAML in {base_path} ({str(err).splitlines()[0]})") from None
+    else:
+        base = copy.deepcopy(sweep.base)
+    base = apply_overrides(base, [f"{k}={json.dumps(v)}" for k, v in sweep.set.items()])
+    try:
+        constraints = [Expression(c) for c in sweep.constraints]
+        whens = [(Expression(o.when), o.set) for o in sweep.overrides]
+    except ExpressionError as err:
+        raise SpecError(f"constraints: {err}") from None
+    axes = []
+    for key, vals in sweep.axes.items():
+        try:
+            values = vals.values() if isinstance(vals, Range) else list(vals)
+        except ValueError as err:
+            raise SpecError(f"axes.{key}: {err}") from None
+        if not values:
+            raise SpecError(f"axes.{key}: no values")
+        axes.append((key, values))
+    runs: list[SweepRun] = []
+    combos = itertools.product(*[v for _, v in axes]) if axes else [()]
+    for combo in combos:
+        point = {key: value for (key, _), value in zip(axes, combo)}
+        for r in range(sweep.replicas):
+            data = apply_overrides(copy.deepcopy(base), [f"{k}={json.dumps(v)}" for k, v in point.items()])
+            if sweep.replicas > 1:
+                data["seed"] = replica_seed(sweep.sweep_seed, r)
+            try:
+                spec = spec_from_dict(data)
+                resolved = spec.resolved()
+                for when, changes in whens:
+                    if when.evaluate(resolved):
+                        data = apply_overrides(data, [f"{k}={json.dumps(v)}" for k, v in changes.items()])
+                        spec = spec_from_dict(data)
+                        resolved = spec.resolved()
+                if not all(c.evaluate(resolved) for c in constraints):
+                    continue
+            except SpecError as err:
+                where = ", ".join(f"{k}={v}" for k, v in point.items()) or "base"
+                raise SpecError(f"axes ({where}): {err}") from None
+            except ExpressionError as err:
+                raise SpecError(f"constraints: {err}") from None
+            runs.append(SweepRun(index=len(runs), run_id=run_id(spec), point=point, replica=r,
+                                 seed=spec.seed, spec=spec))
+    ids = [run.run_id for run in runs]
+    if len(set(ids)) != len(ids):
+        raise SpecError("axes: two runs of the sweep resolve to the same spec (repeated axis values?)")
+    return runs
+
+
+def parse_shard(text: str) -> tuple[int, int]:
+    """'I/N' with 1 <= I <= N -> (I, N); SpecError otherwise."""
+    try:
+        i, n = (int(x) for x in text.split("/"))
+    except ValueError:
+        raise SpecError(f"--shard {text!r}: expected I/N, e.g. 3/8") from None
+    if not 1 <= i <= n:
+        raise SpecError(f"--shard {text!r}: need 1 <= I <= N")
+    return i, n
+
+
+def shard(runs: list[SweepRun], i: int, n: int) -> list[SweepRun]:
+    """The I-th of N disjoint parts (round-robin over the expansion order, so each part
+    samples the whole grid and costs about the same)."""
+    return [run for run in runs if run.index % n == i - 1]
