@@ -140,3 +140,13 @@ def test_one_step_is_explicit_euler():
     assert np.abs(r.basal - (b - DT * gb)).max() <= 1e-14
     assert np.abs(r.apical - a).max() > 1e-5  # the step did move the vertices
     np.testing.assert_allclose(r.trace["t"], [0.0, DT], atol=1e-15)
+
+
+def test_a_converged_shell_is_not_flagged_unstable():
+    """Near equilibrium the true energy decrease per step falls below the rounding noise of
+    the energy sum; the rise test must not mistake that noise for an instability (its
+    tolerance is 1e-9 relative).  Nc = 100 relaxes by t ~ 5; run to t = 20 (200k steps)."""
+    r = simulate(_spec(protocol__t_pre=0.0, protocol__t_max=20.0, output__trace_dt=1.0))
+    assert r.status == "finished", r.message
+    e = r.trace["energy"]
+    assert abs(e[-1] - e[-6]) < 1e-6 * abs(e[-1])  # converged: the last 5 time units are flat

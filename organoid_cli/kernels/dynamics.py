@@ -7,10 +7,14 @@ One call advances ``n_steps`` steps without returning to Python.  Each step
 2. stability checks -- the step is refused, not applied, when the energy or gradient is
    not finite, when a vertex would move more than ``max_step``, or when the energy keeps
    rising: a stable explicit-Euler step never raises the energy of a gradient flow, so
-   steps with w > w_prev + 1e-12 |w_prev| are counted in a leaky window of
+   steps with w > w_prev + 1e-6 |w_prev| are counted in a leaky window of
    ``rise_window`` steps (r <- r (1 - 1/N) + 1 per rise; the step right after a topology
-   change is not compared) and the run stops when r > N/4 -- then r <- r - dt grad w (a
-   collapsed pair moves as one vertex: its partner is copied onto it);
+   change is not compared) and the run stops when r > N/4.  The tolerance is well above
+   the chatter of the energy at a kink: a fan triangle whose area |m| sits at zero (a face
+   folded so that its vertex mean lies on the line of an edge) makes descent overshoot by
+   O(dt) and the energy rise by ~1e-8 relative in about a quarter of the steps, which is
+   not an instability; an unstable mode grows past 1e-6 within tens of steps.  Then
+   r <- r - dt grad w (a collapsed pair moves as one vertex: its partner is copied onto it);
 3. t <- t + dt; rosettes older than ``rosette_time`` are resolved: the pair is split by
    ``split_length`` along the direction from cell L's face centroid to cell R's (L, R:
    the cells that lost a side), perpendicular to the local apico-basal axis;
@@ -207,7 +211,7 @@ def run_steps(pos, n_verts, rings, n_sides, junctions, v0_cell, alias, in_rosett
             gmax = max(gmax, g2)
         if w_prev < np.inf:  # not right after a topology change, which may raise the energy
             rising *= leak
-            if w > w_prev + 1e-12 * abs(w_prev):
+            if w > w_prev + 1e-6 * abs(w_prev):
                 rising += 1.0
         w_prev = w
         if not (np.isfinite(w) and np.isfinite(gmax)):
