@@ -143,9 +143,11 @@ def test_one_step_is_explicit_euler():
 
 
 def test_a_converged_shell_is_not_flagged_unstable():
-    """Near equilibrium the true energy decrease per step falls below the rounding noise of
-    the energy sum; the rise test must not mistake that noise for an instability (its
-    tolerance is 1e-9 relative).  Nc = 100 relaxes by t ~ 5; run to t = 20 (200k steps)."""
+    """A long run sitting at its minimum is not flagged by the rising-energy test (tolerance
+    1e-6 relative).  The case that motivated the tolerance -- energy chatter of ~1e-8 in a
+    quarter of the steps when a fan triangle of a folded face sits at zero area -- showed
+    up only in a Nc = 300 branched shape after 10^7 steps, too slow for this suite; see the
+    kernels/dynamics.py docstring.  Nc = 100 relaxes by t ~ 5; run to t = 20 (200k steps)."""
     r = simulate(_spec(protocol__t_pre=0.0, protocol__t_max=20.0, output__trace_dt=1.0))
     assert r.status == "finished", r.message
     e = r.trace["energy"]
