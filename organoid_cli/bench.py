@@ -43,35 +43,42 @@ def bench_integrator(n_cells: int, k_t1: float = 0.0, seed: int = 0) -> Integrat
     return Integrator(tissue, Mechanics(BENCH_ALPHA, BENCH_BETA, v_lumen=v_lumen), rule, BENCH_DT, seed)
 
 
-def benchmark_step_rate(n_cells: int, steps: int = 2000, repeats: int = 7, relax_steps: int = 2000,
-                        k_t1: float = 0.0) -> dict:
-    """Median steps/s of the full time step at ``n_cells`` (one thread)."""
-    integ = bench_integrator(n_cells, k_t1)
-    t0 = time.perf_counter()
-    integ.advance(1)
-    first_call = time.perf_counter() - t0
-    code, _ = integ.advance(relax_steps)
-    if code != 0:
-        raise RuntimeError(f"benchmark shell at Nc = {n_cells} went unstable while relaxing")
-    t1_before = integ.t1_counts()
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        integ.advance(steps)
-        times.append(time.perf_counter() - t0)
-    med = float(np.median(times))
-    t1_after = integ.t1_counts()
-    return dict(n_cells=n_cells, k_t1=k_t1, n_vertices=integ.tissue.pos.shape[0],
-                n_junctions=integ.tissue.n_junctions, steps=steps, repeats=repeats, compile_s=first_call,
-                steps_per_s=steps / med, us_per_step=med / steps * 1e6,
-                best_us_per_step=min(times) / steps * 1e6,
-                t1_per_1000_steps=1000.0 * ((t1_after["t1_active"] + t1_after["t1_passive"])
-                                            - (t1_before["t1_active"] + t1_before["t1_passive"]))
-                / (steps * repeats))
+def run_benchmarks(n_cells: list[int], steps: int = 2000, repeats: int = 7, k_t1: float = 0.0,
+                   relax_steps: int = 2000) -> list[dict]:
+    """Median steps/s of the full time step (one thread), one row per cell number -- and,
+    when k_t1 > 0, a second row per cell number with T1s at rate k_t1.
 
-
-def run_benchmarks(n_cells: list[int], steps: int = 2000, repeats: int = 7, k_t1: float = 0.0) -> list[dict]:
-    """One :func:`benchmark_step_rate` row per cell number (and per rate when k_t1 > 0:
-    the no-T1 row first, then the row with T1s at rate k_t1)."""
+    All configurations are built and relaxed first, then timed in interleaved rounds
+    (each round times every configuration once), so that a noisy, shared machine slows
+    them alike and the rows stay comparable with each other.
+    """
     rates = [0.0] + ([k_t1] if k_t1 > 0 else [])
-    return [benchmark_step_rate(n, steps=steps, repeats=repeats, k_t1=k) for n in n_cells for k in rates]
+    configs = []
+    for n in n_cells:
+        for k in rates:
+            integ = bench_integrator(n, k)
+            t0 = time.perf_counter()
+            integ.advance(1)
+            first_call = time.perf_counter() - t0
+            code, _ = integ.advance(relax_steps)
+            if code != 0:
+                raise RuntimeError(f"benchmark shell at Nc = {n} went unstable while relaxing")
+            configs.append(dict(integ=integ, n_cells=n, k_t1=k, compile_s=first_call, times=[],
+                                t1_start=integ.t1_counts()))
+    for _ in range(repeats):
+        for c in configs:
+            t0 = time.perf_counter()
+            c["integ"].advance(steps)
+            c["times"].append(time.perf_counter() - t0)
+    rows = []
+    for c in configs:
+        integ, times = c["integ"], c["times"]
+        med = float(np.median(times))
+        t1 = integ.t1_counts()
+        n_t1 = (t1["t1_active"] + t1["t1_passive"]) - (c["t1_start"]["t1_active"] + c["t1_start"]["t1_passive"])
+        rows.append(dict(n_cells=c["n_cells"], k_t1=c["k_t1"], n_vertices=integ.tissue.pos.shape[0],
+                         n_junctions=integ.tissue.n_junctions, steps=steps, repeats=repeats,
+                         compile_s=c["compile_s"], steps_per_s=steps / med, us_per_step=med / steps * 1e6,
+                         best_us_per_step=min(times) / steps * 1e6,
+                         t1_per_1000_steps=1000.0 * n_t1 / (steps * repeats)))
+    return rows
