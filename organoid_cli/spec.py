@@ -224,17 +224,21 @@ def spec_from_dict(data: Any, overrides: list[str] | None = None) -> RunSpec:
     return spec
 
 
-def load_spec(path: str | Path, overrides: list[str] | None = None) -> RunSpec:
-    """Read a YAML run spec; raise SpecError (one line) if missing, unreadable or invalid."""
+def read_yaml(path: str | Path, what: str = "spec") -> Any:
+    """Parsed YAML of ``path``; SpecError (one line) if it is missing or unreadable."""
     path = Path(path)
     if not path.is_file():
-        raise SpecError(f"{path}: no such spec file")
+        raise SpecError(f"{path}: no such {what} file")
     try:
-        data = yaml.safe_load(path.read_text())
+        return yaml.safe_load(path.read_text())
     except (yaml.YAMLError, UnicodeDecodeError) as err:
         first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
         raise SpecError(f"{path}: unreadable YAML ({first})") from None
-    return spec_from_dict(data, overrides)
+
+
+def load_spec(path: str | Path, overrides: list[str] | None = None) -> RunSpec:
+    """Read a YAML run spec; raise SpecError (one line) if missing, unreadable or invalid."""
+    return spec_from_dict(read_yaml(path), overrides)
 
 
 def run_id(spec: RunSpec) -> str:
@@ -304,13 +308,7 @@ def replica_seed(sweep_seed: int, replica: int) -> int:
 def load_sweep(path: str | Path) -> tuple[SweepSpec, Path]:
     """Read a YAML sweep spec; returns (spec, directory it lives in).  SpecError on bad input."""
     path = Path(path)
-    if not path.is_file():
-        raise SpecError(f"{path}: no such sweep file")
-    try:
-        data = yaml.safe_load(path.read_text())
-    except (yaml.YAMLError, UnicodeDecodeError) as err:
-        first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
-        raise SpecError(f"{path}: unreadable YAML ({first})") from None
+    data = read_yaml(path, "sweep")
     if not isinstance(data, dict):
         raise SpecError(f"{path}: expected a mapping at the top level")
     try:
@@ -331,12 +329,10 @@ def expand_sweep(sweep: SweepSpec, base_dir: str | Path = ".") -> list[SweepRun]
 
     if isinstance(sweep.base, str):
         base_path = Path(base_dir) / sweep.base
-        if not base_path.is_file():
-            raise SpecError(f"base: no such run spec {base_path}")
         try:
-            base = yaml.safe_load(base_path.read_text()) or {}
-        except yaml.YAMLError as err:
-            raise SpecError(f"base: unreadable YAML in {base_path} ({str(err).splitlines()[0]})") from None
+            base = read_yaml(base_path, "run spec") or {}
+        except SpecError as err:
+            raise SpecError(f"base: {err}") from None
     else:
         base = copy.deepcopy(sweep.base)
     base = apply_overrides(base, [f"{k}={json.dumps(v)}" for k, v in sweep.set.items()])

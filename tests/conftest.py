@@ -13,6 +13,16 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+# one parameter set per energy term: (alpha, beta, k_cell, k_lumen); lateral tension is
+# always 1, so every set also carries the lateral term, removed by subtraction
+TERM_PARAMS = {
+    "apical": (1.3, 0.0, 0.0, 0.0),
+    "basal": (0.0, 0.8, 0.0, 0.0),
+    "lateral": (0.0, 0.0, 0.0, 0.0),
+    "cell_volume": (0.0, 0.0, 100.0, 0.0),
+    "lumen_volume": (0.0, 0.0, 0.0, 100.0),
+}
+
 
 def _rings_from_csr(cell_ptr, cell_verts):
     cell_ptr = np.asarray(cell_ptr)

@@ -16,18 +16,10 @@ import pytest
 import organoid_cli
 from organoid_cli import Tissue, check_invariants, energy_and_gradient
 from organoid_cli.protocol import rescaled_lumen_volume, shell_radii
+from conftest import TERM_PARAMS
 
 V_LUMEN_100 = rescaled_lumen_volume(100)
 
-# one parameter set per energy term: (alpha, beta, k_cell, k_lumen); lateral tension is
-# always 1, so every set also carries the lateral term, removed by subtraction
-TERM_PARAMS = {
-    "apical": (1.3, 0.0, 0.0, 0.0),
-    "basal": (0.0, 0.8, 0.0, 0.0),
-    "lateral": (0.0, 0.0, 0.0, 0.0),
-    "cell_volume": (0.0, 0.0, 100.0, 0.0),
-    "lumen_volume": (0.0, 0.0, 0.0, 100.0),
-}
 
 
 def _energy(x, nv, ptr, verts, params, v_lumen):

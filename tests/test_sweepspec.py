@@ -110,7 +110,7 @@ def test_load_sweep_reads_a_base_file_next_to_it(tmp_path):
     runs = expand_sweep(sweep, where)
     assert [r.spec.model.alpha for r in runs] == [0.6, 0.8] and runs[0].spec.model.n_cells == 100
     (tmp_path / "bad.yaml").write_text("base: missing.yaml\n")
-    with pytest.raises(SpecError, match="base: no such run spec"):
+    with pytest.raises(SpecError, match="base: .*missing.yaml: no such run spec file"):
         expand_sweep(*load_sweep(tmp_path / "bad.yaml"))
     with pytest.raises(SpecError, match="no such sweep file"):
         load_sweep(tmp_path / "nope.yaml")

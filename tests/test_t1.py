@@ -40,6 +40,7 @@ from organoid_cli.simulate import SIDE_CLASSES, simulate, t1_rule
 from organoid_cli.spec import SpecError, spec_from_dict
 from organoid_cli.tissue import MAX_SIDES, cell_volumes
 from organoid_cli.topology import junction_lengths, t1
+from conftest import TERM_PARAMS
 
 NC = 100
 V_LUMEN = rescaled_lumen_volume(NC)
@@ -366,13 +367,6 @@ def test_split_is_continuous_from_the_unaliased_zero_length_junction(relaxed, wh
 # (c) finite differences with rosettes open
 # --------------------------------------------------------------------------------------
 
-TERM_PARAMS = {
-    "apical": (1.3, 0.0, 0.0, 0.0),
-    "basal": (0.0, 0.8, 0.0, 0.0),
-    "lateral": (0.0, 0.0, 0.0, 0.0),
-    "cell_volume": (0.0, 0.0, 100.0, 0.0),
-    "lumen_volume": (0.0, 0.0, 0.0, 100.0),
-}
 
 
 @pytest.fixture(scope="module")
