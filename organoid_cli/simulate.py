@@ -104,7 +104,7 @@ class _Recorder:
 
     def trace(self, t: float, phase: int, integrator, replace_last: bool = False) -> float:
         from .energy import tissue_energy
-        from .kernels.dynamics import k_t1
+        from .kernels.dynamics import PROFILES, k_t1
 
         m = self.spec.model
         w, terms, _ = tissue_energy(self.tissue, m.alpha, m.beta, m.k_cell, m.k_lumen, m.resolved_v_lumen())
@@ -117,8 +117,7 @@ class _Recorder:
         self.rows.append((t, phase, w, terms["apical"], terms["basal"], terms["lateral"],
                           terms["cell_volume"], terms["lumen_volume"], terms["v_lumen"],
                           float(vols.mean()), float(vols.std()), reduced_volume(self.tissue),
-                          k_t1(t, {"none": 0, "constant": 1, "linear": 2, "step": 3}[rule.profile], rule.k0,
-                               rule.t_max),
+                          k_t1(t, PROFILES[rule.profile], rule.k0, rule.t_max),
                           c["t1_passive"], c["t1_active"], c["t1_refused"], c["t1_active_lost"],
                           c["n_rosettes"], *[int(sides[n]) for n in SIDE_CLASSES],
                           int(sides[SIDE_CLASSES[-1] + 1:].sum())))
@@ -149,6 +148,7 @@ def simulate(spec, progress=None) -> SimulationResult:
     import time
 
     from .dynamics import STEP_MESSAGES, Integrator, Mechanics
+    from .kernels.dynamics import D_T
 
     t_start = time.perf_counter()
     m, p, o = spec.model, spec.protocol, spec.output
@@ -168,7 +168,7 @@ def simulate(spec, progress=None) -> SimulationResult:
         rec.snapshot(phases[0][1], integ)
     for phase, t0, n_phase in phases:
         k = 0
-        integ.dstate[0] = t0  # exact phase start, free of accumulated rounding
+        integ.dstate[D_T] = t0  # exact phase start, free of accumulated rounding
         while k < n_phase:
             nxt = min(n_phase, (k // trace_steps + 1) * trace_steps)
             if snap_steps:
@@ -177,7 +177,7 @@ def simulate(spec, progress=None) -> SimulationResult:
             k += applied
             done += applied
             t = t0 + k * dt
-            integ.dstate[0] = t
+            integ.dstate[D_T] = t
             if code != 0:
                 status = "unstable"
                 message = (f"unstable at t = {t:.6g}: {STEP_MESSAGES[code]}; dt = {dt:g} is too large for "

@@ -57,8 +57,7 @@ FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
 T_APICAL, T_BASAL, T_LATERAL, T_CELL_VOLUME, T_LUMEN_VOLUME, T_V_LUMEN = 0, 1, 2, 3, 4, 5
 N_TERMS = 6
 
-#: columns of the per-face scratch array ``fgeo`` (F, 10)
-G_CX, G_SX, G_DX, G_AREA = 0, 3, 6, 9
+#: columns of the per-face scratch array ``fgeo``: 0-2 centroid c, 3-5 S, 6-8 gamma dA/dc, 9 area
 N_FGEO = 10
 
 
