@@ -1,6 +1,8 @@
 # organoid: developer entry points.  `make demo` and `make test` are all a newcomer needs.
 #
-#   make demo    create .venv (if missing), install the package, run configs/demo.yaml
+#   make demo    create .venv (if missing), install the package, run the demo campaign
+#                configs/demo_sweep.yaml into results/demo (about 10 min on 2 cores; rerun resumes)
+#   make smoke   the 2x2 smoke sweep configs/smoke.yaml into results/smoke (under a minute)
 #   make test    install the test extra into .venv, run the test suite
 #   make bench   time the compiled time loop (steps/s per cell number)
 #   make clean   remove caches, build files and the demo output; distclean also removes .venv
@@ -15,9 +17,10 @@ VPY       := $(VENV)/bin/python
 ORGANOID  := $(VENV)/bin/organoid
 STAMP     := $(VENV)/.stamp-install
 TESTSTAMP := $(VENV)/.stamp-install-test
-DEMO_OUT  := results/demo.h5
+DEMO_OUT  := results/demo
+SMOKE_OUT := results/smoke
 
-.PHONY: demo test bench clean distclean
+.PHONY: demo smoke test bench clean distclean
 
 $(VPY):
 	$(PYTHON) -m venv $(VENV)
@@ -31,9 +34,13 @@ $(TESTSTAMP): pyproject.toml | $(VPY)
 	@touch $@ $(STAMP)
 
 demo: $(STAMP)
-	@mkdir -p $(dir $(DEMO_OUT))
-	$(ORGANOID) run configs/demo.yaml -o $(DEMO_OUT)
-	@echo "demo output: $(abspath $(DEMO_OUT))"
+	$(ORGANOID) sweep configs/demo_sweep.yaml -o $(DEMO_OUT)
+	$(ORGANOID) catalog $(DEMO_OUT)
+	@echo "demo results: $(abspath $(DEMO_OUT))"
+
+smoke: $(STAMP)
+	$(ORGANOID) sweep configs/smoke.yaml -o $(SMOKE_OUT) --jobs 2
+	$(ORGANOID) status $(SMOKE_OUT)
 
 # pytest exits 5 when it collects no tests: reported, and kept as a failure.
 test: $(TESTSTAMP)
@@ -45,7 +52,7 @@ bench: $(STAMP)
 	$(ORGANOID) bench
 
 clean:
-	rm -rf build dist *.egg-info .pytest_cache $(DEMO_OUT)
+	rm -rf build dist *.egg-info .pytest_cache $(DEMO_OUT) $(SMOKE_OUT)
 	find . -path ./$(VENV) -prune -o \( -name __pycache__ -o -name '*.nbi' -o -name '*.nbc' \) -print \
 	    | xargs rm -rf
 

@@ -4,8 +4,8 @@ Exit codes (DESIGN.md): 0 ok, 1 a run failed (the run file is still written and
 records status and message), 2 bad input (one line ``organoid: error: ...`` on
 stderr, nothing written).  Typer's own usage errors also exit with 2.
 
-Commands so far: run, bench.  Still to come, each in its own function below:
-sweep, analyze, classify, plot, export.
+Commands so far: run, sweep, catalog, status, bench.  Still to come, each in its
+own function below: analyze, classify, plot, export.
 """
 from __future__ import annotations
 
@@ -218,8 +218,190 @@ def bench(
         typer.echo(_bench_table(rows))
 
 
-# Later commands (DESIGN.md): sweep, analyze, classify, plot, export -- each a thin
-# @app.command() here over its library module (sweep.py, analysis/, plot/, store.py).
+# ----------------------------------------------------------------------------- sweep
+
+
+class _SweepProgress:
+    """Progress events of run_sweep (start, done, stop): a rich bar (done, failed, remaining, ETA) on a terminal,
+    otherwise one line per finished run on stderr (suits logs of cluster jobs).
+    The ETA scales the elapsed time by the estimated cost still to run."""
+
+    def __init__(self, enabled: bool = True):
+        self.enabled = enabled
+        self._bar = None
+        self._task = None
+
+    def start(self, plan, todo) -> None:
+        import time
+
+        self.t0 = time.perf_counter()
+        self.total = len(todo)
+        self.cost_left = sum(p.estimate_s for p in todo)
+        self.cost_done = 0.0
+        self.jobs = None
+        self.n_done = self.n_failed = 0
+        if not self.enabled or not todo:
+            return
+        if sys.stderr.isatty():
+            from rich.console import Console
+            from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+            self._bar = Progress(TextColumn("sweep"), BarColumn(), TextColumn("{task.fields[text]}"),
+                                 TimeElapsedColumn(), console=Console(stderr=True), transient=False)
+            self._bar.start()
+            self._task = self._bar.add_task("sweep", total=self.total, text=self._text())
+
+    def _eta(self) -> str:
+        import time
+
+        from .sweep import format_duration
+
+        if self.cost_done <= 0:
+            return "?"
+        elapsed = time.perf_counter() - self.t0
+        return format_duration(elapsed * self.cost_left / self.cost_done)
+
+    def _text(self) -> str:
+        left = self.total - self.n_done - self.n_failed
+        return f"done {self.n_done}, failed {self.n_failed}, remaining {left}, ETA {self._eta()}"
+
+    def done(self, outcome) -> None:
+        from .sweep import FAILED
+
+        if outcome.status in FAILED:
+            self.n_failed += 1
+        else:
+            self.n_done += 1
+        self.cost_done += outcome.planned.estimate_s
+        self.cost_left -= outcome.planned.estimate_s
+        if not self.enabled:
+            return
+        if self._bar is not None:
+            self._bar.update(self._task, completed=self.n_done + self.n_failed, text=self._text())
+        else:
+            r = outcome.planned.run
+            point = ", ".join(f"{k.rsplit('.', 1)[-1]} = {v:g}" if isinstance(v, float) else
+                              f"{k.rsplit('.', 1)[-1]} = {v}" for k, v in r.point.items())
+            extra = f" replica {r.replica}" if r.replica else ""
+            typer.echo(f"[{self.n_done + self.n_failed}/{self.total}] {r.run_id} ({point}{extra}): {outcome.status} "
+                       f"in {outcome.wall_s:.1f} s; {self._text()}", err=True)
+
+    def stop(self) -> None:
+        if self._bar is not None:
+            self._bar.stop()
+
+
+def _check_results_target(out: Path) -> None:
+    """Refuse a results directory path before any work is done (exit 2, nothing written)."""
+    if out.exists() and not out.is_dir():
+        raise _fail(f"{out}: exists and is not a directory")
+    parent = out
+    while not parent.exists():
+        parent = parent.parent
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise _fail(f"{out}: {parent} is not writable")
+
+
+@app.command()
+def sweep(
+    sweep_file: Annotated[Path, typer.Argument(metavar="SWEEP.yaml", help="Sweep spec (YAML file).",
+                                               show_default=False)],
+    output: Annotated[Path, typer.Option("--output", "-o", metavar="results/NAME",
+                                         help="Results directory (created; reused to resume).",
+                                         show_default=False)],
+    jobs: Annotated[Optional[int], typer.Option("--jobs", "-j", min=1,
+                                                help="Worker processes (default: the cores of this machine).")] = None,
+    backend: Annotated[str, typer.Option("--backend", help="loky (joblib pool, default) or dask.")] = "loky",
+    scheduler: Annotated[Optional[str], typer.Option(
+        "--scheduler", metavar="ADDR", help="dask scheduler address (default: a LocalCluster of --jobs workers).")] = None,
+    shard_text: Annotated[Optional[str], typer.Option(
+        "--shard", metavar="I/N", help="Run only the I-th of N disjoint parts (job arrays; 1-based).")] = None,
+    dry_run: Annotated[bool, typer.Option("--dry-run", help="List the runs and the estimated cost; run nothing.")] = False,
+    retry_failed: Annotated[bool, typer.Option("--retry-failed", help="Also rerun runs recorded as unstable.")] = False,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress display.")] = False,
+) -> None:
+    """Run a sweep: expand the grid, skip finished runs, dispatch the rest, rebuild the catalog."""
+    from .spec import SpecError, load_sweep, parse_shard
+    from . import sweep as sw
+
+    try:
+        shard_of = parse_shard(shard_text) if shard_text else None
+        sw.check_backend(backend, scheduler)
+        spec, where = load_sweep(sweep_file)
+        _check_results_target(output)
+        plan = sw.plan_sweep(spec, where, output, shard_of, retry_failed)
+    except SpecError as err:
+        raise _fail(str(err)) from None
+    n_jobs = jobs or sw.default_jobs()
+    if dry_run:
+        typer.echo(sw.dry_run_table(plan, n_jobs))
+        return
+    todo = plan.todo
+    if not quiet:
+        where_txt = f"shard {shard_of[0]}/{shard_of[1]}: " if shard_of else ""
+        typer.echo(f"organoid: sweep {spec.name}: {where_txt}{len(plan.planned)} runs, {len(plan.done)} already "
+                   f"done, {len(todo)} to run on {n_jobs} {backend} worker{'s' if n_jobs != 1 else ''}"
+                   f"{' at ' + scheduler if scheduler else ''}", err=True)
+    try:
+        report = sw.run_sweep(plan, n_jobs, backend, scheduler, events=_SweepProgress(not quiet),
+                              source=str(sweep_file))
+    except KeyboardInterrupt:
+        raise _fail(f"interrupted; finished runs are kept in {output}; rerun the same command to resume",
+                    130) from None
+    counts = report.counts()
+    summary = ", ".join(f"{n} {status}" for status, n in sorted(counts.items()))
+    ran = sum(o.ran for o in report.outcomes)
+    typer.echo(f"sweep {spec.name}: {summary} ({ran} run now, {len(plan.done)} skipped) in "
+               f"{sw.format_duration(report.wall_s)}; catalog {report.catalog}")
+    if report.aborted:
+        raise _fail(f"sweep aborted: {report.aborted}; {len(report.not_run)} runs not run; rerun to resume",
+                    EXIT_FAILED)
+    if report.failures:
+        typer.echo(f"organoid: {len(report.failures)} run(s) failed:", err=True)
+        for o in report.failures:
+            typer.echo(f"  {o.planned.path}: {o.status}: {o.message}", err=True)
+        raise typer.Exit(EXIT_FAILED)
+
+
+@app.command()
+def catalog(
+    results: Annotated[Path, typer.Argument(metavar="results/NAME", help="Results directory.", show_default=False)],
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Only write the catalog; print its path.")] = False,
+) -> None:
+    """Rebuild results/NAME/catalog.csv from the run files and print it."""
+    from .spec import SpecError
+    from . import sweep as sw
+
+    try:
+        sw.check_results_dir(results)
+    except SpecError as err:
+        raise _fail(str(err)) from None
+    path = sw.write_catalog(results)
+    if not quiet:
+        import pandas as pd
+
+        typer.echo(sw.catalog_preview(pd.read_csv(path)))
+    typer.echo(f"wrote {path}")
+
+
+@app.command()
+def status(
+    results: Annotated[Path, typer.Argument(metavar="results/NAME", help="Results directory.", show_default=False)],
+    slowest: Annotated[int, typer.Option("--slowest", min=0, help="How many of the slowest runs to list.")] = 5,
+) -> None:
+    """Counts by status, time spent, the slowest runs and the failures of a results directory."""
+    from .spec import SpecError
+    from . import sweep as sw
+
+    try:
+        sw.check_results_dir(results)
+    except SpecError as err:
+        raise _fail(str(err)) from None
+    typer.echo(sw.status_report(results, slowest))
+
+
+# Later commands (DESIGN.md): analyze, classify, plot, export -- each a thin
+# @app.command() here over its library module (analysis/, plot/, store.py).
 
 
 if __name__ == "__main__":  # pragma: no cover

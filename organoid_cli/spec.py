@@ -278,7 +278,7 @@ class SweepSpec(_Strict):
     name: str = Field("sweep", description="free label")
     base: str | dict = Field(default_factory=dict, description="run spec: a path (relative to the sweep file) or a mapping")
     set: dict[str, Any] = Field(default_factory=dict, description="dotted overrides applied to the base")
-    axes: dict[str, list[Any] | Range] = Field(default_factory=dict, description="dotted field -> values")
+    axes: dict[str, list[Any] | Range] = Field(default_factory=dict, description="dotted field (or \"f1, f2\" zipped) -> values")
     replicas: int = Field(1, ge=1, description="runs per grid point, each with its own seed")
     sweep_seed: int = Field(0, ge=0, description="seed from which the replica seeds are derived")
     constraints: list[str] = Field(default_factory=list, description="expressions every run must satisfy")
@@ -295,6 +295,14 @@ class SweepRun:
     replica: int
     seed: int
     spec: "RunSpec"
+
+
+def _deep_merge(under: dict, over: dict) -> dict:
+    """``over`` on top of ``under``, recursively (new dict; inputs untouched)."""
+    out = dict(under)
+    for key, value in over.items():
+        out[key] = _deep_merge(out[key], value) if isinstance(value, dict) and isinstance(out.get(key), dict) else value
+    return out
 
 
 def replica_seed(sweep_seed: int, replica: int) -> int:
@@ -317,9 +325,35 @@ def load_sweep(path: str | Path) -> tuple[SweepSpec, Path]:
         raise SpecError(_first_error_line(err)) from None
 
 
+def _axis(key: str, vals: list[Any] | Range) -> tuple[tuple[str, ...], list[tuple]]:
+    """One axis as (fields, list of value tuples).  ``"a.x, a.y": [[1, 2], [3, 4]]`` is a
+    zipped axis: its fields vary together, one tuple per grid value."""
+    fields = tuple(f.strip() for f in key.split(","))
+    if not all(fields):
+        raise SpecError(f"axes.{key}: empty field name")
+    try:
+        values = vals.values() if isinstance(vals, Range) else list(vals)
+    except ValueError as err:
+        raise SpecError(f"axes.{key}: {err}") from None
+    if not values:
+        raise SpecError(f"axes.{key}: no values")
+    if len(fields) == 1:
+        return fields, [(v,) for v in values]
+    if isinstance(vals, Range):
+        raise SpecError(f"axes.{key}: a zipped axis needs a list of {len(fields)}-value lists, not a range")
+    for v in values:
+        if not isinstance(v, (list, tuple)) or len(v) != len(fields):
+            raise SpecError(f"axes.{key}: every value must be a list of {len(fields)} values, got {v!r}")
+    return fields, [tuple(v) for v in values]
+
+
 def expand_sweep(sweep: SweepSpec, base_dir: str | Path = ".") -> list[SweepRun]:
     """All runs of a sweep, in a deterministic order (axes in the order given, the last
-    varying fastest; replicas innermost).  Runs failing a constraint are left out.  Each
+    varying fastest; replicas innermost).  Every run's seed is
+    ``replica_seed(sweep_seed, replica)`` (unless an axis sets ``seed``), so adding
+    replicas keeps the existing ones.  Conditional overrides apply in order to the
+    spec with defaults filled in; then the spec is validated.  Runs failing a constraint
+    are left out (constraints see the resolved spec and ``replica``).  Each
     run's id is the hash of its resolved spec, so a rerun finds its file.  Raises
     SpecError (one line naming the axis or field) when a run's spec is invalid."""
     import copy
@@ -338,39 +372,37 @@ def expand_sweep(sweep: SweepSpec, base_dir: str | Path = ".") -> list[SweepRun]
     base = apply_overrides(base, [f"{k}={json.dumps(v)}" for k, v in sweep.set.items()])
     try:
         constraints = [Expression(c) for c in sweep.constraints]
-        whens = [(Expression(o.when), o.set) for o in sweep.overrides]
     except ExpressionError as err:
         raise SpecError(f"constraints: {err}") from None
-    axes = []
-    for key, vals in sweep.axes.items():
-        try:
-            values = vals.values() if isinstance(vals, Range) else list(vals)
-        except ValueError as err:
-            raise SpecError(f"axes.{key}: {err}") from None
-        if not values:
-            raise SpecError(f"axes.{key}: no values")
-        axes.append((key, values))
+    try:
+        whens = [(Expression(o.when), o.set) for o in sweep.overrides]
+    except ExpressionError as err:
+        raise SpecError(f"overrides: {err}") from None
+    defaults = RunSpec().model_dump(mode="json")
+    axes = [(fields, values) for fields, values in (_axis(k, v) for k, v in sweep.axes.items())]
     runs: list[SweepRun] = []
     combos = itertools.product(*[v for _, v in axes]) if axes else [()]
     for combo in combos:
-        point = {key: value for (key, _), value in zip(axes, combo)}
+        point = {f: v for (fields, _), values in zip(axes, combo) for f, v in zip(fields, values)}
+        where = ", ".join(f"{k}={v}" for k, v in point.items()) or "base"
         for r in range(sweep.replicas):
             data = apply_overrides(copy.deepcopy(base), [f"{k}={json.dumps(v)}" for k, v in point.items()])
-            if sweep.replicas > 1:
+            if "seed" not in point:
                 data["seed"] = replica_seed(sweep.sweep_seed, r)
+            for when, changes in whens:  # conditions see the spec with defaults filled in
+                try:
+                    hit = when.evaluate(_deep_merge(defaults, data))
+                except ExpressionError as err:
+                    raise SpecError(f"overrides: {err}") from None
+                if hit:
+                    data = apply_overrides(data, [f"{k}={json.dumps(v)}" for k, v in changes.items()])
             try:
                 spec = spec_from_dict(data)
-                resolved = spec.resolved()
-                for when, changes in whens:
-                    if when.evaluate(resolved):
-                        data = apply_overrides(data, [f"{k}={json.dumps(v)}" for k, v in changes.items()])
-                        spec = spec_from_dict(data)
-                        resolved = spec.resolved()
-                if not all(c.evaluate(resolved) for c in constraints):
-                    continue
             except SpecError as err:
-                where = ", ".join(f"{k}={v}" for k, v in point.items()) or "base"
                 raise SpecError(f"axes ({where}): {err}") from None
+            try:
+                if not all(c.evaluate({**spec.resolved(), "replica": r}) for c in constraints):
+                    continue
             except ExpressionError as err:
                 raise SpecError(f"constraints: {err}") from None
             runs.append(SweepRun(index=len(runs), run_id=run_id(spec), point=point, replica=r,

@@ -12,6 +12,8 @@ One file per run (DESIGN.md, "HDF5 run file")::
 
 Files are written to a hidden temporary name in the target directory and renamed
 into place only once complete, so a file with the final name is always whole.
+A run that raised instead of finishing (status ``error``) is recorded by a file with
+the root attributes only (no /final): ``write_failure``.
 Everything is plain HDF5: strings are UTF-8 attributes, JSON where a mapping is stored.
 """
 from __future__ import annotations
@@ -153,10 +155,38 @@ def _fsync(path: Path) -> None:
         os.close(fd)
 
 
+#: Temporary names: ``.<name>.tmp-<host>-<pid>-<random>`` (host and pid tell a
+#: left-over of a killed writer from a file another process is still writing).
+TEMP_MARK = ".tmp-"
+
+
 def temp_path_for(path: str | Path) -> Path:
     """The temporary name a file is written under before it is renamed to ``path``."""
+    import socket
+
     path = Path(path)
-    return path.with_name(f".{path.name}.tmp-{os.getpid()}-{secrets.token_hex(3)}")
+    host = socket.gethostname().replace("-", "_") or "host"
+    return path.with_name(f".{path.name}{TEMP_MARK}{host}-{os.getpid()}-{secrets.token_hex(3)}")
+
+
+def stale_temp_files(directory: str | Path) -> list[Path]:
+    """Temporary files in ``directory`` left by a writer that died: written on this host by
+    a process that no longer exists.  Files of live writers, or of other hosts, are kept."""
+    import socket
+
+    host = socket.gethostname().replace("-", "_") or "host"
+    stale = []
+    for tmp in Path(directory).glob(f".*{TEMP_MARK}*"):
+        owner = tmp.name.rsplit(TEMP_MARK, 1)[1].split("-")
+        if len(owner) != 3 or owner[0] != host or not owner[1].isdigit():
+            continue
+        try:
+            os.kill(int(owner[1]), 0)
+        except ProcessLookupError:
+            stale.append(tmp)
+        except PermissionError:  # alive, owned by someone else
+            pass
+    return sorted(stale)
 
 
 def write_run(path: str | Path, spec, result) -> Path:
@@ -168,17 +198,34 @@ def write_run(path: str | Path, spec, result) -> Path:
     Returns the final path.  Raises StoreError for an inconsistent result or an
     unwritable destination.
     """
-    path = Path(path)
     final, trace, snapshots = _prepare(result)
+
+    def fill(f: h5py.File) -> None:
+        _write_attrs(f, spec, result)
+        _write_final(f, final)
+        _write_trace(f, trace)
+        _write_snapshots(f, snapshots)
+
+    return _write_atomically(Path(path), fill)
+
+
+def write_failure(path: str | Path, spec, message: str, wall_s: float = 0.0, status: str = "error") -> Path:
+    """Record a run that raised instead of producing a result: a run file with the root
+    attributes only (status ``error``, the message, no /final), written atomically."""
+    from types import SimpleNamespace
+
+    record = SimpleNamespace(status=status, message=message, wall_s=wall_s, steps=0, rules={})
+    return _write_atomically(Path(path), lambda f: _write_attrs(f, spec, record))
+
+
+def _write_atomically(path: Path, fill) -> Path:
+    """Create ``path`` via a temporary file that ``fill(h5py.File)`` writes, then rename."""
     if not path.parent.is_dir():
         raise StoreError(f"{path}: directory {path.parent} does not exist")
     tmp = temp_path_for(path)
     try:
         with h5py.File(tmp, "w", track_order=True) as f:
-            _write_attrs(f, spec, result)
-            _write_final(f, final)
-            _write_trace(f, trace)
-            _write_snapshots(f, snapshots)
+            fill(f)
             f.flush()
         _fsync(tmp)
         os.replace(tmp, path)
@@ -262,8 +309,8 @@ def read_run(path: str | Path) -> dict[str, Any]:
     """Read a run file back into plain Python / numpy objects.
 
     Returns a dict with every root attribute at the top level (``spec`` and ``rules``
-    decoded from JSON to dicts), ``final`` (dict of the four shape arrays), ``trace``
-    (dict name -> 1D array, stored order), ``snapshots`` (list of dicts with ``t`` and
+    decoded from JSON to dicts), ``final`` (dict of the four shape arrays; None for a
+    failure record of status ``error``), ``trace`` (dict name -> 1D array, stored order), ``snapshots`` (list of dicts with ``t`` and
     the four arrays), ``analysis`` (nested dict, empty if not analysed) and ``path``.
     Raises StoreError (one line) for a missing, non-HDF5, foreign or incomplete file.
     """
@@ -271,9 +318,12 @@ def read_run(path: str | Path) -> dict[str, Any]:
     with _open(path) as f:
         try:
             run = _attrs(f, path)
-            if "final" not in f:
+            if "final" in f:
+                run["final"] = _read_shape(f["final"], "/final", path)
+            elif run["status"] == "error":  # a failure record (write_failure)
+                run["final"] = None
+            else:
                 raise StoreError(f"{path}: incomplete run file (no /final group)")
-            run["final"] = _read_shape(f["final"], "/final", path)
             run["trace"] = {name: ds[()] for name, ds in f["trace"].items()} if "trace" in f else {}
             snapshots = []
             if "snapshots" in f:
@@ -289,5 +339,24 @@ def read_run(path: str | Path) -> dict[str, Any]:
         except (OSError, KeyError, RuntimeError, ValueError) as err:
             first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
             raise StoreError(f"{path}: damaged run file ({first})") from None
+    run["path"] = str(path)
+    return run
+
+
+def read_summary(path: str | Path) -> dict[str, Any]:
+    """Root attributes plus ``last``: the final row of /trace as a dict (empty for a
+    failure record).  Reads a few bytes per column; for catalogs and resume checks."""
+    path = Path(path)
+    with _open(path) as f:
+        run = _attrs(f, path)
+        try:
+            trace = f["trace"] if "trace" in f else {}
+            run["last"] = {name: _decode(ds[-1]) for name, ds in trace.items() if ds.shape and ds.shape[0]}
+            run["complete"] = "final" in f or run["status"] == "error"
+        except (OSError, KeyError, RuntimeError, ValueError) as err:
+            first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+            raise StoreError(f"{path}: damaged run file ({first})") from None
+    if not run["complete"]:
+        raise StoreError(f"{path}: incomplete run file (no /final group)")
     run["path"] = str(path)
     return run

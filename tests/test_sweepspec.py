@@ -114,3 +114,41 @@ def test_load_sweep_reads_a_base_file_next_to_it(tmp_path):
         expand_sweep(*load_sweep(tmp_path / "bad.yaml"))
     with pytest.raises(SpecError, match="no such sweep file"):
         load_sweep(tmp_path / "nope.yaml")
+
+
+def test_zipped_axis_varies_fields_together():
+    runs = expand_sweep(SweepSpec.model_validate({
+        "base": BASE, "axes": {"model.n_cells": [100, 200],
+                               "model.alpha, model.beta": [[0.7, 0.5], [1.1, 0.5], [0.5, 1.1]]}}))
+    assert [(r.spec.model.n_cells, r.spec.model.alpha, r.spec.model.beta) for r in runs] == [
+        (100, 0.7, 0.5), (100, 1.1, 0.5), (100, 0.5, 1.1), (200, 0.7, 0.5), (200, 1.1, 0.5), (200, 0.5, 1.1)]
+    assert runs[1].point == {"model.n_cells": 100, "model.alpha": 1.1, "model.beta": 0.5}
+    for bad in ([[0.7]], [0.7, 0.5]):
+        with pytest.raises(SpecError, match="every value must be a list of 2 values"):
+            expand_sweep(SweepSpec.model_validate({"base": BASE, "axes": {"model.alpha,model.beta": bad}}))
+
+
+def test_constraints_see_the_replica_index():
+    runs = expand_sweep(_sweep(replicas=3, axes={"activity.k_t1": [0.0, 100.0]}, set={"activity.profile": "linear"},
+                               constraints=["activity.k_t1 > 0 or replica == 0"]))
+    assert [(r.spec.activity.k_t1, r.replica) for r in runs] == [(0.0, 0), (100.0, 0), (100.0, 1), (100.0, 2)]
+
+
+def test_adding_replicas_keeps_the_existing_runs():
+    one = expand_sweep(_sweep(replicas=1, sweep_seed=3))
+    two = expand_sweep(_sweep(replicas=2, sweep_seed=3))
+    assert [r.run_id for r in one] == [r.run_id for r in two if r.replica == 0]
+    assert {r.seed for r in one} == {replica_seed(3, 0)}
+    fixed = expand_sweep(_sweep(axes={"seed": [5, 6]}, replicas=1))
+    assert [r.seed for r in fixed] == [5, 6]  # an axis over the seed wins
+
+
+def test_overrides_apply_before_validation():
+    """A point that is invalid as given (profile none with k > 0) made valid by an override."""
+    runs = expand_sweep(_sweep(axes={"activity.k_t1": [0.0, 100.0]},
+                               overrides=[{"when": "activity.k_t1 > 0", "set": {"activity.profile": "linear"}}]))
+    assert [(r.spec.activity.k_t1, r.spec.activity.profile) for r in runs] == [(0.0, "none"), (100.0, "linear")]
+    with pytest.raises(SpecError, match="^overrides: "):
+        expand_sweep(_sweep(overrides=[{"when": "model.nope > 1", "set": {}}]))
+    with pytest.raises(SpecError, match="^overrides: "):
+        expand_sweep(_sweep(overrides=[{"when": "import os", "set": {}}]))

@@ -1,0 +1,221 @@
+"""Sweep presets in configs/: expansion only (no simulation) - run counts, grids,
+constraints, overrides, protocol values, seeds; and every run spec in configs/ loads."""
+from __future__ import annotations
+
+import functools
+import itertools
+import re
+from pathlib import Path
+
+import pytest
+import yaml
+
+from organoid_cli.kernels.dynamics import PROFILES, k_t1
+from organoid_cli.protocol import rescaled_lumen_volume
+from organoid_cli.simulate import t1_rule
+from organoid_cli.spec import expand_sweep, load_spec, load_sweep, replica_seed
+
+CONFIGS = Path(__file__).resolve().parent.parent / "configs"
+
+# preset -> number of runs it must expand to
+RUN_COUNTS = {
+    "smoke": 4,
+    "demo_sweep": 9,
+    "fig1e": sum(1 for i in range(1, 26) for j in range(1, 26) if i + j <= 26),  # alpha, beta = i/10, j/10
+    "fig1f": sum(1 for i in range(1, 26) for j in range(1, 26) if i + j <= 26),
+    "fig2a": 5 * 100 + 1,
+    "fig2e": 5,
+    "suppfig3": 5 * 4,
+    "suppfig5": 4 * 300,
+}
+FIG1D_PAIRS = [(0.7, 0.5), (1.1, 0.5), (0.5, 1.1), (1.2, 1.2)]
+
+
+@functools.lru_cache(maxsize=None)
+def expand(name: str):
+    sweep, where = load_sweep(CONFIGS / f"{name}.yaml")
+    return sweep, tuple(expand_sweep(sweep, where))
+
+
+def pair(run) -> tuple[float, float]:
+    return round(run.spec.model.alpha, 9), round(run.spec.model.beta, 9)
+
+
+def steps(run) -> int:
+    p = run.spec.protocol
+    return round((p.t_pre + p.t_max) / p.dt)
+
+
+def test_fig1e_grid_count_is_325():
+    assert RUN_COUNTS["fig1e"] == 325  # the triangle alpha + beta <= 2.6 of the 0.1 grid on [0.1, 2.5]^2
+
+
+def test_configs_split_into_run_specs_and_the_presets_tested_here():
+    """Every YAML in configs/ is either a run spec or a sweep preset covered by this file."""
+    sweeps, specs = set(), set()
+    for path in CONFIGS.glob("*.yaml"):
+        data = yaml.safe_load(path.read_text())
+        (sweeps if "axes" in data or "base" in data else specs).add(path.stem)
+    assert sweeps == set(RUN_COUNTS)
+    assert {"demo", "fig1c_spherical", "fig1c_stomatocyte", "fig1c_budded", "fig1d_spherical",
+            "fig1d_stomatocyte", "fig1d_budded", "fig1d_branched"} <= specs
+
+
+@pytest.mark.parametrize("path", sorted(p for p in CONFIGS.glob("*.yaml")
+                                        if not {"axes", "base"} & set(yaml.safe_load(p.read_text()))),
+                         ids=lambda p: p.stem)
+def test_every_run_spec_in_configs_still_loads(path):
+    spec = load_spec(path)
+    assert spec.name == path.stem
+
+
+@pytest.mark.parametrize("name", sorted(RUN_COUNTS))
+def test_preset_run_count_matches_and_is_stated_in_its_comments(name):
+    sweep, runs = expand(name)
+    assert len(runs) == RUN_COUNTS[name]
+    stated = re.search(r"^# Runs: (.*)$", (CONFIGS / f"{name}.yaml").read_text(), re.M)
+    assert stated, f"{name}.yaml: no '# Runs: ...' line"
+    text = stated.group(1)
+    number = int(re.findall(r"\d+", text.rsplit("=", 1)[1])[0]) if "=" in text else int(re.match(r"\d+", text)[0])
+    assert number == len(runs)
+    assert "core-hours" in (CONFIGS / f"{name}.yaml").read_text()
+
+
+@pytest.mark.parametrize("name", sorted(RUN_COUNTS))
+def test_preset_runs_are_distinct_labelled_and_on_whole_steps(name):
+    sweep, runs = expand(name)
+    assert sweep.name == name
+    assert len({r.run_id for r in runs}) == len(runs)
+    assert [r.index for r in runs] == list(range(len(runs)))
+    for r in runs:
+        assert r.spec.name == name  # run files say which campaign they belong to
+        assert r.spec.protocol.dt == 1e-4
+        for value in (r.spec.protocol.t_pre, r.spec.protocol.t_max, r.spec.output.trace_dt,
+                      r.spec.output.snapshot_dt or r.spec.protocol.dt):
+            assert abs(value / 1e-4 - round(value / 1e-4)) < 1e-6
+
+
+def test_smoke_is_a_small_2x2_grid_with_t1s():
+    _, runs = expand("smoke")
+    assert sorted(pair(r) for r in runs) == sorted(itertools.product([0.7, 1.2], [0.5, 1.2]))
+    for r in runs:
+        s = r.spec
+        assert s.model.n_cells == 100 and s.model.lumen_rescaling
+        assert s.model.resolved_v_lumen() == pytest.approx(8.534, abs=1e-3)
+        assert (s.protocol.t_pre, s.protocol.t_max) == (1.0, 10.0) and steps(r) == 110_000
+        assert (s.activity.profile, s.activity.k_t1) == ("linear", 100.0)
+        assert s.output.trace_dt == 0.5 and s.output.snapshot_dt in (None, 5.0)
+    assert sum(steps(r) * r.spec.model.n_cells for r in runs) <= 4 * 110_000 * 100  # stays a smoke
+
+
+def test_demo_sweep_is_the_coarse_3x3_campaign():
+    _, runs = expand("demo_sweep")
+    values = [0.5, 0.9, 1.3]
+    assert [pair(r) for r in runs] == list(itertools.product(values, values))  # beta fastest
+    for r in runs:
+        s = r.spec
+        assert s.model.n_cells == 100 and s.model.lumen_rescaling
+        assert (s.activity.profile, s.activity.k_t1, s.activity.rescale_with_n_cells) == ("linear", 200.0, False)
+        assert (s.protocol.t_pre, s.protocol.t_max) == (5.0, 300.0)
+        assert (s.output.trace_dt, s.output.snapshot_dt) == (1.0, 50.0)
+        assert s.seed == replica_seed(0, 0)  # the sweep seeds every run
+
+
+@pytest.mark.parametrize("name, t_max, profile, k", [("fig1e", 2000.0, "none", 0.0),
+                                                      ("fig1f", 1000.0, "linear", 200.0)])
+def test_phase_diagram_grids(name, t_max, profile, k):
+    _, runs = expand(name)
+    expected = {(round(i / 10, 9), round(j / 10, 9)) for i in range(1, 26) for j in range(1, 26) if i + j <= 26}
+    got = [pair(r) for r in runs]
+    assert set(got) == expected and len(got) == len(expected)
+    assert all(a + b <= 2.6 + 1e-9 for a, b in got)
+    assert (0.1, 2.5) in got and (2.5, 0.1) in got and (1.3, 1.3) in got and (1.1, 1.5) in got
+    assert (1.4, 1.3) not in got and (2.5, 0.2) not in got and (2.5, 2.5) not in got
+    for r in runs:
+        s = r.spec
+        assert s.model.n_cells == 300 and not s.model.lumen_rescaling and s.model.v_lumen == 100.0
+        assert s.resolved()["model"]["v_lumen"] == 100.0
+        assert (s.protocol.t_pre, s.protocol.t_max) == (5.0, t_max)
+        assert (s.activity.profile, s.activity.k_t1) == (profile, k)
+        assert s.seed == replica_seed(0, 0) and r.replica == 0
+
+
+def test_fig1e_and_fig1f_share_the_grid_and_order():
+    assert [pair(r) for r in expand("fig1e")[1]] == [pair(r) for r in expand("fig1f")[1]]
+
+
+def test_fig2a_rates_replicas_and_the_deterministic_point():
+    _, runs = expand("fig2a")
+    by_k: dict[float, list] = {}
+    for r in runs:
+        by_k.setdefault(r.spec.activity.k_t1, []).append(r)
+        assert pair(r) == (0.7, 0.5)
+        assert r.spec.model.n_cells == 300 and r.spec.model.resolved_v_lumen() == 100.0
+        assert r.spec.protocol.t_pre == 5.0
+    assert sorted(by_k) == [0.0, 50.0, 100.0, 150.0, 200.0, 250.0]
+    (zero,) = by_k.pop(0.0)  # run once, with the no-activity protocol (Methods)
+    assert zero.replica == 0
+    assert (zero.spec.activity.profile, zero.spec.protocol.t_max) == ("none", 2000.0)
+    seeds = None
+    for k, group in by_k.items():
+        assert len(group) == 100
+        assert [r.replica for r in group] == list(range(100))
+        assert all((r.spec.activity.profile, r.spec.protocol.t_max) == ("linear", 1000.0) for r in group)
+        these = [r.seed for r in group]
+        assert len(set(these)) == 100  # replicas differ
+        assert these == [replica_seed(0, i) for i in range(100)]
+        assert seeds is None or these == seeds  # common seeds across rates
+        seeds = these
+
+
+def test_fig2e_step_profile():
+    _, runs = expand("fig2e")
+    assert [r.spec.activity.k_t1 for r in runs] == [50.0, 100.0, 150.0, 200.0, 250.0]
+    for r in runs:
+        s = r.spec
+        assert pair(r) == (0.7, 0.5) and s.model.n_cells == 300 and s.model.resolved_v_lumen() == 100.0
+        assert (s.activity.profile, s.protocol.t_max) == ("step", 1000.0)
+        rule = t1_rule(s)
+        rate = functools.partial(k_t1.py_func, profile=PROFILES[rule.profile], k0=rule.k0, t_max=rule.t_max)
+        assert rate(0.0) == rate(499.9) == s.activity.k_t1  # k0 for t < 500 ...
+        assert rate(500.0) == rate(999.0) == 0.0  # ... then none
+
+
+def test_suppfig3_rescales_lumen_and_rate_with_cell_number():
+    _, runs = expand("suppfig3")
+    assert [(r.spec.model.n_cells, pair(r)) for r in runs] == [
+        (n, p) for n in (100, 200, 300, 400, 632) for p in FIG1D_PAIRS]  # zipped pairs, no 4x4 cross
+    lumens = {}
+    for r in runs:
+        s = r.spec
+        assert s.model.lumen_rescaling and s.model.v_lumen is None
+        assert s.activity.rescale_with_n_cells
+        assert (s.activity.profile, s.activity.k_t1, s.protocol.t_max) == ("linear", 200.0, 1000.0)
+        v = s.resolved()["model"]["v_lumen"]
+        assert v == pytest.approx(rescaled_lumen_volume(s.model.n_cells))
+        lumens.setdefault(s.model.n_cells, set()).add(v)
+        n = s.model.n_cells
+        assert t1_rule(s).k0 == pytest.approx(200.0 * (3 * n - 6) / 894)
+    assert all(len(v) == 1 for v in lumens.values())
+    v = [lumens[n].pop() for n in sorted(lumens)]
+    assert v[2] == pytest.approx(100.0, rel=1e-9)  # N_c = 300: the paper's lumen
+    assert v[0] == pytest.approx(8.534, abs=1e-3)
+    assert all(b > a for a, b in zip(v, v[1:]))  # grows with N_c
+
+
+def test_suppfig5_300_distinct_instances_per_fig1d_pair():
+    _, runs = expand("suppfig5")
+    assert {pair(r) for r in runs} == set(FIG1D_PAIRS)
+    seed_sets = []
+    for p in FIG1D_PAIRS:
+        group = [r for r in runs if pair(r) == p]
+        assert len(group) == 300 and sorted(r.replica for r in group) == list(range(300))
+        seeds = {r.seed for r in group}
+        assert len(seeds) == 300
+        seed_sets.append(seeds)
+    assert all(s == seed_sets[0] for s in seed_sets)
+    for r in runs:
+        s = r.spec
+        assert s.model.n_cells == 300 and s.model.resolved_v_lumen() == 100.0
+        assert (s.activity.profile, s.activity.k_t1, s.protocol.t_max) == ("linear", 200.0, 1000.0)
+        assert s.output.snapshot_dt is None
