@@ -4,8 +4,8 @@ Exit codes (DESIGN.md): 0 ok, 1 a run failed (the run file is still written and
 records status and message), 2 bad input (one line ``organoid: error: ...`` on
 stderr, nothing written).  Typer's own usage errors also exit with 2.
 
-Commands so far: run, sweep, catalog, status, bench.  Still to come, each in its
-own function below: analyze, classify, plot, export.
+Commands so far: run, sweep, catalog, status, analyze, classify, bench.  Still to
+come, each in its own function below: plot, export.
 """
 from __future__ import annotations
 
@@ -400,8 +400,126 @@ def status(
     typer.echo(sw.status_report(results, slowest))
 
 
-# Later commands (DESIGN.md): analyze, classify, plot, export -- each a thin
-# @app.command() here over its library module (analysis/, plot/, store.py).
+# -------------------------------------------------------------------- analyze, classify
+
+
+def _for_each_file(path: Path, work, jobs: Optional[int], label: str, quiet: bool) -> tuple[list, list]:
+    """Apply ``work(file)`` to every run file under ``path`` (in parallel for several),
+    return (results, failures); bad paths exit 2 before anything is written."""
+    from .analysis.runs import AnalysisError, run_files
+
+    try:
+        files = run_files(path)
+    except AnalysisError as err:
+        raise _fail(str(err)) from None
+    if not files:
+        raise _fail(f"{path}: no run files")
+
+    def safe(f: Path):
+        try:
+            return work(f), None
+        except AnalysisError as err:
+            return None, str(err)
+
+    if len(files) == 1 or (jobs or 0) == 1:
+        pairs = [safe(f) for f in files]
+    else:
+        from joblib import Parallel, delayed
+
+        from .sweep import default_jobs
+
+        pairs = Parallel(n_jobs=min(jobs or default_jobs(), len(files)), backend="loky")(
+            delayed(safe)(f) for f in files)
+    results = [r for r, e in pairs if r is not None]
+    failures = [e for r, e in pairs if e is not None]
+    if not quiet:
+        done = [r for r in results if not r.get("skipped")]
+        skipped = [r for r in results if r.get("skipped")]
+        typer.echo(f"{label} {len(done)} run file(s); skipped {len(skipped)} (not finished); "
+                   f"{len(failures)} failed", err=True)
+    return results, failures
+
+
+def _refresh_catalog(path: Path) -> None:
+    from . import sweep as sw
+
+    if path.is_dir() and (path / sw.RUNS_DIR).is_dir():
+        typer.echo(f"catalog {sw.write_catalog(path)}")
+
+
+def _finish(failures: list) -> None:
+    if failures:
+        typer.echo(f"organoid: {len(failures)} file(s) failed:", err=True)
+        for line in failures:
+            typer.echo(f"  {line}", err=True)
+        raise typer.Exit(EXIT_FAILED)
+
+
+@app.command()
+def analyze(
+    path: Annotated[Path, typer.Argument(metavar="PATH", help="A run file or a results directory.",
+                                         show_default=False)],
+    jobs: Annotated[Optional[int], typer.Option("--jobs", "-j", min=1, help="Worker processes.")] = None,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Only the summary line.")] = False,
+) -> None:
+    """Observables and the self-overlap check of every finished run, into /analysis."""
+    from .analysis.runs import analyze_file
+
+    results, failures = _for_each_file(path, analyze_file, jobs, "analysed", False)
+    if not quiet:
+        for r in results:
+            if r.get("skipped"):
+                typer.echo(f"{r['run_id']}  skipped: {r['skipped']}")
+            else:
+                flags = ", ".join(k for k in ("self_overlap", "nonphysical") if r[k]) or "clean"
+                typer.echo(f"{r['run_id']}  v = {r['reduced_volume']:.4f}  delta = {r['delta']:+.3f}  {flags}")
+    _refresh_catalog(path)
+    _finish(failures)
+
+
+@app.command()
+def classify(
+    path: Annotated[Path, typer.Argument(metavar="PATH", help="An analysed run file or results directory.",
+                                         show_default=False)],
+    thresholds: Annotated[Optional[Path], typer.Option(
+        "--thresholds", metavar="FILE", help="YAML with threshold overrides (see analysis/classify.py).")] = None,
+    overrides: Annotated[Optional[list[str]], typer.Option(
+        "--set", metavar="NAME=VALUE", help="Override one threshold, e.g. --set spherical_min_v=0.97.")] = None,
+    include_nonphysical: Annotated[bool, typer.Option(
+        "--include-nonphysical", help="Count self-overlapping and non-physical shapes in the summary.")] = False,
+    jobs: Annotated[Optional[int], typer.Option("--jobs", "-j", min=1, help="Worker processes.")] = None,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Only the summary.")] = False,
+) -> None:
+    """Label every analysed run (spherical, stomatocyte, budded, branched, hybrid,
+    non-physical) and store the label with its features under /analysis/classification."""
+    from functools import partial
+
+    from .analysis.classify import LABELS
+    from .analysis.runs import classify_file, load_thresholds
+    from .spec import SpecError
+
+    try:
+        limits = load_thresholds(thresholds, list(overrides or []))
+    except SpecError as err:
+        raise _fail(str(err)) from None
+    results, failures = _for_each_file(path, partial(classify_file, thresholds=limits), jobs, "classified", False)
+    done = [r for r in results if not r.get("skipped")]
+    if not quiet:
+        for r in done:
+            typer.echo(f"{r['run_id']}  alpha = {r['alpha']:<5g} beta = {r['beta']:<5g} k_T1 = {r['k_t1']:<5g} "
+                       f"{r['label']:<12} v = {r['reduced_volume']:.3f}  inv {r['n_invaginations']}  "
+                       f"buds {r['n_buds']}  branches {r['n_branches']}  ({r['reason']})")
+    counted = [r for r in done if include_nonphysical or r["label"] != "non-physical"]
+    counts = {label: sum(r["label"] == label for r in counted) for label in LABELS}
+    left_out = len(done) - len(counted)
+    typer.echo("labels: " + ", ".join(f"{n} {label}" for label, n in counts.items() if n)
+               + (f" ({left_out} non-physical left out; --include-nonphysical counts them)" if left_out else ""))
+    _refresh_catalog(path)
+    _finish(failures)
+
+
+# Later commands (DESIGN.md): plot, export -- each a thin @app.command() here over
+# its library module (plot/, store.py).
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -241,6 +241,60 @@ def _write_atomically(path: Path, fill) -> Path:
     return path
 
 
+def _write_tree(group: h5py.Group, tree: dict[str, Any]) -> None:
+    """A nested mapping as HDF5: mappings -> groups, arrays and lists -> datasets,
+    numbers, strings and booleans -> attributes (None -> attribute "none" absent)."""
+    for key, value in tree.items():
+        if "/" in key or not key:
+            raise StoreError(f"analysis: bad name {key!r}")
+        if isinstance(value, dict):
+            _write_tree(group.create_group(key, track_order=True), value)
+        elif isinstance(value, (np.ndarray, list, tuple)):
+            arr = np.asarray(value)
+            if arr.dtype == object:
+                raise StoreError(f"analysis: {key!r} is not a numeric array")
+            _dataset(group, key, arr, compress=True)
+        elif value is None:
+            continue
+        elif isinstance(value, (bool, np.bool_)):
+            group.attrs[key] = bool(value)
+        elif isinstance(value, (int, float, str, np.integer, np.floating)):
+            group.attrs[key] = value
+        else:
+            raise StoreError(f"analysis: {key!r} has unsupported type {type(value).__name__}")
+
+
+def write_analysis(path: str | Path, sections: dict[str, dict[str, Any]]) -> Path:
+    """Replace sections of /analysis in a run file (e.g. {"shape": {...}}), atomically.
+
+    The file is copied to a temporary name, the sections are deleted and rewritten there
+    (other sections stay), and the copy is renamed over the original: an interrupted
+    update leaves the old file whole.  Each section is a nested mapping (_write_tree)."""
+    import shutil
+
+    path = Path(path)
+    read_attrs(path)  # refuses foreign or damaged files with a one-line StoreError
+    tmp = temp_path_for(path)
+    try:
+        shutil.copyfile(path, tmp)
+        with h5py.File(tmp, "r+") as f:
+            group = f.require_group("analysis")
+            for name, tree in sections.items():
+                if name in group:
+                    del group[name]
+                _write_tree(group.create_group(name, track_order=True), tree)
+            f.flush()
+        _fsync(tmp)
+        os.replace(tmp, path)
+    except BaseException as err:
+        tmp.unlink(missing_ok=True)
+        if isinstance(err, OSError):
+            raise StoreError(f"{path}: cannot update ({err.strerror or err})") from err
+        raise
+    _fsync(path.parent)
+    return path
+
+
 # ----------------------------------------------------------------------------- reading
 
 
@@ -344,14 +398,19 @@ def read_run(path: str | Path) -> dict[str, Any]:
 
 
 def read_summary(path: str | Path) -> dict[str, Any]:
-    """Root attributes plus ``last``: the final row of /trace as a dict (empty for a
-    failure record).  Reads a few bytes per column; for catalogs and resume checks."""
+    """Root attributes plus ``last`` (the final row of /trace as a dict; empty for a
+    failure record) and ``analysis`` (the attributes of each /analysis section, e.g.
+    analysis["shape"]["reduced_volume"]).  Reads a few bytes per column; for catalogs
+    and resume checks."""
     path = Path(path)
     with _open(path) as f:
         run = _attrs(f, path)
         try:
             trace = f["trace"] if "trace" in f else {}
             run["last"] = {name: _decode(ds[-1]) for name, ds in trace.items() if ds.shape and ds.shape[0]}
+            analysis = f["analysis"] if "analysis" in f else {}
+            run["analysis"] = {name: {k: _decode(v) for k, v in group.attrs.items()}
+                               for name, group in analysis.items() if isinstance(group, h5py.Group)}
             run["complete"] = "final" in f or run["status"] == "error"
         except (OSError, KeyError, RuntimeError, ValueError) as err:
             first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__

@@ -455,6 +455,12 @@ TRACE_COLUMNS = ("t", "energy", "e_apical", "e_basal", "e_lateral", "e_cell_volu
                  "t1_active_lost", "cells_n4", "cells_n5", "cells_n6", "cells_n7", "cells_n8")
 
 
+#: /analysis sections whose scalar attributes become catalog columns (a name already
+#: taken by another column gets the section as prefix, e.g. shape_reduced_volume).
+ANALYSIS_SECTIONS = ("shape", "overlap", "classification")
+ANALYSIS_SKIP = ("analysis_version", "thresholds")
+
+
 def _axis_column(dotted: str, taken: set[str]) -> str:
     leaf = dotted.rsplit(".", 1)[-1]
     return leaf if leaf not in taken or SPEC_COLUMNS.get(leaf) == dotted else dotted
@@ -468,7 +474,8 @@ def build_catalog(out_dir: str | Path):
     status, message, the swept fields, replica, the SPEC_COLUMNS, k_t1_effective (k_T1^(0)
     times the N_c rescaling factor when it is on), the final trace row
     (energy and its terms, reduced volume, T1 counts, polygon classes), steps, wall_s,
-    version, created, file (relative to out_dir)."""
+    version, created, file (relative to out_dir); then the scalar attributes of the
+    analysis sections (ANALYSIS_SECTIONS) of the files that have them."""
     import pandas as pd
 
     from .expressions import lookup
@@ -493,6 +500,7 @@ def build_catalog(out_dir: str | Path):
                "created", "file"]
     rows = []
     found = set()
+    extra: list[str] = []  # analysis columns, in the order first seen
     for path in sorted((out_dir / RUNS_DIR).glob("*.h5")):
         rid = path.stem
         row: dict[str, Any] = {"run_id": rid, "file": str(path.relative_to(out_dir)),
@@ -517,6 +525,14 @@ def build_catalog(out_dir: str | Path):
         last = s.get("last", {})
         for c in TRACE_COLUMNS:
             row[f"final_{c}" if c == "t" else c] = last.get(c)
+        for section in ANALYSIS_SECTIONS:
+            for name, value in s.get("analysis", {}).get(section, {}).items():
+                if name in ANALYSIS_SKIP:
+                    continue
+                col = name if name not in columns or name in extra else f"{section}_{name}"
+                if col not in extra:
+                    extra.append(col)
+                row[col] = value
         rows.append(row)
     for r in manifest.get("runs", []):
         if r["run_id"] not in found and not (out_dir / RUNS_DIR / f"{r['run_id']}.h5").exists():
@@ -528,7 +544,7 @@ def build_catalog(out_dir: str | Path):
                 if dotted in r["point"]:
                     row[col] = r["point"][dotted]
             rows.append(row)
-    df = pd.DataFrame(rows, columns=columns)
+    df = pd.DataFrame(rows, columns=columns + extra)
     df = df.sort_values(["index", "run_id"], na_position="last", kind="stable").reset_index(drop=True)
     df["index"] = df["index"].astype("Int64")
     df["replica"] = df["replica"].astype("Int64")

@@ -1,0 +1,179 @@
+"""Analysis of run files: observables and overlap into /analysis, then labels.
+
+Data flow: run file (/final) -> :func:`analyze_file` (sections ``shape`` and ``overlap``)
+-> :func:`classify_file` (section ``classification``).  Each section is rewritten in
+place atomically (store.write_analysis); the catalog of a results directory picks up
+their scalar attributes as columns.
+
+Layout::
+
+    /analysis/shape            attrs: the scalars of shape.observe, the energy terms of
+                               the final shape (energy, e_apical, ...), analysis_version
+    /analysis/shape/cells/...  per-cell arrays (height, curvature, areas, n_sides,
+                               anisometries, long axes, center)
+    /analysis/shape/correlations/{d, g5, g7}
+    /analysis/overlap          attrs: self_overlap, n_intersecting_pairs, nonphysical,
+                               n_nonphysical_cells; datasets overlap_cells,
+                               nonphysical_cells, nonphysical_reason
+    /analysis/classification   attrs: label, reason, thresholds (JSON), the features;
+                               datasets: per-cell flags and per-protrusion values
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+#: Version of the analysis layout and definitions, stored with every section.
+ANALYSIS_VERSION = 1
+
+
+class AnalysisError(RuntimeError):
+    """A run file that cannot be analysed or classified; one line naming the file."""
+
+
+def run_files(path: str | Path) -> list[Path]:
+    """The run files under ``path``: the file itself, ``path/runs/*.h5`` of a results
+    directory, or ``path/*.h5`` of a plain directory."""
+    path = Path(path)
+    if path.is_file():
+        return [path]
+    if not path.is_dir():
+        raise AnalysisError(f"{path}: no such run file or results directory")
+    runs = path / "runs"
+    return sorted((runs if runs.is_dir() else path).glob("*.h5"))
+
+
+def _final(run: dict) -> tuple[np.ndarray, ...]:
+    f = run["final"]
+    return f["apical"], f["basal"], f["cell_ptr"], f["cell_verts"]
+
+
+def _read_finished(path: Path) -> tuple[dict, dict | None]:
+    """(run, None) for a finished run file; (run, summary row) for one to skip."""
+    from ..store import StoreError, read_run
+
+    try:
+        run = read_run(path)
+    except StoreError as err:
+        raise AnalysisError(str(err)) from None
+    if run["status"] != "finished":
+        return run, {"file": str(path), "run_id": run["run_id"], "skipped": f"status {run['status']}"}
+    return run, None
+
+
+def analyze_run(run: dict) -> dict[str, dict[str, Any]]:
+    """The ``shape`` and ``overlap`` sections of one run (read_run dict), not written."""
+    from ..energy import tissue_energy
+    from ..tissue import Tissue
+    from .overlap import check_shape
+    from .shape import observe
+
+    apical, basal, cell_ptr, cell_verts = _final(run)
+    obs = observe(apical, basal, cell_ptr, cell_verts)
+    m = run["spec"]["model"]
+    tissue = Tissue.from_csr(apical, basal, cell_ptr, cell_verts, v0_cell=m["v0_cell"])
+    w, terms, _ = tissue_energy(tissue, m["alpha"], m["beta"], m["k_cell"], m["k_lumen"], m["v_lumen"])
+    energy = {"energy": float(w), **{f"e_{k}": float(terms[k]) for k in
+                                     ("apical", "basal", "lateral", "cell_volume", "lumen_volume")},
+              "v_lumen": float(terms["v_lumen"])}
+    shape = {**obs["scalars"], **energy, "analysis_version": ANALYSIS_VERSION,
+             "cells": obs["cells"], "correlations": obs["correlations"]}
+    overlap = {**check_shape(apical, basal, cell_ptr, cell_verts), "analysis_version": ANALYSIS_VERSION}
+    return {"shape": shape, "overlap": overlap}
+
+
+def analyze_file(path: str | Path) -> dict[str, Any]:
+    """Analyse one run file in place.  Returns a one-row summary; runs that did not
+    finish are skipped (``skipped`` gives the reason) and left untouched."""
+    from ..store import write_analysis
+
+    path = Path(path)
+    run, skipped = _read_finished(path)
+    if skipped:
+        return skipped
+    sections = analyze_run(run)
+    write_analysis(path, sections)
+    s, o = sections["shape"], sections["overlap"]
+    return {"file": str(path), "run_id": run["run_id"], "skipped": "", "reduced_volume": s["reduced_volume"],
+            "delta": s["delta"], "self_overlap": bool(o["self_overlap"]), "nonphysical": bool(o["nonphysical"])}
+
+
+def classify_run(run: dict, thresholds=None) -> dict[str, Any]:
+    """The ``classification`` section of one analysed run (read_run dict), not written."""
+    from .classify import THRESHOLDS, classify_shape
+    from .shape import midplane
+    from .topology import cell_adjacency
+
+    analysis = run.get("analysis") or {}
+    if "shape" not in analysis or "overlap" not in analysis:
+        raise AnalysisError(f"{run['path']}: not analysed yet; run `organoid analyze` on it first")
+    shape, overlap = analysis["shape"], analysis["overlap"]
+    apical, basal, cell_ptr, cell_verts = _final(run)
+    cells = shape["cells"]
+    result = classify_shape(
+        center=np.asarray(cells["center"]), curvature=np.asarray(cells["curvature"]),
+        n_sides=np.asarray(cells["n_sides"]), adjacency=cell_adjacency(cell_ptr, cell_verts),
+        reduced_volume=float(shape["reduced_volume"]), midplane_volume=float(shape["midplane_volume"]),
+        midplane_points=midplane(apical, basal),
+        nonphysical=bool(overlap["self_overlap"]) or bool(overlap["nonphysical"]),
+        thresholds=thresholds or THRESHOLDS)
+    return {"label": result["label"], "reason": result["reason"], **result["features"],
+            "thresholds": json.dumps(result["thresholds"], sort_keys=True),
+            "analysis_version": ANALYSIS_VERSION, "cells": result["cells"]}
+
+
+def classify_file(path: str | Path, thresholds=None) -> dict[str, Any]:
+    """Classify one analysed run file in place; returns label, reason and features.
+    Runs that did not finish are skipped; unanalysed runs raise AnalysisError."""
+    from ..store import write_analysis
+
+    path = Path(path)
+    run, skipped = _read_finished(path)
+    if skipped:
+        return skipped
+    section = classify_run(run, thresholds)
+    write_analysis(path, {"classification": section})
+    return {"file": str(path), "run_id": run["run_id"], "skipped": "", "alpha": run["spec"]["model"]["alpha"],
+            "beta": run["spec"]["model"]["beta"], "k_t1": run["spec"]["activity"]["k_t1"],
+            **{k: v for k, v in section.items() if k not in ("cells", "thresholds")}}
+
+
+def load_thresholds(path: str | Path | None = None, overrides: list[str] | None = None):
+    """Thresholds from a YAML file (a mapping, or one under the key ``classify``) and
+    ``key=value`` overrides; SpecError (one line) on bad input."""
+    from pydantic import ValidationError
+
+    from ..spec import SpecError, _first_error_line, parse_value, read_yaml
+    from .classify import Thresholds
+
+    data: dict[str, Any] = {}
+    if path is not None:
+        loaded = read_yaml(path, "thresholds") or {}
+        if not isinstance(loaded, dict):
+            raise SpecError(f"{path}: expected a mapping of thresholds")
+        data = dict(loaded.get("classify", loaded))
+    for item in overrides or []:
+        if "=" not in item:
+            raise SpecError(f"--set {item!r}: expected name=value")
+        key, value = item.split("=", 1)
+        data[key.strip()] = parse_value(value)
+    try:
+        return Thresholds.model_validate(data)
+    except ValidationError as err:
+        raise SpecError("thresholds: " + _first_error_line(err)) from None
+
+
+def physical_only(df, include_nonphysical: bool = False):
+    """Catalog rows kept in phase diagrams and statistics: by default without the
+    self-overlapping shapes and those with non-physical cells (label non-physical);
+    ``include_nonphysical`` keeps them all."""
+    if include_nonphysical or df.empty:
+        return df
+    bad = df["label"].eq("non-physical") if "label" in df else False
+    for col in ("self_overlap", "nonphysical"):
+        if col in df:
+            bad = bad | df[col].astype("boolean").fillna(False).astype(bool)
+    return df[~bad] if not isinstance(bad, bool) else df

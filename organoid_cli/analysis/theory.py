@@ -1,0 +1,86 @@
+"""Theory lines for plots and tests (MODEL.md "Theory lines"; paper Results and
+Supplementary Note 1).  Plain functions of the tensions; they accept numpy arrays.
+
+Units: lengths in V_cell^(1/3), areas in V_cell^(2/3), energies in Gamma_l V_cell^(2/3),
+curvatures in V_cell^(-1/3).  ``s = alpha + beta`` is the tissue tension,
+``alpha - beta`` the differential tension.
+
+Note the two flat reference heights of the paper: the reduced-volume line and the h(c)
+intercept use regular *hexagonal* cells, h0 = 2^(1/3)/3^(1/6) s^(2/3); the elastic
+constants c0, k_c, k_G of Supplementary Note 1 use *square* sides, h = s^(2/3).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+#: 2^(1/3) / 3^(1/6) = 1.0491151...: flat hexagonal height prefactor
+H0_PREFACTOR = 2.0 ** (1.0 / 3.0) / 3.0 ** (1.0 / 6.0)
+#: midplane volume of the simulated shapes used by the paper's reduced-volume line
+V_MIDPLANE = 223.0
+#: slope line k = lambda1 + lambda2 (alpha - beta) of the h(c) fits (paper: -0.060 +- 0.004,
+#: 0.45 +- 0.01)
+LAMBDA1 = -0.060
+LAMBDA2 = 0.45
+#: the intercept and slope lines only describe shapes with alpha + beta below this
+FIT_TENSION_MAX = 1.9
+
+
+def flat_height(tension_sum):
+    """Equilibrium height of a flat epithelium of regular hexagonal prisms of volume 1:
+    h0 = 2^(1/3)/3^(1/6) (alpha+beta)^(2/3) (from dw/dh = 0 with w = s/h + sqrt(2 sqrt3) h^(1/2)).
+    Also the paper's line for the h(c) intercept n."""
+    return H0_PREFACTOR * np.asarray(tension_sum, dtype=np.float64) ** (2.0 / 3.0)
+
+
+def flat_area(tension_sum):
+    """Midplane (= apical = basal) area per cell of the flat epithelium, A0 = 1/h0
+    = 3^(1/6)/2^(1/3) (alpha+beta)^(-2/3)."""
+    return 1.0 / flat_height(tension_sum)
+
+
+def flat_energy(tension_sum):
+    """Energy per cell of the flat epithelium, w0 = 3 (alpha+beta) / h0
+    (= s A0 + half the lateral area of one prism, at the optimum)."""
+    s = np.asarray(tension_sum, dtype=np.float64)
+    return 3.0 * s / flat_height(s)
+
+
+def reduced_volume_line(tension_sum, n_cells=300, v_mid=V_MIDPLANE):
+    """Reduced volume of non-spherical shapes (paper Eq. redvol_semianalytical):
+    v = 2^(3/2) 3^(3/4) sqrt(pi) v_mid / Nc^(3/2) (alpha+beta), i.e. Eq. 2 with
+    A = Nc A0 and V = v_mid."""
+    s = np.asarray(tension_sum, dtype=np.float64)
+    n = np.asarray(n_cells, dtype=np.float64)
+    return 2.0 ** 1.5 * 3.0 ** 0.75 * np.sqrt(np.pi) * v_mid / n ** 1.5 * s
+
+
+def spontaneous_curvature(alpha, beta):
+    """c0 = 2 (alpha+beta)^(1/3) (alpha-beta) (Supplementary Note 1, square sides)."""
+    a = np.asarray(alpha, dtype=np.float64)
+    b = np.asarray(beta, dtype=np.float64)
+    return 2.0 * (a + b) ** (1.0 / 3.0) * (a - b)
+
+
+def bending_modulus(tension_sum):
+    """Local bending modulus k_c = (alpha+beta)^(1/3) / 4 (Supplementary Note 1)."""
+    return 0.25 * np.asarray(tension_sum, dtype=np.float64) ** (1.0 / 3.0)
+
+
+def gaussian_modulus(tension_sum):
+    """Gaussian bending modulus k_G = ((alpha+beta)^2/3 - 1/4) (alpha+beta)^(1/3)."""
+    s = np.asarray(tension_sum, dtype=np.float64)
+    return (s * s / 3.0 - 0.25) * s ** (1.0 / 3.0)
+
+
+def slope_line(alpha, beta, lambda1=LAMBDA1, lambda2=LAMBDA2):
+    """Slope of the h(c) fits, k = lambda1 + lambda2 (alpha - beta) (paper, thickness-curvature)."""
+    return lambda1 + lambda2 * (np.asarray(alpha, dtype=np.float64) - np.asarray(beta, dtype=np.float64))
+
+
+def shell_height_curvature(n_cells, v_lumen):
+    """Height and mean curvature of the perfect spherical shell: h = R_out - R_in,
+    c = 2 / (R_in + R_out) = 1 / R_mid (radii from ``protocol.shell_radii``)."""
+    from ..protocol import shell_radii
+
+    r_in, r_out = shell_radii(n_cells, v_lumen)
+    return r_out - r_in, 2.0 / (r_in + r_out)
