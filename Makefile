@@ -1,7 +1,8 @@
 # organoid: developer entry points.  `make demo` and `make test` are all a newcomer needs.
 #
 #   make demo    create .venv (if missing), install the package, run the demo campaign
-#                configs/demo_sweep.yaml into results/demo (about 10 min on 2 cores; rerun resumes)
+#                configs/demo_sweep.yaml into results/demo (about 10 min on 2 cores; rerun resumes),
+#                analyse and classify it, print the catalog, draw the phase diagram and the shapes
 #   make smoke   the 2x2 smoke sweep configs/smoke.yaml into results/smoke (under a minute)
 #   make test    install the test extra into .venv, run the test suite
 #   make bench   time the compiled time loop (steps/s per cell number)
@@ -35,8 +36,14 @@ $(TESTSTAMP): pyproject.toml | $(VPY)
 
 demo: $(STAMP)
 	$(ORGANOID) sweep configs/demo_sweep.yaml -o $(DEMO_OUT)
+	$(ORGANOID) analyze $(DEMO_OUT) --quiet
+	$(ORGANOID) classify $(DEMO_OUT)
 	$(ORGANOID) catalog $(DEMO_OUT)
+	$(ORGANOID) plot phase-diagram $(DEMO_OUT) -o $(DEMO_OUT)/phase_diagram.png
+	$(ORGANOID) plot gallery $(DEMO_OUT) -o $(DEMO_OUT)/shapes.png
 	@echo "demo results: $(abspath $(DEMO_OUT))"
+	@echo "phase diagram: $(abspath $(DEMO_OUT))/phase_diagram.png"
+	@echo "shapes:        $(abspath $(DEMO_OUT))/shapes.png"
 
 smoke: $(STAMP)
 	$(ORGANOID) sweep configs/smoke.yaml -o $(SMOKE_OUT) --jobs 2

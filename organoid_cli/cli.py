@@ -4,8 +4,7 @@ Exit codes (DESIGN.md): 0 ok, 1 a run failed (the run file is still written and
 records status and message), 2 bad input (one line ``organoid: error: ...`` on
 stderr, nothing written).  Typer's own usage errors also exit with 2.
 
-Commands so far: run, sweep, catalog, status, analyze, classify, bench.  Still to
-come, each in its own function below: plot, export.
+Commands: run, sweep, catalog, status, analyze, classify, plot, export, bench.
 """
 from __future__ import annotations
 
@@ -518,8 +517,74 @@ def classify(
     _finish(failures)
 
 
-# Later commands (DESIGN.md): plot, export -- each a thin @app.command() here over
-# its library module (plot/, store.py).
+# ------------------------------------------------------------------------ plot, export
+
+
+def _options(items: list[str]) -> dict[str, Any]:
+    """--set key=value pairs of a figure, values as text (each kind parses and checks its own)."""
+    out: dict[str, Any] = {}
+    for item in items:
+        if "=" not in item:
+            raise _fail(f"--set {item!r}: expected key=value")
+        key, value = item.split("=", 1)
+        out[key.strip()] = value.strip()
+    return out
+
+
+@app.command()
+def plot(
+    kind: Annotated[str, typer.Argument(metavar="KIND", help="Figure kind (organoid plot list shows them).",
+                                        show_default=False)],
+    path: Annotated[Optional[Path], typer.Argument(metavar="PATH", help="A results directory or a run file.",
+                                                   show_default=False)] = None,
+    output: Annotated[Optional[Path], typer.Option("--output", "-o", metavar="FILE",
+                                                   help="Image to write (.png, .pdf, .svg; movies .gif, .mp4).",
+                                                   show_default=False)] = None,
+    options: Annotated[Optional[list[str]], typer.Option(
+        "--set", metavar="KEY=VALUE", help="A figure option, e.g. --set k_t1=200 (repeatable).")] = None,
+    include_nonphysical: Annotated[bool, typer.Option(
+        "--include-nonphysical", help="Keep self-overlapping and non-physical shapes in the data.")] = False,
+) -> None:
+    """Draw one figure of the paper from a results directory or a run file."""
+    from .plot import PlotError, kinds
+
+    available = kinds()
+    if kind == "list":
+        for name, fn in available.items():
+            doc = (fn.__doc__ or "").strip().splitlines()
+            typer.echo(f"{name:<20} {doc[0] if doc else ''}")
+        return
+    if kind not in available:
+        raise _fail(f"KIND {kind!r}: choose one of {', '.join(available)} (organoid plot list)")
+    if path is None or output is None:
+        raise _fail("plot needs PATH and -o FILE")
+    opts = _options(list(options or []))
+    if include_nonphysical:
+        opts["include_nonphysical"] = True
+    try:
+        written = available[kind](path, output, opts)
+    except PlotError as err:
+        raise _fail(str(err)) from None
+    typer.echo(f"wrote {written}")
+
+
+@app.command()
+def export(
+    run_file: Annotated[Path, typer.Argument(metavar="RUN.h5", help="Run file.", show_default=False)],
+    vtk_out: Annotated[Path, typer.Option("--vtk", metavar="OUT.vtu", help="Mesh file for ParaView (.vtu).",
+                                          show_default=False)],
+    snapshot: Annotated[Optional[int], typer.Option(
+        "--snapshot", min=0, help="Export snapshot N instead of the final shape.")] = None,
+) -> None:
+    """Write a run's shape as a VTK mesh with cell data (sides, height, curvature)."""
+    from .plot import PlotError
+    from .plot.vtk import export_vtk
+
+    try:
+        written = export_vtk(run_file, vtk_out, snapshot=snapshot)
+    except PlotError as err:
+        raise _fail(str(err)) from None
+    typer.echo(f"wrote {written}")
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -99,3 +99,19 @@ def geom():
         perturbed_shell=perturbed_shell,
         sides_balance=sides_balance,
     )
+
+
+@pytest.fixture(scope="session")
+def plot_results(tmp_path_factory):
+    """A small analysed and classified results directory (tests/plot_fixtures.py)."""
+    from plot_fixtures import build_results
+
+    return build_results(tmp_path_factory.mktemp("plot_results") / "res")
+
+
+@pytest.fixture(scope="session")
+def plot_results_raw(tmp_path_factory):
+    """The same runs, not analysed (for the 'analysis missing' errors)."""
+    from plot_fixtures import build_results
+
+    return build_results(tmp_path_factory.mktemp("plot_results_raw") / "res", analyse=False)

@@ -1,0 +1,97 @@
+"""What the figures read: the catalog of a results directory (rebuilt from the run
+files, so it is never stale), single run files, and clear errors when something the
+figure needs is missing."""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Iterable
+
+import pandas as pd
+
+
+class PlotError(ValueError):
+    """A figure that cannot be drawn from what is there; one line saying why and what to run."""
+
+
+def load_catalog(path: str | Path, include_nonphysical: bool = False) -> pd.DataFrame:
+    """Catalog rows of a results directory (or of the run files in a plain directory,
+    or of one run file), finished runs only, by default without self-overlapping and
+    non-physical shapes (analysis.runs.physical_only).  Column ``path`` is each run
+    file's absolute path."""
+    from .. import sweep as sw
+    from ..analysis.runs import physical_only
+
+    path = Path(path)
+    files = run_files_of(path)
+    if path.is_dir() and (path / sw.RUNS_DIR).is_dir():
+        df = sw.build_catalog(path)
+        df["path"] = [str((path / f).resolve()) if isinstance(f, str) else None for f in df["file"]]
+    else:
+        df = catalog_of_files(files)
+    df = df[df["status"] == "finished"].reset_index(drop=True)
+    if df.empty:
+        raise PlotError(f"{path}: no finished runs")
+    return physical_only(df, include_nonphysical).reset_index(drop=True)
+
+
+def run_files_of(path: str | Path) -> list[Path]:
+    """The run files under ``path`` (analysis.runs.run_files); PlotError if there are none."""
+    from ..analysis.runs import AnalysisError, run_files
+
+    try:
+        files = run_files(path)
+    except AnalysisError as err:
+        raise PlotError(str(err)) from None
+    if not files:
+        raise PlotError(f"{path}: no run files")
+    return files
+
+
+def read_final_run(path: str | Path) -> dict[str, Any]:
+    """read_run of a file that has a final shape; PlotError (one line) otherwise."""
+    from ..store import StoreError, read_run
+
+    try:
+        run = read_run(path)
+    except StoreError as err:
+        raise PlotError(str(err)) from None
+    if run.get("final") is None:
+        raise PlotError(f"{path}: no final shape (status {run.get('status')}: {run.get('message') or 'no message'})")
+    return run
+
+
+def catalog_of_files(files: Iterable[Path]) -> pd.DataFrame:
+    """Catalog rows for loose run files (same columns as a results directory's)."""
+    import tempfile
+
+    from .. import sweep as sw
+
+    with tempfile.TemporaryDirectory() as tmp:
+        runs = Path(tmp) / sw.RUNS_DIR
+        runs.mkdir()
+        names = {}
+        for f in files:
+            link = runs / Path(f).name
+            link.symlink_to(Path(f).resolve())
+            names[link.name] = str(Path(f).resolve())
+        df = sw.build_catalog(tmp)
+    df["path"] = [names.get(Path(f).name) if isinstance(f, str) else None for f in df["file"]]
+    return df
+
+
+def require(df: pd.DataFrame, columns: Iterable[str], what: str) -> None:
+    """PlotError naming the command to run when a column is absent or empty."""
+    hints = {"label": "organoid classify", "n_branches": "organoid classify"}
+    for col in columns:
+        if col not in df or df[col].isna().all():
+            command = hints.get(col, "organoid analyze")
+            raise PlotError(f"{what} needs '{col}' of the analysed runs: run `{command}` on the results first")
+
+
+def read_analysis(path: str | Path, section: str, what: str) -> dict[str, Any]:
+    """One /analysis section of a run file, with a PlotError if it is not there."""
+    run = read_final_run(path)
+    if section not in run["analysis"]:
+        command = "organoid classify" if section == "classification" else "organoid analyze"
+        raise PlotError(f"{what} needs /analysis/{section} of {path}: run `{command}` on it first")
+    return run

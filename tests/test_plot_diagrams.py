@@ -1,0 +1,298 @@
+"""Figures of plot/diagrams.py on the small analysed results of tests/plot_fixtures.py
+(N_c = 100; (alpha, beta) in {0.7, 1.2} x {0.5, 1.2}; k_T1^(0) = 0 once and 100 twice)."""
+from __future__ import annotations
+
+import shutil
+
+import numpy as np
+import pytest
+
+from organoid_cli.plot import PlotError
+from organoid_cli.plot import diagrams as D
+from organoid_cli.plot.style import MORPHOLOGY_COLORS
+
+# (kind, options) of every kind and mode, with the command the raw results lack
+CASES = [
+    ("phase-diagram", {"k_t1": 100}, "organoid classify"),
+    ("reduced-volume", {}, "organoid analyze"),
+    ("reduced-volume", {"mode": "histograms"}, "organoid analyze"),
+    ("reduced-volume", {"mode": "mean", "k_t1": 100}, "organoid analyze"),
+    ("reduced-volume", {"mode": "std", "k_t1": 100}, "organoid analyze"),
+    ("energy-activity", {"alpha": 0.7, "beta": 0.5}, "organoid analyze"),
+    ("defect-correlations", {"k_t1": 100, "points": "0.7,0.5;1.2,1.2"}, "organoid analyze"),
+    ("thickness", {"mode": "portrait", "alpha": 0.7, "beta": 0.5, "k_t1": 0}, "organoid analyze"),
+    ("thickness", {"mode": "delta-map", "k_t1": 100}, "organoid analyze"),
+    ("thickness", {"mode": "collapse", "k_t1": 100}, "organoid analyze"),
+    ("thickness", {"mode": "fits", "k_t1": 100}, "organoid analyze"),
+    ("vesicle-plane", {}, "organoid analyze"),
+]
+IDS = [f"{k}-{o.get('mode', 'default')}" for k, o, _ in CASES]
+
+
+def check_png(path, min_side=250):
+    from PIL import Image
+
+    with Image.open(path) as im:
+        assert im.format == "PNG"
+        w, h = im.size
+        pixels = np.asarray(im.convert("RGB"))
+    assert w >= min_side and h >= min_side, (w, h)
+    assert len(np.unique(pixels.reshape(-1, 3), axis=0)) > 20  # not blank
+
+
+@pytest.fixture
+def figures(monkeypatch):
+    """The figures the kinds draw (captured at save)."""
+    captured = []
+    real_save = D.save
+
+    def save(fig, out, *a, **kw):
+        captured.append(fig)
+        return real_save(fig, out, *a, **kw)
+
+    monkeypatch.setattr(D, "save", save)
+    return captured
+
+
+def test_kinds_registered():
+    assert set(D.KINDS) == {"phase-diagram", "reduced-volume", "energy-activity", "defect-correlations",
+                            "thickness", "vesicle-plane"}
+    for fn in D.KINDS.values():
+        assert fn.__doc__ and fn.__doc__.strip().splitlines()[0]
+
+
+@pytest.mark.parametrize("kind,options,_cmd", CASES, ids=IDS)
+def test_renders_png(plot_results, tmp_path, figures, kind, options, _cmd):
+    out = tmp_path / "fig.png"
+    assert D.KINDS[kind](plot_results, out, dict(options)) == out
+    check_png(out)
+    check = CHECKS.get(f"{kind}-{options.get('mode', 'default')}")
+    if check is not None:
+        check(plot_results, figures[-1])
+
+
+@pytest.mark.parametrize("kind,options,cmd", CASES, ids=IDS)
+def test_raw_results_name_the_command(plot_results_raw, tmp_path, kind, options, cmd):
+    out = tmp_path / "fig.png"
+    with pytest.raises(PlotError, match=cmd):
+        D.KINDS[kind](plot_results_raw, out, dict(options))
+    assert not out.exists() and not list(tmp_path.iterdir())
+
+
+def test_energy_without_analysis_when_nonphysical_kept(plot_results_raw, tmp_path):
+    """Final energies come from the trace: only the non-physical filter needs the analysis."""
+    out = D.KINDS["energy-activity"](plot_results_raw, tmp_path / "e.png",
+                                     {"alpha": 1.2, "beta": 1.2, "include_nonphysical": "true"})
+    check_png(out)
+
+
+# ------------------------------------------------------------------------ options
+
+
+@pytest.mark.parametrize("kind,options,message", [
+    ("phase-diagram", {"k_t1": 100, "colour": "x"}, r"unknown option 'colour'; allowed: .*hatch_above"),
+    ("phase-diagram", {"k_t1": 50}, r"no runs with k_t1 = 50; the data has k_t1 in \{0, 100\}"),
+    ("phase-diagram", {"k_t1": "fast"}, r"k_t1='fast' is not a number"),
+    ("phase-diagram", {}, r"several k_t1 values \(0, 100\).*--set k_t1="),
+    ("phase-diagram", {"k_t1": 100, "thumbnails": "0.3,0.3"}, r"thumbnail \(0.3, 0.3\): no run"),
+    ("phase-diagram", {"k_t1": 100, "thumbnails": "0.7"}, r"expected 'alpha,beta"),
+    ("phase-diagram", {"k_t1": 100, "include_nonphysical": "maybe"}, r"must be true or false"),
+    ("reduced-volume", {"mode": "violin"}, r"choose one of scatter, histograms, mean, std"),
+    ("reduced-volume", {"mode": "scatter", "bins": 5}, r"mode=scatter: unknown option 'bins'"),
+    ("reduced-volume", {"mode": "histograms", "bins": 0}, r"bins=0 must be an integer >= 1"),
+    ("reduced-volume", {"mode": "histograms", "k_t1": 0}, r"no \(alpha, beta, k_t1\) point with at least 2 runs"),
+    ("reduced-volume", {"mode": "mean"}, r"several k_t1 values"),
+    ("energy-activity", {}, r"several \(alpha, beta\) points \(0.7,0.5; 0.7,1.2; 1.2,0.5; 1.2,1.2\)"),
+    ("energy-activity", {"alpha": 0.7, "beta": 0.9}, r"no runs with beta = 0.9; the data has beta in \{0.5, 1.2\}"),
+    ("defect-correlations", {"points": "0.7,0.5;0.1,0.1"}, r"no runs at \(alpha, beta\) = \(0.1, 0.1\)"),
+    ("thickness", {"mode": "collapse", "run": "abc"}, r"mode=collapse: unknown option 'run'"),
+    ("thickness", {"mode": "portrait", "k_t1": 100}, r"runs match .*--set run=RUN_ID"),
+    ("thickness", {"mode": "portrait", "run": "zzzz"}, r"no finished run with id 'zzzz'"),
+    ("thickness", {"mode": "collapse", "k_t1": 100, "tension_max": 1.0}, r"no shapes with alpha \+ beta < 1"),
+    ("thickness", {"mode": "fits"}, r"several k_t1 values"),
+])
+def test_option_errors(plot_results, tmp_path, kind, options, message):
+    out = tmp_path / "fig.png"
+    with pytest.raises(PlotError, match=message):
+        D.KINDS[kind](plot_results, out, options)
+    assert not out.exists()
+
+
+def test_bad_output_suffix(plot_results, tmp_path):
+    with pytest.raises(PlotError, match="output must end in"):
+        D.KINDS["phase-diagram"](plot_results, tmp_path / "fig.jpg", {"k_t1": 0})
+
+
+# ------------------------------------------------------------------------ phase diagram
+
+
+@pytest.fixture
+def relabelled(plot_results, tmp_path):
+    """A copy of the results with hand-set labels at k_T1^(0) = 100 (two replicas each):
+    (0.7, 0.5) budded x2, (1.2, 0.5) non-physical x2, (0.7, 1.2) hybrid + stomatocyte
+    (a tie: goes to stomatocyte, before hybrid in MORPHOLOGY_COLORS), (1.2, 1.2) branched x2."""
+    import h5py
+
+    from organoid_cli.plot.data import load_catalog
+
+    res = tmp_path / "res"
+    shutil.copytree(plot_results, res)
+    wanted = {(0.7, 0.5): ["budded", "budded"], (1.2, 0.5): ["non-physical", "non-physical"],
+              (0.7, 1.2): ["hybrid", "stomatocyte"], (1.2, 1.2): ["branched", "branched"]}
+    df = load_catalog(res, include_nonphysical=True)
+    df = df[df["k_t1"] == 100].sort_values("replica")
+    for (a, b), labels in wanted.items():
+        rows = df[np.isclose(df["alpha"], a) & np.isclose(df["beta"], b)]
+        assert len(rows) == 2
+        for path, label in zip(rows["path"], labels):
+            with h5py.File(path, "r+") as f:
+                f["analysis/classification"].attrs["label"] = label
+    return res
+
+
+def _phase_collections(fig):
+    ax = fig.axes[0]
+    return {c.get_gid()[len("phase:"):]: c for c in ax.collections if (c.get_gid() or "").startswith("phase:")}
+
+
+def test_phase_colours_match_labels(relabelled, tmp_path, figures):
+    from matplotlib.colors import to_rgba
+
+    D.KINDS["phase-diagram"](relabelled, tmp_path / "p.png", {"k_t1": 100})
+    colls = _phase_collections(figures[-1])
+    expected = {"budded": [(0.7, 0.5)], "non-physical": [(1.2, 0.5)], "stomatocyte": [(0.7, 1.2)],
+                "branched": [(1.2, 1.2)]}
+    assert set(colls) == set(expected)
+    for label, points in expected.items():
+        coll = colls[label]
+        face = coll.get_facecolors()
+        assert np.allclose(face, to_rgba(MORPHOLOGY_COLORS[label])), label
+        assert np.allclose(np.sort(D._square_centers(coll), axis=0), np.sort(np.array(points), axis=0))
+    legend = figures[-1].axes[0].get_legend()
+    text = " ".join(t.get_text() for t in legend.get_texts()) + legend.get_title().get_text()
+    assert "most frequent label" in text and "non-physical (1)" in text
+    check_png(tmp_path / "p.png")
+
+
+def test_phase_diagram_without_nonphysical(relabelled, tmp_path, figures):
+    D.KINDS["phase-diagram"](relabelled, tmp_path / "p.png", {"k_t1": 100, "include_nonphysical": False})
+    colls = _phase_collections(figures[-1])
+    assert "non-physical" not in colls and set(colls) == {"budded", "stomatocyte", "branched"}
+
+
+def test_phase_diagram_hatch_and_thumbnails(plot_results, tmp_path, figures):
+    from matplotlib.patches import Polygon
+
+    D.KINDS["phase-diagram"](plot_results, tmp_path / "a.png", {"k_t1": 0, "hatch_above": 2.0,
+                                                                 "thumbnails": "0.7,0.5;1.2,1.2"})
+    fig = figures[-1]
+    hatched = [p for p in fig.axes[0].patches if isinstance(p, Polygon) and p.get_hatch()]
+    assert len(hatched) == 1 and np.allclose(hatched[0].get_xy()[[0, 2]].sum(axis=1), 2.0)
+    assert len(fig.axes[1].child_axes) == 2  # the two thumbnails under the diagram
+    assert [t.get_text() for t in fig.axes[0].texts] == ["1", "2"]  # their numbers on it
+    check_png(tmp_path / "a.png")
+
+
+def test_projection_thumbnail(plot_results):
+    """The fallback thumbnail when plot/render.py has no draw_shape_thumbnail."""
+    import matplotlib.pyplot as plt
+
+    from organoid_cli.plot.data import load_catalog
+
+    path = load_catalog(plot_results)["path"].iloc[0]
+    fig, ax = plt.subplots()
+    D._projection_thumbnail(ax, path)
+    assert len(ax.collections[0].get_offsets()) == 2 * 100 - 4  # basal vertices of N_c = 100
+    plt.close(fig)
+
+
+def test_portrait_from_run_file_and_id(plot_results, tmp_path):
+    from organoid_cli.plot.data import load_catalog
+
+    row = load_catalog(plot_results).iloc[0]
+    pdf = D.KINDS["thickness"](row["path"], tmp_path / "a.pdf", {})
+    assert pdf.read_bytes()[:4] == b"%PDF"
+    check_png(D.KINDS["thickness"](plot_results, tmp_path / "b.png", {"mode": "portrait", "run": row["run_id"][:8]}))
+    with pytest.raises(PlotError, match="PATH is a run file"):
+        D.KINDS["thickness"](row["path"], tmp_path / "c.png", {"run": "x"})
+
+
+def test_mode_label_ties():
+    assert D._mode_label(["budded", "spherical", "budded"]) == "budded"
+    assert D._mode_label(["non-physical", "branched"]) == "branched"
+    assert D._mode_label(["hybrid", "stomatocyte"]) == "stomatocyte"
+    assert D._mode_label([None, float("nan")]) is None
+
+
+# ------------------------------------------------------------------------ numbers drawn
+# (run inside test_renders_png on the figure it captured)
+
+
+def _catalog(results):
+    from organoid_cli.plot.data import load_catalog
+
+    return load_catalog(results)
+
+
+def check_energy(results, fig):
+    """The points are the mean and the error bars twice the s.d. over replicas at each k."""
+    df = _catalog(results)
+    df = df[np.isclose(df["alpha"], 0.7) & np.isclose(df["beta"], 0.5)]
+    stats = df.groupby("k_t1")["energy"].agg(["mean", "std"]).fillna(0.0)
+    ax = fig.axes[0]
+    line = ax.lines[0]
+    assert np.allclose(line.get_xdata(), stats.index.to_numpy())
+    assert np.allclose(line.get_ydata(), stats["mean"].to_numpy())
+    segments = ax.collections[0].get_segments()  # the error bars
+    assert np.allclose([seg[1, 1] - seg[0, 1] for seg in segments], 2 * stats["std"].to_numpy())
+
+
+def check_mean_map(results, fig):
+    df = _catalog(results)
+    mean = df[df["k_t1"] == 100].groupby(["alpha", "beta"])["shape_reduced_volume"].mean()
+    coll = next(c for c in fig.axes[0].collections if c.get_array() is not None)
+    got = {(round(a, 6), round(b, 6)): v for (a, b), v in zip(D._square_centers(coll), coll.get_array())}
+    assert got == pytest.approx({(round(a, 6), round(b, 6)): v for (a, b), v in mean.items()})
+
+
+def check_delta_map(results, fig):
+    coll = next(c for c in fig.axes[0].collections if c.get_array() is not None)
+    assert coll.norm.vcenter == 0.0 and coll.norm.vmin == pytest.approx(-coll.norm.vmax)
+    assert len(coll.get_array()) == 4
+
+
+def check_collapse(results, fig):
+    """Only alpha + beta < 1.9: (0.7, 0.5), (1.2, 0.5) at k = 100, 2 replicas of 100
+    cells; the rescaled points are ((lambda1 + (a - b) lambda2) c, h - n_flat(a + b))."""
+    from organoid_cli.analysis.theory import flat_height, slope_line
+    from organoid_cli.store import read_run
+
+    left, right = fig.axes[:2]
+    assert len(left.collections[0].get_offsets()) == 400
+    df = _catalog(results)
+    row = df[(df["k_t1"] == 100) & np.isclose(df["alpha"], 0.7) & np.isclose(df["beta"], 0.5)].iloc[0]
+    cells = read_run(row["path"])["analysis"]["shape"]["cells"]
+    x = slope_line(0.7, 0.5) * cells["curvature"]
+    y = cells["height"] - flat_height(1.2)
+    got = {(round(a, 9), round(b, 9)) for a, b in right.collections[0].get_offsets()}
+    assert all((round(a, 9), round(b, 9)) in got for a, b in zip(x, y))
+
+
+def check_scatter(results, fig):
+    """One theory line for N_c = 100 and every shape drawn."""
+    ax = fig.axes[0]
+    theory = [line for line in ax.lines if line.get_label().startswith("Eq. (2)")]
+    assert len(theory) == 1 and "N_c$ = 100" in theory[0].get_label()
+    assert sum(len(c.get_offsets()) for c in ax.collections) == len(_catalog(results))
+
+
+def check_correlations(results, fig):
+    """One panel per selected point, each with g5, g7 and their s.d. bands."""
+    visible = [ax for ax in fig.axes if ax.get_visible()]
+    assert len(visible) == 2  # the two points of option 'points'
+    assert all(len(ax.lines) == 2 and len(ax.collections) == 2 for ax in visible)
+
+
+CHECKS = {"energy-activity-default": check_energy, "reduced-volume-mean": check_mean_map,
+          "thickness-delta-map": check_delta_map, "thickness-collapse": check_collapse,
+          "reduced-volume-default": check_scatter, "defect-correlations-default": check_correlations}
