@@ -1,14 +1,15 @@
 # Coarse (alpha, beta) grid without activity (k_T1^(0) = 0) at N_c = 100 with the
-# rescaled lumen: the check of the automatic labels against the k_T1 = 0 phase
-# boundaries the paper states in "Phase diagram" (spherical above alpha + beta ~ 1.9;
-# budded at alpha > ~1, beta < ~0.6; stomatocytes for 0.9 < alpha + beta < 1.9 with
-# alpha < ~1; non-physical or self-overlapping below alpha + beta ~ 0.9).
-# Why N_c = 100 and not 300: Supp. Fig. 3 shows that with the lumen rescaled by the
-# Methods rule the same (alpha, beta) give the same morphology at N_c = 100 ... 632, and
-# a 100-cell run costs a third per step. t_max = 1000 instead of the paper's 2000 for
-# k_T1 = 0: the organoid radius scales as N_c^(1/3), so the overdamped relaxation time
-# (~ R^2) is about (300/100)^(2/3) = 2.1 times shorter at N_c = 100; t = 1000 here
-# corresponds to about t = 2000 at N_c = 300.
+# rescaled lumen: a cheap survey of the k_T1 = 0 phase diagram of a small organoid.
+# It is NOT the paper's Fig. 1e (N_c = 300, v_lumen = 100; configs/fig1e.yaml, and the
+# domain check configs/grid_k0_nc300.yaml): the Methods rescaling keeps the initial shell
+# thickness, not the boundaries.  Measured (2026-12-13, 11 of the 22 points): at N_c = 100
+# the shape is already spherical at (0.6, 1.2) (v = 0.984; the reduced-volume line
+# v ~ V_mid (alpha + beta) / N_c^(3/2) reaches 1 near alpha + beta ~ 1.5 here, ~2 at
+# N_c = 300), the thin 100-cell shells self-overlap at alpha + beta <= 1.2, and at
+# alpha = 0.3 dt = 1e-4 is unstable (0.3, 0.6 runs with dt = 5e-5).
+# t_max = 1000 instead of the paper's 2000 for k_T1 = 0: the organoid radius scales as
+# N_c^(1/3), so the overdamped relaxation time (~ R^2) is about (300/100)^(2/3) = 2.1
+# times shorter at N_c = 100.
 # Grid: alpha, beta in {0.3, 0.6, 0.9, 1.2, 1.5} with alpha + beta <= 2.6.
 # Runs: 22,
 # 1.0e7 steps each, about 5 min per run on one core (29 us/step measured at N_c = 100),

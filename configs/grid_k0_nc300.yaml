@@ -1,0 +1,17 @@
+# Points of the k_T1^(0) = 0 phase diagram at N_c = 300, v_lumen = 100 (the paper's
+# Fig. 1e conditions), one in each domain the paper states in "Phase diagram", to check
+# the automatic labels against it: (0.4, 0.4) non-physical or self-overlapping
+# (alpha + beta < 0.9), (0.7, 0.7) stomatocyte (0.9 < alpha + beta < 1.9, alpha < 1; the
+# alpha ~ beta stomatocytes that need t = 2000), (1.3, 0.4) budded (alpha > 1,
+# beta < 0.6), (0.9, 1.3) spherical (alpha + beta > 1.9).  The Fig. 1c presets add
+# (1.2, 1.2), (0.5, 1.1) and (1.5, 0.3).
+# Runs: 4, each 2.005e7 steps (t_pre 5 plus t_max 2000), about 35 min on one core (measured for the
+# Fig. 1c runs), 2.3 core-hours in all.
+name: grid_k0_nc300
+base: fig1c_spherical.yaml
+
+set:
+  name: grid_k0_nc300             # run label stored in every run file
+
+axes:
+  "model.alpha, model.beta": [[0.4, 0.4], [0.7, 0.7], [1.3, 0.4], [0.9, 1.3]]
