@@ -270,3 +270,23 @@ def test_vtk_refusals(run_file, tmp_path):
     with pytest.raises(PlotError, match="no such run file"):
         export_vtk(tmp_path / "none.h5", tmp_path / "s.vtu")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_auto_cut_uses_the_principal_frame_of_the_shape():
+    """The frame is a proper rotation ordering the cell-centre variances; on a shell
+    stretched along a tilted axis, the first column is that axis."""
+    from organoid_cli import spherical_shell
+    from organoid_cli.plot.render import build_faces, cell_centers, principal_frame
+
+    apical, basal, ptr, verts = spherical_shell(100, v_lumen=8.534, seed=0)
+    u = np.array([1.0, 2.0, 2.0]) / 3.0
+    stretch = np.eye(3) + 0.8 * np.outer(u, u)  # 1.8x along u
+    shape = {"apical": apical @ stretch, "basal": basal @ stretch, "cell_ptr": ptr, "cell_verts": verts}
+    frame = principal_frame(shape)
+    assert np.allclose(frame.T @ frame, np.eye(3), atol=1e-12) and np.linalg.det(frame) == pytest.approx(1.0)
+    assert abs(frame[:, 0] @ u) > 0.999
+    var = np.var((cell_centers(shape) - cell_centers(shape).mean(0)) @ frame, axis=0)
+    assert var[0] > var[1] >= var[2]
+    auto, plain = build_faces(shape, "auto"), build_faces(shape, "none")
+    assert 0 < len(auto.polys) and len(auto.cell) != len(plain.cell)
+    assert set(auto.kind) == {0, 1, 2} and set(plain.kind) == {0}

@@ -9,9 +9,10 @@ Kinds (``organoid plot KIND PATH -o FILE [--set key=value ...]``):
     equal aspect, axes off.  Options: ``color`` = sides (the paper's polygon colours:
     pentagons yellow, hexagons white, heptagons brown) | height (per-cell height of
     /analysis/shape/cells, with a colour bar; ``hmin``, ``hmax`` fix its range, by
-    default the run's min and max); ``cut`` = none | x | y | z (cutaway: the
+    default the run's min and max); ``cut`` = none | x | y | z | auto (cutaway: the
     cells whose centre lies on the positive side of the organoid's centre along that
-    axis are removed, and the kept cells' apical faces (the lumen surface) and their
+    axis are removed; auto cuts along the middle principal axis of the cell centres, so
+    the cut passes through the axis of a cup and along a pear; the kept cells' apical faces (the lumen surface) and their
     lateral faces towards removed cells (the wall) are drawn too, as in the paper's
     Fig. 3a, b); ``elev``, ``azim`` (degrees; defaults depend on the cut so that the cut
     faces the camera); ``title`` = on | off | any other text (default on: alpha, beta,
@@ -54,10 +55,11 @@ from .data import PlotError
 # options
 # --------------------------------------------------------------------------------------
 
-CUTS = ("none", "x", "y", "z")
+CUTS = ("none", "x", "y", "z", "auto")
 COLORS = ("sides", "height")
 #: default (elev, azim) per cut: the camera on the side of the removed half
-DEFAULT_VIEW = {"none": (20.0, -60.0), "x": (15.0, 15.0), "y": (15.0, 75.0), "z": (75.0, -60.0)}
+DEFAULT_VIEW = {"none": (20.0, -60.0), "x": (15.0, 15.0), "y": (15.0, 75.0), "z": (75.0, -60.0),
+                "auto": (15.0, 75.0)}
 MOVIE_FORMATS = (".gif", ".mp4")
 #: colour map of the cell height (colour-blind safe, monotonic lightness)
 HEIGHT_CMAP = "viridis"
@@ -274,9 +276,25 @@ def cell_centers(shape: dict) -> np.ndarray:
     return 0.5 * (ca + cb)
 
 
+def principal_frame(shape: dict) -> np.ndarray:
+    """(3, 3) rotation whose columns are the principal axes of the cell centres, by
+    decreasing variance (x: longest, y: middle, z: shortest).  Cutting along the middle
+    axis keeps the longest and the shortest in the cut plane, so the cut passes through
+    the axis of a cup (oblate: shortest) and along a pear or a finger (prolate: longest)."""
+    centers = cell_centers(shape)
+    centered = centers - centers.mean(axis=0)
+    w, v = np.linalg.eigh(centered.T @ centered)
+    frame = v[:, np.argsort(w)[::-1]]
+    if np.linalg.det(frame) < 0:
+        frame[:, 2] = -frame[:, 2]
+    return frame
+
+
 def build_faces(shape: dict, cut: str = "none") -> Faces:
     """Basal faces of all cells; with a cut, those of the kept cells plus their apical
-    faces (normal towards the lumen) and their lateral faces towards removed cells."""
+    faces (normal towards the lumen) and their lateral faces towards removed cells.
+    ``cut="auto"`` first turns the shape into its principal frame (:func:`principal_frame`)
+    and cuts along the middle axis."""
     from ..analysis.shape import face_centroids_areas
 
     a = np.asarray(shape["apical"], dtype=np.float64)
@@ -287,6 +305,12 @@ def build_faces(shape: dict, cut: str = "none") -> Faces:
     rings = [verts[ptr[c]:ptr[c + 1]] for c in range(nc)]
     _, _, nb = face_centroids_areas(b, ptr, verts)
     keep = np.ones(nc, dtype=bool)
+    if cut == "auto":  # turn the shape into its principal frame, then cut along y
+        frame = principal_frame(shape)
+        a, b = a @ frame, b @ frame
+        shape = {**shape, "apical": a, "basal": b}
+        _, _, nb = face_centroids_areas(b, ptr, verts)
+        cut = "y"
     if cut != "none":
         axis = "xyz".index(cut)
         centers = cell_centers(shape)
@@ -675,7 +699,13 @@ def plot_movie(path: Path, out: Path, options: dict) -> Path:
     snaps = run["snapshots"]
     if not snaps:
         raise PlotError(f"{run_path}: the run has no snapshots: set output.snapshot_dt")
-    elev, azim = _view(opts["cut"], opts["elev"], opts["azim"])
+    cut = opts["cut"]
+    if cut == "auto":  # one frame for the whole movie: the final snapshot's
+        frame = principal_frame(snaps[-1])
+        snaps = [{**sn, "apical": np.asarray(sn["apical"]) @ frame, "basal": np.asarray(sn["basal"]) @ frame}
+                 for sn in snaps]
+        cut = "y"
+    elev, azim = _view(cut, opts["elev"], opts["azim"])
     limits = limits_of([np.asarray(s["basal"]) for s in snaps])
     fig, ax = new_figure(5.0, 5.0, subplot_kw={"projection": "3d"})
     fig.subplots_adjust(left=0.0, right=1.0, bottom=0.06, top=0.9)
@@ -696,7 +726,7 @@ def plot_movie(path: Path, out: Path, options: dict) -> Path:
             for snap in snaps:
                 if coll is not None:
                     coll.remove()
-                faces = build_faces(snap, opts["cut"])
+                faces = build_faces(snap, cut)
                 coll = draw_faces_3d(ax, faces, side_colors(np.diff(snap["cell_ptr"])), elev, azim, lw)
                 if isinstance(opts["title"], str):
                     ax.set_title(f"{opts['title']}\n$t$ = {snap['t']:g}", fontsize=9)
