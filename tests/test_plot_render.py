@@ -187,8 +187,10 @@ def test_movie_refusals(run_file, tmp_path, monkeypatch):
         del f["snapshots"]
     with pytest.raises(PlotError, match="no snapshots: set output.snapshot_dt"):
         KINDS["movie"](bare, tmp_path / "m.gif", {})
-    monkeypatch.setattr(shutil, "which", lambda name, *a, **k: None)
-    with pytest.raises(PlotError, match="MP4 needs ffmpeg; write .gif"):
+    import organoid_cli.plot.render as render
+
+    monkeypatch.setattr(render, "find_ffmpeg", lambda: None)
+    with pytest.raises(PlotError, match="MP4 needs ffmpeg .*; write .gif"):
         KINDS["movie"](run_file, tmp_path / "m.mp4", {})
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bare.h5"]
 
@@ -290,3 +292,17 @@ def test_auto_cut_uses_the_principal_frame_of_the_shape():
     auto, plain = build_faces(shape, "auto"), build_faces(shape, "none")
     assert 0 < len(auto.polys) and len(auto.cell) != len(plain.cell)
     assert set(auto.kind) == {0, 1, 2} and set(plain.kind) == {0}
+
+
+def test_movie_writes_an_mp4_with_one_frame_per_snapshot(plot_results, tmp_path):
+    """With ffmpeg (on PATH or from imageio-ffmpeg, which the test extra installs)."""
+    from organoid_cli.plot.render import find_ffmpeg
+
+    imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg", reason="the test extra installs imageio-ffmpeg")
+    assert find_ffmpeg() is not None
+    run_file = sorted((plot_results / "runs").glob("*.h5"))[0]
+    out = KINDS["movie"](run_file, tmp_path / "m.mp4", {"fps": "4"})
+    data = out.read_bytes()
+    assert data[4:8] == b"ftyp"  # an MP4 container
+    frames, seconds = imageio_ffmpeg.count_frames_and_secs(str(out))
+    assert frames == len(read_run(run_file)["snapshots"]) and seconds == pytest.approx(frames / 4, abs=0.3)

@@ -673,10 +673,28 @@ def _check_movie_output(out: Path) -> tuple[Path, str | None]:
         raise PlotError(f"{out}: directory {out.parent} does not exist")
     ffmpeg = None
     if suffix == ".mp4":
-        ffmpeg = shutil.which("ffmpeg")
+        ffmpeg = find_ffmpeg()
         if ffmpeg is None:
-            raise PlotError("MP4 needs ffmpeg; write .gif")
+            raise PlotError("MP4 needs ffmpeg (on PATH, or pip install 'organoid[movies]'); write .gif")
     return out, ffmpeg
+
+
+def find_ffmpeg() -> str | None:
+    """An ffmpeg executable: the one on PATH, else the binary of the imageio-ffmpeg
+    package (the ``movies`` extra), else None."""
+    import shutil
+
+    found = shutil.which("ffmpeg")
+    if found:
+        return found
+    try:
+        import imageio_ffmpeg
+    except ImportError:
+        return None
+    try:
+        return imageio_ffmpeg.get_ffmpeg_exe()
+    except RuntimeError:
+        return None
 
 
 def plot_movie(path: Path, out: Path, options: dict) -> Path:
