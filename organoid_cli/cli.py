@@ -489,8 +489,7 @@ def classify(
     jobs: Annotated[Optional[int], typer.Option("--jobs", "-j", min=1, help="Worker processes.")] = None,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Only the summary.")] = False,
 ) -> None:
-    """Label every analysed run (spherical, stomatocyte, budded, branched, hybrid,
-    non-physical) and store the label with its features under /analysis/classification."""
+    """Label every analysed run (spherical, stomatocyte, budded, branched, hybrid, non-physical), with its features."""
     from functools import partial
 
     from .analysis.classify import LABELS

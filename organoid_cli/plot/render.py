@@ -566,7 +566,7 @@ def _height_colorbar(fig, norm, axes, **kw):
 
 
 def plot_shape(path: Path, out: Path, options: dict) -> Path:
-    """Kind ``shape``: a 3D render of one run's final shape (module docstring)."""
+    """3D render of one run, cells coloured by sides or height, optionally cut away (Fig. 1c, d; 3a, b)."""
     from .style import check_output, new_figure, save
 
     opts = parse_options(options, SHAPE_OPTIONS, "shape")
@@ -618,7 +618,7 @@ def _gallery_rows(path: Path, opts: dict):
 
 
 def plot_gallery(path: Path, out: Path, options: dict) -> Path:
-    """Kind ``gallery``: a grid of renders of several runs (module docstring)."""
+    """A grid of 3D renders of several runs (Supp. Figs. 2, 3)."""
     import matplotlib.pyplot as plt
 
     from .style import check_output, new_figure, save
@@ -698,8 +698,10 @@ def find_ffmpeg() -> str | None:
 
 
 def plot_movie(path: Path, out: Path, options: dict) -> Path:
-    """Kind ``movie``: the run's snapshots as a GIF or MP4 (module docstring); written
-    to a temporary name and renamed."""
+    """The run's snapshots as a GIF or MP4 movie (Supp. Movies 1-3).
+
+    Written to a
+    temporary name and renamed."""
     import matplotlib
     import matplotlib.pyplot as plt
     from matplotlib import animation
