@@ -663,14 +663,10 @@ def plot_gallery(path: Path, out: Path, options: dict) -> Path:
 
 
 def _check_movie_output(out: Path) -> tuple[Path, str | None]:
-    import shutil
+    from .style import check_output
 
-    out = Path(out)
+    out = check_output(out, MOVIE_FORMATS, "a movie")
     suffix = out.suffix.lower()
-    if suffix not in MOVIE_FORMATS:
-        raise PlotError(f"{out}: a movie must end in {', '.join(MOVIE_FORMATS)}")
-    if not out.parent.is_dir():
-        raise PlotError(f"{out}: directory {out.parent} does not exist")
     ffmpeg = None
     if suffix == ".mp4":
         ffmpeg = find_ffmpeg()

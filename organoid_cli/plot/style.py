@@ -31,11 +31,11 @@ SYMBOLS = {"alpha": r"apical tension $\alpha$", "beta": r"basal tension $\beta$"
 SAVE_FORMATS = (".png", ".pdf", ".svg")
 
 
-def check_output(out: str | Path) -> Path:
-    """PlotError for an output path whose format or directory is unusable."""
+def check_output(out: str | Path, formats: tuple[str, ...] = SAVE_FORMATS, what: str = "output") -> Path:
+    """PlotError for an output path whose format (suffix in ``formats``) or directory is unusable."""
     out = Path(out)
-    if out.suffix.lower() not in SAVE_FORMATS:
-        raise PlotError(f"{out}: output must end in {', '.join(SAVE_FORMATS)}")
+    if out.suffix.lower() not in formats:
+        raise PlotError(f"{out}: {what} must end in {', '.join(formats)}")
     if not out.parent.is_dir():
         raise PlotError(f"{out}: directory {out.parent} does not exist")
     return out

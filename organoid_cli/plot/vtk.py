@@ -232,12 +232,10 @@ def export_vtk(run_path: str | Path, out_path: str | Path, snapshot: int | None 
     from ..store import temp_path_for
     from .data import read_final_run
 
-    out = Path(out_path)
+    from .style import check_output
+
+    out = check_output(out_path, VTK_FORMATS, "a VTK export (meshio writes no .vtp)")
     suffix = out.suffix.lower()
-    if suffix not in VTK_FORMATS:
-        raise PlotError(f"{out}: VTK export writes {', '.join(VTK_FORMATS)} (.vtp is not supported by meshio)")
-    if not out.parent.is_dir():
-        raise PlotError(f"{out}: directory {out.parent} does not exist")
     run = read_final_run(run_path)
     shape, t, is_final = _shape_and_time(run, snapshot)
     values = cell_values(run, shape, is_final)
