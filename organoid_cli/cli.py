@@ -237,7 +237,6 @@ class _SweepProgress:
         self.total = len(todo)
         self.cost_left = sum(p.estimate_s for p in todo)
         self.cost_done = 0.0
-        self.jobs = None
         self.n_done = self.n_failed = 0
         if not self.enabled or not todo:
             return

@@ -9,6 +9,11 @@ from typing import Any, Iterable
 import pandas as pd
 
 
+#: Words accepted for on/off options of the figures (compared lower-case).
+TRUE_WORDS = ("on", "true", "yes", "1")
+FALSE_WORDS = ("off", "false", "no", "0")
+
+
 class PlotError(ValueError):
     """A figure that cannot be drawn from what is there; one line saying why and what to run."""
 

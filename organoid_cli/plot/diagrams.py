@@ -27,7 +27,7 @@ from typing import Any, Callable, Iterable
 
 import numpy as np
 
-from .data import PlotError, load_catalog, require
+from .data import FALSE_WORDS, TRUE_WORDS, PlotError, load_catalog, require
 from .style import MORPHOLOGY_COLORS, OKABE_ITO, SYMBOLS, check_output, new_figure, save
 
 # ----------------------------------------------------------------------------- labels
@@ -118,9 +118,9 @@ class Options:
         if isinstance(value, bool):
             return value
         text = str(value).strip().lower()
-        if text in ("1", "true", "yes", "on"):
+        if text in TRUE_WORDS:
             return True
-        if text in ("0", "false", "no", "off"):
+        if text in FALSE_WORDS:
             return False
         raise PlotError(f"{self.kind}: option {key}={value!r} must be true or false")
 
@@ -161,6 +161,13 @@ def _mode(opts: Options, modes: dict[str, Iterable[str]], default: str, given: d
         if key not in allowed:
             raise PlotError(f"{opts.kind} mode={mode}: unknown option '{key}'; allowed: {', '.join(sorted(allowed))}")
     return mode
+
+
+def _moded(kind: str, options: dict | None, modes: dict[str, Iterable[str]], default: str, out: Path):
+    """(options, mode, "kind mode=M" for messages, checked output) of a kind with modes."""
+    opts = Options(kind, options, {"mode", *{k for v in modes.values() for k in v}})
+    mode = _mode(opts, modes, default, options)
+    return opts, mode, f"{kind} mode={mode}", check_output(out)
 
 
 # ----------------------------------------------------------------------------- data
@@ -496,11 +503,7 @@ MAX_PANELS = 16
 
 def reduced_volume(path: Path, out: Path, options: dict) -> Path:
     """Reduced volume v against alpha + beta with the theory line (Fig. 1g; Supp. Fig. 5)."""
-    what = "reduced-volume"
-    opts = Options(what, options, {"mode", *{k for v in RV_MODES.values() for k in v}})
-    mode = _mode(opts, RV_MODES, "scatter", options)
-    what = f"reduced-volume mode={mode}"
-    out = check_output(out)
+    opts, mode, what, out = _moded("reduced-volume", options, RV_MODES, "scatter", out)
     df = _catalog(path, opts, what)
     vcol = _v_column(df, what)
     _need_physical_check(df, opts, what)
@@ -791,11 +794,7 @@ THICKNESS_MODES = {
 
 def thickness(path: Path, out: Path, options: dict) -> Path:
     """Thickness-curvature coupling: portrait, delta map, collapse, fits (Fig. 3, Supp. Fig. 10)."""
-    what = "thickness"
-    opts = Options(what, options, {"mode", *{k for v in THICKNESS_MODES.values() for k in v}})
-    mode = _mode(opts, THICKNESS_MODES, "portrait", options)
-    what = f"thickness mode={mode}"
-    out = check_output(out)
+    opts, mode, what, out = _moded("thickness", options, THICKNESS_MODES, "portrait", out)
     if mode == "portrait":
         return _portrait(Path(path), opts, out, what)
     df = _catalog(path, opts, what, default_nonphysical=(mode == "delta-map"))

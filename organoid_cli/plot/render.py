@@ -49,7 +49,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from .data import PlotError
+from .data import FALSE_WORDS, TRUE_WORDS, PlotError
 
 # --------------------------------------------------------------------------------------
 # options
@@ -68,9 +68,6 @@ HEIGHT_CMAP = "viridis"
 AMBIENT = {"sides": 0.45, "height": 0.65}
 #: zoom of the 3D box: the limits are the cube around the shape's bounding sphere
 ZOOM = 1.6
-
-_TRUE = ("on", "true", "yes", "1")
-_FALSE = ("off", "false", "no", "0")
 
 
 def _choice(*values: str) -> Callable[[str, Any], str]:
@@ -100,9 +97,9 @@ def _flag(key: str, value: Any) -> bool:
     if isinstance(value, bool):
         return value
     text = str(value).strip().lower()
-    if text in _TRUE:
+    if text in TRUE_WORDS:
         return True
-    if text in _FALSE:
+    if text in FALSE_WORDS:
         return False
     raise PlotError(f"option {key}={value!r}: expected on or off")
 
@@ -112,9 +109,9 @@ def _title(key: str, value: Any) -> bool | str:
     if isinstance(value, bool):
         return value
     text = str(value).strip()
-    if text.lower() in _TRUE:
+    if text.lower() in TRUE_WORDS:
         return True
-    if text.lower() in _FALSE:
+    if text.lower() in FALSE_WORDS:
         return False
     return text
 

@@ -194,24 +194,22 @@ def _vtu_field_xml(fields: dict[str, np.ndarray]) -> str:
     return "".join(parts)
 
 
-def _add_field_data_vtu(path: Path, fields: dict[str, np.ndarray]) -> None:
+def _insert_after(path: Path, tag: bytes, block: bytes) -> None:
+    """Splice ``block`` into the file right after the first ``tag`` meshio wrote."""
     raw = path.read_bytes()
-    tag = b"<UnstructuredGrid>"
     at = raw.find(tag)
     if at < 0:
-        raise PlotError(f"{path}: unexpected VTU layout from meshio (no <UnstructuredGrid>)")
+        raise PlotError(f"{path}: unexpected layout from meshio (no {tag.decode().strip()!r})")
     at += len(tag)
-    path.write_bytes(raw[:at] + _vtu_field_xml(fields).encode() + raw[at:])
+    path.write_bytes(raw[:at] + block + raw[at:])
+
+
+def _add_field_data_vtu(path: Path, fields: dict[str, np.ndarray]) -> None:
+    _insert_after(path, b"<UnstructuredGrid>", _vtu_field_xml(fields).encode())
 
 
 def _add_field_data_legacy(path: Path, fields: dict[str, np.ndarray]) -> None:
     """Dataset-level FIELD block right after the DATASET line (binary, big-endian)."""
-    raw = path.read_bytes()
-    tag = b"DATASET UNSTRUCTURED_GRID\n"
-    at = raw.find(tag)
-    if at < 0:
-        raise PlotError(f"{path}: unexpected legacy VTK layout from meshio")
-    at += len(tag)
     block = [f"FIELD FieldData {len(fields)}\n".encode()]
     for name, arr in fields.items():
         arr = np.asarray(arr)
@@ -219,7 +217,7 @@ def _add_field_data_legacy(path: Path, fields: dict[str, np.ndarray]) -> None:
             block.append(f"{name} 1 {arr.size} vtktypeint64\n".encode() + arr.astype(">i8").tobytes() + b"\n")
         else:
             block.append(f"{name} 1 {arr.size} double\n".encode() + arr.astype(">f8").tobytes() + b"\n")
-    path.write_bytes(raw[:at] + b"".join(block) + raw[at:])
+    _insert_after(path, b"DATASET UNSTRUCTURED_GRID\n", b"".join(block))
 
 
 def export_vtk(run_path: str | Path, out_path: str | Path, snapshot: int | None = None) -> Path:
