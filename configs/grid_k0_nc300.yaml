@@ -3,10 +3,20 @@
 # the automatic labels against it: (0.4, 0.4) non-physical or self-overlapping
 # (alpha + beta < 0.9), (0.7, 0.7) stomatocyte (0.9 < alpha + beta < 1.9, alpha < 1; the
 # alpha ~ beta stomatocytes that need t = 2000), (1.3, 0.4) budded (alpha > 1,
-# beta < 0.6), (0.9, 1.3) spherical (alpha + beta > 1.9).  The Fig. 1c presets add
-# (1.2, 1.2), (0.5, 1.1) and (1.5, 0.3).
-# Runs: 4, each 2.005e7 steps (t_pre 5 plus t_max 2000), about 35 min on one core (measured for the
-# Fig. 1c runs), 2.3 core-hours in all.
+# beta < 0.6), (0.9, 1.3) spherical (alpha + beta > 1.9); and two more in the budded
+# domain, (1.1, 0.5) (the Fig. 1d budded pair) and (1.2, 0.2), that probe where an
+# alpha > beta shell buckles without rearrangements.  The Fig. 1c presets add (1.2, 1.2),
+# (0.5, 1.1) and (1.5, 0.3).
+#
+# Measured (2026-12-13; README "Checked against the paper"): (0.4, 0.4) unstable at
+# t = 110; (0.7, 0.7) hybrid (two invaginations, v = 0.736, still evolving);
+# (1.3, 0.4) spherical, v = 0.964, eight bumps of 0.04-0.12 R_eq at the disclination
+# scars.  Without active T1s the topology stays that of the Thomson shell (3 passive T1s
+# in a whole run): the alpha > beta shells facet at their 5-fold scars instead of budding.
+# Continuations to t = 300 gave (1.1, 0.5) spherical (v = 0.963) and (1.2, 0.2) hybrid
+# (two invaginations between the bumps, v = 0.842 and falling).
+# Runs: 6, each 2.005e7 steps (t_pre 5 plus t_max 2000), about 35 min on one core (measured for the
+# Fig. 1c runs), 3.5 core-hours in all.
 name: grid_k0_nc300
 base: fig1c_spherical.yaml
 
@@ -14,4 +24,4 @@ set:
   name: grid_k0_nc300             # run label stored in every run file
 
 axes:
-  "model.alpha, model.beta": [[0.4, 0.4], [0.7, 0.7], [1.3, 0.4], [0.9, 1.3]]
+  "model.alpha, model.beta": [[0.4, 0.4], [0.7, 0.7], [1.3, 0.4], [0.9, 1.3], [1.1, 0.5], [1.2, 0.2]]

@@ -28,7 +28,7 @@ RUN_COUNTS = {
     "suppfig3": 5 * 4,
     "suppfig5": 4 * 300,
     "grid_k0_nc100": 5 * 5 - 3,  # alpha + beta <= 2.6 drops (1.2, 1.5), (1.5, 1.2), (1.5, 1.5)
-    "grid_k0_nc300": 4,
+    "grid_k0_nc300": 6,
 }
 FIG1D_PAIRS = [(0.7, 0.5), (1.1, 0.5), (0.5, 1.1), (1.2, 1.2)]
 
