@@ -296,3 +296,45 @@ def check_correlations(results, fig):
 CHECKS = {"energy-activity-default": check_energy, "reduced-volume-mean": check_mean_map,
           "thickness-delta-map": check_delta_map, "thickness-collapse": check_collapse,
           "reduced-volume-default": check_scatter, "defect-correlations-default": check_correlations}
+
+
+@pytest.fixture(scope="module")
+def with_unstable(tmp_path_factory):
+    """Two points at k_T1 = 0: (0.7, 0.5) finished and analysed, (1.2, 0.5) stopped as
+    unstable by a time step far too large for it."""
+    from organoid_cli import sweep as sw
+    from organoid_cli.analysis.runs import analyze_file, classify_file, run_files
+    from organoid_cli.spec import SweepSpec
+    from plot_fixtures import ROOT, SWEEP
+
+    spec = {**SWEEP, "name": "unstable", "axes": {"model.alpha": [0.7, 1.2], "model.beta": [0.5]},
+            "replicas": 1, "constraints": [],
+            "set": {**SWEEP["set"], "activity.profile": "none", "activity.k_t1": 0.0},
+            "overrides": [{"when": "model.alpha > 1", "set": {"protocol.dt": 0.05}}]}
+    out = tmp_path_factory.mktemp("unstable") / "res"
+    report = sw.run_sweep(sw.plan_sweep(SweepSpec.model_validate(spec), ROOT, out), jobs=1)
+    assert [o.planned.run.point["model.alpha"] for o in report.failures] == [1.2]
+    for f in run_files(out):
+        analyze_file(f)
+        classify_file(f)
+    sw.write_catalog(out)
+    return out
+
+
+def test_phase_diagram_shows_unstable_runs(with_unstable, tmp_path, figures):
+    import pandas as pd
+
+    cat = pd.read_csv(with_unstable / "catalog.csv")
+    assert sorted(cat["status"]) == ["finished", "unstable"]
+    D.KINDS["phase-diagram"](with_unstable, tmp_path / "p.png", {})
+    colls = _phase_collections(figures[-1])
+    assert set(colls) == {D.UNSTABLE, cat.loc[cat["status"] == "finished", "label"].item()}
+    assert np.allclose(D._square_centers(colls[D.UNSTABLE]), [[1.2, 0.5]])
+    assert colls[D.UNSTABLE].get_hatch() == "xxx"
+    legend = [t.get_text() for t in figures[-1].axes[0].get_legend().get_texts()]
+    assert "unstable run (no shape) (1)" in legend
+    D.KINDS["phase-diagram"](with_unstable, tmp_path / "q.png", {"unstable": False})
+    assert set(_phase_collections(figures[-1])) == {cat.loc[cat["status"] == "finished", "label"].item()}
+    with pytest.raises(PlotError, match=r"thumbnail \(1.2, 0.5\): the runs at this point stopped as unstable"):
+        D.KINDS["phase-diagram"](with_unstable, tmp_path / "r.png", {"thumbnails": "1.2,0.5"})
+    assert not (tmp_path / "r.png").exists()

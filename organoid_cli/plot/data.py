@@ -18,11 +18,12 @@ class PlotError(ValueError):
     """A figure that cannot be drawn from what is there; one line saying why and what to run."""
 
 
-def load_catalog(path: str | Path, include_nonphysical: bool = False) -> pd.DataFrame:
+def load_catalog(path: str | Path, include_nonphysical: bool = False,
+                 statuses: tuple[str, ...] = ("finished",)) -> pd.DataFrame:
     """Catalog rows of a results directory (or of the run files in a plain directory,
-    or of one run file), finished runs only, by default without self-overlapping and
-    non-physical shapes (analysis.runs.physical_only).  Column ``path`` is each run
-    file's absolute path."""
+    or of one run file) whose status is in ``statuses`` (finished runs only by default),
+    by default without self-overlapping and non-physical shapes
+    (analysis.runs.physical_only).  Column ``path`` is each run file's absolute path."""
     from .. import sweep as sw
     from ..analysis.runs import physical_only
 
@@ -33,8 +34,8 @@ def load_catalog(path: str | Path, include_nonphysical: bool = False) -> pd.Data
         df["path"] = [str((path / f).resolve()) if isinstance(f, str) else None for f in df["file"]]
     else:
         df = catalog_of_files(files)
-    df = df[df["status"] == "finished"].reset_index(drop=True)
-    if df.empty:
+    df = df[df["status"].isin(statuses)].reset_index(drop=True)
+    if df.empty or not df["status"].eq("finished").any():
         raise PlotError(f"{path}: no finished runs")
     return physical_only(df, include_nonphysical).reset_index(drop=True)
 

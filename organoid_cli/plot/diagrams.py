@@ -42,6 +42,7 @@ KT1 = r"$k_{\rm T1}^{(0)}$"
 NC = r"$N_c$"
 LABEL_ORDER = list(MORPHOLOGY_COLORS)
 NONPHYSICAL = "non-physical"
+UNSTABLE = "unstable"  # phase diagram only: runs stopped as unstable (no final shape)
 UNKNOWN_COLOR = OKABE_ITO["black"]
 K_MARKERS = ("o", "^", "s", "D", "v", "P", "X", "*")
 HATCH_ABOVE = 2.6
@@ -70,7 +71,7 @@ def _mode_label(labels: Iterable) -> str | None:
         return None
     best = max(counts.values())
     tied = [lab for lab, n in counts.items() if n == best]
-    pool = [lab for lab in tied if lab != NONPHYSICAL] or tied
+    pool = [lab for lab in tied if lab not in (NONPHYSICAL, UNSTABLE)] or tied
     return min(pool, key=_label_key)
 
 
@@ -175,8 +176,10 @@ def _moded(kind: str, options: dict | None, modes: dict[str, Iterable[str]], def
 SELECT_KEYS = ("alpha", "beta", "k_t1", "n_cells")
 
 
-def _catalog(path: Path, opts: Options, what: str, default_nonphysical: bool = False):
-    df = load_catalog(path, include_nonphysical=opts.bool("include_nonphysical", default_nonphysical))
+def _catalog(path: Path, opts: Options, what: str, default_nonphysical: bool = False,
+             statuses: tuple[str, ...] = ("finished",)):
+    df = load_catalog(path, include_nonphysical=opts.bool("include_nonphysical", default_nonphysical),
+                      statuses=statuses)
     if df.empty:
         raise PlotError(f"{what}: no finished physical runs in {path} (include_nonphysical=true keeps the others)")
     return df
@@ -375,7 +378,11 @@ def _label_handles(labels: Iterable[str], counts: dict | None = None):
     out = []
     for lab in sorted(set(labels), key=_label_key):
         text = lab if counts is None else f"{lab} ({counts[lab]})"
-        out.append(Patch(facecolor=_label_color(lab), edgecolor="none", label=text))
+        if lab == UNSTABLE:
+            out.append(Patch(facecolor=_label_color(lab), edgecolor="#8A8A8A", hatch="xxx",
+                             label=text.replace(UNSTABLE, "unstable run (no shape)", 1)))
+        else:
+            out.append(Patch(facecolor=_label_color(lab), edgecolor="none", label=text))
     return out
 
 
@@ -388,7 +395,7 @@ def _outside_legend(ax, handles, title: str | None = None, **kw):
 
 # ------------------------------------------------------------------------ phase diagram
 
-PHASE_OPTIONS = ("k_t1", "n_cells", "hatch_above", "thumbnails", "include_nonphysical")
+PHASE_OPTIONS = ("k_t1", "n_cells", "hatch_above", "thumbnails", "include_nonphysical", "unstable")
 
 
 def phase_diagram(path: Path, out: Path, options: dict) -> Path:
@@ -398,9 +405,12 @@ def phase_diagram(path: Path, out: Path, options: dict) -> Path:
     out = check_output(out)
     hatch = opts.float("hatch_above", HATCH_ABOVE)
     thumbs = opts.points("thumbnails")
-    df = _catalog(path, opts, what, default_nonphysical=True)
-    require(df, ["label"], what)
+    show_unstable = opts.bool("unstable", True)
+    df = _catalog(path, opts, what, default_nonphysical=True,
+                  statuses=("finished", "unstable") if show_unstable else ("finished",))
+    require(df[df["status"] == "finished"], ["label"], what)
     df = _with_keys(_select(df, opts, what, keys=("k_t1", "n_cells"), single=("k_t1", "n_cells")))
+    df.loc[df["status"] == "unstable", "label"] = UNSTABLE
     unlabelled = int(df["label"].isna().sum())
     df = df[df["label"].notna()]
     if df.empty:
@@ -418,7 +428,8 @@ def phase_diagram(path: Path, out: Path, options: dict) -> Path:
     counts = Counter(r["label"] for r in table)
     for lab in sorted(counts, key=_label_key):
         pts = [(r["alpha"], r["beta"]) for r in table if r["label"] == lab]
-        coll = _squares(ax, pts, steps, facecolor=_label_color(lab), edgecolor="white", linewidth=0.3, zorder=2)
+        style = dict(hatch="xxx", edgecolor="#8A8A8A") if lab == UNSTABLE else dict(edgecolor="white")
+        coll = _squares(ax, pts, steps, facecolor=_label_color(lab), linewidth=0.3, zorder=2, **style)
         coll.set_label(lab)
         coll.set_gid(f"phase:{lab}")
     handles = _label_handles(counts, counts)
@@ -448,6 +459,10 @@ def _thumbnails(fig, ax, strip, df, table, thumbs, what: str) -> None:
         rows = df[np.isclose(df["_a"], a, atol=ATOL) & np.isclose(df["_b"], b, atol=ATOL)]
         if rows.empty:
             raise PlotError(f"{what}: thumbnail ({_fmt(a)}, {_fmt(b)}): no run at this point")
+        rows = rows[rows["status"] == "finished"]
+        if rows.empty:
+            raise PlotError(f"{what}: thumbnail ({_fmt(a)}, {_fmt(b)}): the runs at this point stopped as "
+                            f"unstable and have no final shape")
         label = _mode_label(rows["label"])
         pick = rows[rows["label"] == label].iloc[0] if label is not None else rows.iloc[0]
         ax.text(a, b, str(i), ha="center", va="center", fontsize=8, fontweight="bold", color="white", zorder=5,

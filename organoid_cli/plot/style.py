@@ -14,7 +14,8 @@ OKABE_ITO = {"black": "#000000", "orange": "#E69F00", "sky": "#56B4E9", "green":
 #: Morphology -> colour in phase diagrams and scatter plots (non-physical: grey).
 MORPHOLOGY_COLORS = {"spherical": OKABE_ITO["sky"], "stomatocyte": OKABE_ITO["orange"],
                      "budded": OKABE_ITO["green"], "branched": OKABE_ITO["vermillion"],
-                     "hybrid": OKABE_ITO["purple"], "non-physical": "#9E9E9E"}
+                     "hybrid": OKABE_ITO["purple"], "non-physical": "#9E9E9E",
+                     "unstable": "#E4E4E4"}
 
 #: Cell colours by number of sides, as in the paper's figures (5 yellow, 6 white, 7 brown).
 SIDE_COLORS = {4: "#4B4B9A", 5: "#F2C300", 6: "#FFFFFF", 7: "#8B4513", 8: "#2F1B0C"}
