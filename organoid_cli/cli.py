@@ -569,17 +569,20 @@ def plot(
 @app.command()
 def export(
     run_file: Annotated[Path, typer.Argument(metavar="RUN.h5", help="Run file.", show_default=False)],
-    vtk_out: Annotated[Path, typer.Option("--vtk", metavar="OUT.vtu", help="Mesh file for ParaView (.vtu).",
+    vtk_out: Annotated[Path, typer.Option("--vtk", metavar="OUT.vtu", help="Mesh file for ParaView (.vtu polyhedra, or .vtk legacy polygons).",
                                           show_default=False)],
     snapshot: Annotated[Optional[int], typer.Option(
         "--snapshot", min=0, help="Export snapshot N instead of the final shape.")] = None,
+    triangulate: Annotated[bool, typer.Option(
+        "--triangulate", help="Write every face as the simulator's triangle fan around its vertex mean "
+                              "(exact volumes and areas in ParaView; polygons otherwise).")] = False,
 ) -> None:
     """Write a run's shape as a VTK mesh with cell data (sides, height, curvature)."""
     from .plot import PlotError
     from .plot.vtk import export_vtk
 
     try:
-        written = export_vtk(run_file, vtk_out, snapshot=snapshot)
+        written = export_vtk(run_file, vtk_out, snapshot=snapshot, triangulate=triangulate)
     except PlotError as err:
         raise _fail(str(err)) from None
     typer.echo(f"wrote {written}")

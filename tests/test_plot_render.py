@@ -306,3 +306,92 @@ def test_movie_writes_an_mp4_with_one_frame_per_snapshot(plot_results, tmp_path)
     assert data[4:8] == b"ftyp"  # an MP4 container
     frames, seconds = imageio_ffmpeg.count_frames_and_secs(str(out))
     assert frames == len(read_run(run_file)["snapshots"]) and seconds == pytest.approx(frames / 4, abs=0.3)
+
+
+def _read_with_vtk(path):
+    """VTK's own reader of the format (ParaView's), with its error output captured."""
+    import vtk
+
+    errors = vtk.vtkStringOutputWindow()
+    vtk.vtkOutputWindow.SetInstance(errors)
+    reader = vtk.vtkXMLUnstructuredGridReader() if str(path).endswith(".vtu") else vtk.vtkUnstructuredGridReader()
+    reader.SetFileName(str(path))
+    if hasattr(reader, "ReadAllFieldsOn"):
+        reader.ReadAllFieldsOn()
+    reader.Update()
+    return reader.GetOutput(), errors.GetOutput()
+
+
+def _vtk_array(data, name):
+    from vtk.util.numpy_support import vtk_to_numpy
+
+    arr = data.GetArray(name)
+    assert arr is not None, f"no array {name!r}"
+    return vtk_to_numpy(arr)
+
+
+def _fan_volume(points, faces) -> float:
+    """Divergence-theorem volume of closed faces, each fanned around its vertex mean."""
+    vol = 0.0
+    for ids in faces:
+        x = points[ids]
+        m = x.mean(axis=0)
+        vol += sum(np.dot(m, np.cross(x[i], x[(i + 1) % len(ids)])) for i in range(len(ids))) / 6.0
+    return vol
+
+
+@pytest.mark.parametrize("triangulate", [False, True])
+def test_vtk_reads_the_exports(run_file, tmp_path, triangulate):
+    """Both formats open in VTK (no reader error, every array there); the polyhedra are
+    the model's cells (their faces give the model's volumes to 1e-12), and with
+    triangulate=True VTK's own face areas are the model's apical, basal, lateral areas."""
+    import vtk
+    from vtk.util.numpy_support import vtk_to_numpy
+
+    from organoid_cli.energy import tissue_energy
+    from organoid_cli.tissue import Tissue, cell_volumes
+
+    run = read_run(run_file)
+    final = run["final"]
+    nc = len(final["cell_ptr"]) - 1
+    tissue = Tissue.from_csr(final["apical"], final["basal"], final["cell_ptr"], final["cell_verts"])
+    volumes = cell_volumes(tissue)[0]
+    _, terms, _ = tissue_energy(tissue, 1.0, 1.0, 0.0, 0.0, 0.0)  # unit tensions: the areas
+    names = ["cell_id", "sides", "height", "curvature", "volume", "in_protrusion", "in_invagination"]
+
+    grid, errors = _read_with_vtk(export_vtk(run_file, tmp_path / "s.vtu", triangulate=triangulate))
+    assert errors == ""
+    assert grid.GetNumberOfCells() == nc
+    assert {grid.GetCellType(i) for i in range(nc)} == {vtk.VTK_POLYHEDRON}
+    cd = grid.GetCellData()
+    ids = _vtk_array(cd, "cell_id")
+    for name in names:
+        assert len(_vtk_array(cd, name)) == nc
+    np.testing.assert_allclose(_vtk_array(cd, "volume"), volumes[ids], rtol=1e-12)
+    points = vtk_to_numpy(grid.GetPoints().GetData())
+    for i in range(0, nc, 7):
+        cell = grid.GetCell(i)
+        faces = [[cell.GetFace(k).GetPointId(m) for m in range(cell.GetFace(k).GetNumberOfPoints())]
+                 for k in range(cell.GetNumberOfFaces())]
+        assert _fan_volume(points, faces) == pytest.approx(volumes[ids[i]], rel=1e-12)
+    assert _vtk_array(grid.GetFieldData(), "alpha")[0] == pytest.approx(run["spec"]["model"]["alpha"])
+
+    mesh, errors = _read_with_vtk(export_vtk(run_file, tmp_path / "s.vtk", triangulate=triangulate))
+    assert errors == ""
+    cd = mesh.GetCellData()
+    for name in names + ["neighbor_id", "face_kind"]:
+        assert len(_vtk_array(cd, name)) == mesh.GetNumberOfCells()
+    assert _vtk_array(mesh.GetFieldData(), "beta")[0] == pytest.approx(run["spec"]["model"]["beta"])
+    sizes = vtk.vtkCellSizeFilter()
+    sizes.SetInputData(mesh)
+    sizes.Update()
+    area = _vtk_array(sizes.GetOutput().GetCellData(), "Area")
+    kind = _vtk_array(cd, "face_kind")
+    model = [terms["apical"], terms["basal"], terms["lateral"]]
+    got = [area[kind == k].sum() for k in range(3)]
+    if triangulate:
+        np.testing.assert_allclose(got, model, rtol=1e-10)
+    else:  # ParaView's own triangulation of the non-planar polygons: close, not equal
+        np.testing.assert_allclose(got, model, rtol=2e-2)
+        assert not np.allclose(got, model, rtol=1e-10)
+    assert _no_temporaries(tmp_path)

@@ -29,13 +29,27 @@ Cell data (per cell, or per face of that cell): ``cell_id``, ``sides`` (number o
 sides), ``height`` and ``curvature`` (from /analysis/shape/cells when the run is
 analysed and the final shape is exported; otherwise computed with
 organoid_cli.analysis.shape: vertex-mean face centroids, fan areas, truncated-cone
-curvature), and, when classified, ``in_protrusion`` / ``in_invagination`` (0/1).
+curvature), ``volume`` (the model's cell volume: divergence theorem on the fan
+triangles), and, when classified, ``in_protrusion`` / ``in_invagination`` (0/1).
+
+Faces are not planar (MODEL.md "Mesh").  By default they are written as the cells'
+polygons, which ParaView triangulates its own way; ``triangulate`` writes each face as
+the simulator's fan of triangles around its vertex mean (the means become extra points,
+``layer`` 2), so ParaView's areas equal the model's exactly.  Either way the faces are
+exact input for a divergence-theorem volume (the tests check it to 1e-12), but
+ParaView's Cell Size filter does not compute that for non-convex polyhedra (up to 11 %
+off on the branched Fig. 1d shape, in both forms): use the ``volume`` array.
 Field data (numbers only: meshio cannot write string arrays, so the label is coded):
 ``t`` (time of the shape), ``alpha``, ``beta``, ``k_t1``, ``n_cells``, and when the run is
 classified ``label_code`` (index into organoid_cli.analysis.classify.LABELS) plus an
 array named ``label_<label>`` (e.g. ``label_branched``) so that the label shows by name
 in ParaView's Information panel.  meshio drops field data when it writes VTU and
 legacy VTK, so it is added to the written file here.
+
+Integer arrays are 64-bit: of meshio's legacy type names VTK's reader (ParaView's for
+.vtk) knows only vtktypeint64, and it stops reading the data at the first it refuses
+(an 8-bit ``vtktypeint8`` lost every array after it).  The tests read both
+formats back with VTK's own readers (the ``vtk`` package of the test extra).
 
 The file is written to a temporary name in the same directory and renamed.
 """
@@ -68,7 +82,7 @@ def _shape_and_time(run: dict, snapshot: int | None) -> tuple[dict, float, bool]
 
 
 def cell_values(run: dict, shape: dict, is_final: bool) -> dict[str, np.ndarray]:
-    """Per-cell arrays of the export: cell_id, sides, height, curvature (+ classification flags)."""
+    """Per-cell arrays of the export: cell_id, sides, height, curvature, volume (+ classification flags)."""
     from ..analysis.shape import face_centroids_areas, height_from_centroids, truncated_cone_curvature
 
     ptr, verts = np.asarray(shape["cell_ptr"], dtype=np.int64), np.asarray(shape["cell_verts"], dtype=np.int64)
@@ -84,10 +98,13 @@ def cell_values(run: dict, shape: dict, is_final: bool) -> dict[str, np.ndarray]
         h = height_from_centroids(ca, cb)
         out["height"] = h
         out["curvature"] = truncated_cone_curvature(aa, ab, h)
+    from ..tissue import Tissue, cell_volumes
+
+    out["volume"] = cell_volumes(Tissue.from_csr(shape["apical"], shape["basal"], ptr, verts))[0]
     flags = run.get("analysis", {}).get("classification", {}).get("cells", {}) if is_final else {}
     for name in ("in_protrusion", "in_invagination"):
         if name in flags and np.size(flags[name]) == nc:
-            out[name] = np.asarray(flags[name]).astype(np.int8)
+            out[name] = np.asarray(flags[name]).astype(np.int64)
     return out
 
 
@@ -113,70 +130,110 @@ def _rings(shape: dict) -> list[np.ndarray]:
     return [verts[ptr[c]:ptr[c + 1]] for c in range(ptr.size - 1)]
 
 
-def polyhedron_mesh(shape: dict, values: dict[str, np.ndarray]):
+def _face_lists(shape: dict, triangulate: bool):
+    """Points and, per cell, its faces as point-index arrays: apical (reversed ring,
+    normal towards the lumen), basal (ring) and one lateral (a_j, a_k, b_k, b_j) per ring
+    edge, all oriented out of the cell.  With ``triangulate`` every face is replaced by
+    the simulator's own fan of triangles around the face's vertex mean (MODEL.md "Mesh"),
+    the means appended as points (each cell's apical and basal centre, then one per
+    lateral face, shared by its two cells); returns (points, faces, layer) with layer 0
+    apical, 1 basal, 2 face centre."""
+    apical, basal = np.asarray(shape["apical"], dtype=np.float64), np.asarray(shape["basal"], dtype=np.float64)
+    nv = len(apical)
+    points = [apical, basal]
+    rings = _rings(shape)
+    faces: list[list[np.ndarray]] = []
+    lateral_centre: dict[tuple[int, int], int] = {}
+    extra: list[np.ndarray] = []
+    pts = np.vstack(points)
+
+    def centre(idx) -> int:
+        extra.append(pts[np.asarray(idx)].mean(axis=0))
+        return 2 * nv + len(extra) - 1
+
+    for ring in rings:
+        nxt = np.roll(ring, -1)
+        quads = [np.array([j, k, k + nv, j + nv]) for j, k in zip(ring, nxt)]
+        if not triangulate:
+            faces.append([ring[::-1].copy(), ring + nv] + quads)
+            continue
+        ca, cb = centre(ring), centre(ring + nv)
+        tris = [np.array([ca, k, j]) for j, k in zip(ring, nxt)]
+        tris += [np.array([cb, j + nv, k + nv]) for j, k in zip(ring, nxt)]
+        for (j, k), quad in zip(zip(ring, nxt), quads):
+            key = (min(int(j), int(k)), max(int(j), int(k)))
+            if key not in lateral_centre:
+                lateral_centre[key] = centre(quad)
+            c = lateral_centre[key]
+            tris += [np.array([c, quad[i], quad[(i + 1) % 4]]) for i in range(4)]
+        faces.append(tris)
+    layer = [np.zeros(nv, dtype=np.int64), np.ones(nv, dtype=np.int64)]
+    if extra:
+        points.append(np.array(extra))
+        layer.append(np.full(len(extra), 2, dtype=np.int64))
+    return np.vstack(points), faces, np.concatenate(layer)
+
+
+def polyhedron_mesh(shape: dict, values: dict[str, np.ndarray], triangulate: bool = False):
     """meshio.Mesh of one polyhedron per cell (module docstring)."""
     import meshio
 
-    nv = len(shape["apical"])
-    points = np.vstack([shape["apical"], shape["basal"]]).astype(np.float64)
-    rings = _rings(shape)
+    points, faces, layer = _face_lists(shape, triangulate)
     blocks: dict[int, list[int]] = {}
-    for c, ring in enumerate(rings):
-        blocks.setdefault(len(ring), []).append(c)
+    for c, cell_faces in enumerate(faces):
+        blocks.setdefault(len(np.unique(np.concatenate(cell_faces))), []).append(c)
     cells, cell_data = [], {name: [] for name in values}
     for n in sorted(blocks):
-        polys = []
-        for c in blocks[n]:
-            ring = rings[c]
-            nxt = np.roll(ring, -1)
-            faces = [ring + nv, ring[::-1].copy()]
-            faces += [np.array([j, k, k + nv, j + nv]) for j, k in zip(ring, nxt)]
-            polys.append(faces)
-        cells.append((f"polyhedron{2 * n}", polys))
+        cells.append((f"polyhedron{n}", [faces[c] for c in blocks[n]]))
         for name, arr in values.items():
             cell_data[name].append(np.asarray(arr)[blocks[n]])
-    layer = np.repeat(np.array([0, 1], dtype=np.int8), nv)
     return meshio.Mesh(points, cells, point_data={"layer": layer}, cell_data=cell_data)
 
 
-def polygon_mesh(shape: dict, values: dict[str, np.ndarray]):
-    """meshio.Mesh of the cells' faces as polygons (module docstring, ``.vtk``)."""
+def polygon_mesh(shape: dict, values: dict[str, np.ndarray], triangulate: bool = False):
+    """meshio.Mesh of the cells' faces as polygons (module docstring, ``.vtk``); with
+    ``triangulate`` as the triangles of the simulator's fans."""
     import meshio
 
-    nv = len(shape["apical"])
-    points = np.vstack([shape["apical"], shape["basal"]]).astype(np.float64)
+    points, faces, layer = _face_lists(shape, triangulate)
     rings = _rings(shape)
     owner = {}
     for c, ring in enumerate(rings):
         for j, k in zip(ring, np.roll(ring, -1)):
             owner[(int(j), int(k))] = c
-    faces, cell, neighbor, kind = [], [], [], []
+    out_faces, cell, neighbor, kind = [], [], [], []
     for c, ring in enumerate(rings):
-        faces.append(ring[::-1].copy())  # apical, normal towards the lumen
-        cell.append(c), neighbor.append(-1), kind.append(0)
-        faces.append(ring + nv)  # basal, normal outward
-        cell.append(c), neighbor.append(-1), kind.append(1)
-    for c, ring in enumerate(rings):
-        for j, k in zip(ring, np.roll(ring, -1)):
-            other = owner.get((int(k), int(j)), -1)
-            if other != -1 and other < c:
-                continue  # written with the other cell
-            faces.append(np.array([j, k, k + nv, j + nv]))
-            cell.append(c), neighbor.append(other), kind.append(2)
+        n = len(ring)
+        nxt = np.roll(ring, -1)
+        # the faces of _face_lists in groups: apical, basal, then one group per ring edge
+        if triangulate:
+            groups = [faces[c][:n], faces[c][n:2 * n]] + [faces[c][2 * n + 4 * i: 2 * n + 4 * i + 4] for i in range(n)]
+        else:
+            groups = [[f] for f in faces[c]]
+        for g, group in enumerate(groups):
+            if g < 2:
+                other, what = -1, g  # 0 apical, 1 basal
+            else:
+                j, k = int(ring[g - 2]), int(nxt[g - 2])
+                other, what = owner.get((k, j), -1), 2
+                if other != -1 and other < c:
+                    continue  # written with the other cell
+            for f in group:
+                out_faces.append(f)
+                cell.append(c), neighbor.append(other), kind.append(what)
     cell, neighbor, kind = (np.array(x, dtype=np.int64) for x in (cell, neighbor, kind))
     per_face = {name: np.asarray(arr)[cell] for name, arr in values.items()}
     per_face["neighbor_id"] = neighbor
     per_face["face_kind"] = kind
-    sizes = np.array([len(f) for f in faces])
+    sizes = np.array([len(f) for f in out_faces])
     blocks, cell_data = [], {name: [] for name in per_face}
     for n in np.unique(sizes):
         idx = np.flatnonzero(sizes == n)
-        data = np.array([faces[i] for i in idx], dtype=np.int64)
+        data = np.array([out_faces[i] for i in idx], dtype=np.int64)
         blocks.append(("triangle" if n == 3 else "quad" if n == 4 else "polygon", data))
         for name, arr in per_face.items():
             cell_data[name].append(arr[idx])
-    return meshio.Mesh(points, blocks, point_data={"layer": np.repeat(np.array([0, 1], dtype=np.int8), nv)},
-                       cell_data=cell_data)
+    return meshio.Mesh(points, blocks, point_data={"layer": layer}, cell_data=cell_data)
 
 
 _VTU_TYPES = {np.dtype(np.float64): "Float64", np.dtype(np.int64): "Int64"}
@@ -220,10 +277,12 @@ def _add_field_data_legacy(path: Path, fields: dict[str, np.ndarray]) -> None:
     _insert_after(path, b"DATASET UNSTRUCTURED_GRID\n", b"".join(block))
 
 
-def export_vtk(run_path: str | Path, out_path: str | Path, snapshot: int | None = None) -> Path:
+def export_vtk(run_path: str | Path, out_path: str | Path, snapshot: int | None = None,
+               triangulate: bool = False) -> Path:
     """Write the final shape (or snapshot number ``snapshot`` of /snapshots, negative
     counting from the end) of a run file to ``out_path`` (.vtu polyhedra or .vtk polygon
-    faces; module docstring).  Returns the path; PlotError (one line) for a bad suffix,
+    faces; with ``triangulate`` the faces are the simulator's triangle fans; module
+    docstring).  Returns the path; PlotError (one line) for a bad suffix,
     a missing directory, an unreadable run or a missing snapshot."""
     import meshio
 
@@ -242,10 +301,10 @@ def export_vtk(run_path: str | Path, out_path: str | Path, snapshot: int | None 
     tmp = tmp.with_name(tmp.name + suffix)
     try:
         if suffix == ".vtu":
-            polyhedron_mesh(shape, values).write(tmp, file_format="vtu")
+            polyhedron_mesh(shape, values, triangulate).write(tmp, file_format="vtu")
             _add_field_data_vtu(tmp, fields)
         else:
-            polygon_mesh(shape, values).write(tmp, file_format="vtk", binary=True)
+            polygon_mesh(shape, values, triangulate).write(tmp, file_format="vtk", binary=True)
             _add_field_data_legacy(tmp, fields)
         os.replace(tmp, out)
     except OSError as err:
