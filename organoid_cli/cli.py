@@ -569,7 +569,8 @@ def plot(
 @app.command()
 def export(
     run_file: Annotated[Path, typer.Argument(metavar="RUN.h5", help="Run file.", show_default=False)],
-    vtk_out: Annotated[Path, typer.Option("--vtk", metavar="OUT.vtu", help="Mesh file for ParaView (.vtu polyhedra, or .vtk legacy polygons).",
+    vtk_out: Annotated[Path, typer.Option("--vtk", metavar="OUT.vtu",
+                                          help="Mesh file for ParaView (.vtu polyhedra, or .vtk legacy polygons).",
                                           show_default=False)],
     snapshot: Annotated[Optional[int], typer.Option(
         "--snapshot", min=0, help="Export snapshot N instead of the final shape.")] = None,
