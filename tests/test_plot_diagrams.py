@@ -191,19 +191,26 @@ def test_phase_diagram_hatch_and_thumbnails(plot_results, tmp_path, figures):
     assert len(fig.axes[1].child_axes) == 2  # the two thumbnails under the diagram
     assert [t.get_text() for t in fig.axes[0].texts] == ["1", "2"]  # their numbers on it
     check_png(tmp_path / "a.png")
-
-
-def test_projection_thumbnail(plot_results):
-    """The fallback thumbnail when plot/render.py has no draw_shape_thumbnail."""
+    whole = [len(inset.collections[0].get_paths()) for inset in fig.axes[1].child_axes]
+    D.KINDS["phase-diagram"](plot_results, tmp_path / "b.png", {"k_t1": 0, "thumbnails": "0.7,0.5;1.2,1.2",
+                                                                 "thumbnail_cut": "auto"})
+    cut = [len(inset.collections[0].get_paths()) for inset in figures[-1].axes[1].child_axes]
     import matplotlib.pyplot as plt
 
-    from organoid_cli.plot.data import load_catalog
+    from organoid_cli.plot.render import draw_shape_thumbnail
 
-    path = load_catalog(plot_results)["path"].iloc[0]
-    fig, ax = plt.subplots()
-    D._projection_thumbnail(ax, path)
-    assert len(ax.collections[0].get_offsets()) == 2 * 100 - 4  # basal vertices of N_c = 100
-    plt.close(fig)
+    expected = []
+    for cut_mode in ("none", "auto"):  # the same run, drawn alone
+        f, a = plt.subplots()
+        pick = D.load_catalog(plot_results)
+        pick = pick[np.isclose(pick["alpha"], 0.7) & np.isclose(pick["beta"], 0.5) & (pick["k_t1"] == 0)]
+        draw_shape_thumbnail(a, pick["path"].iloc[0], cut=cut_mode)
+        expected.append(len(a.collections[0].get_paths()))
+        plt.close(f)
+    assert (whole[0], cut[0]) == tuple(expected) and expected[0] != expected[1]
+    with pytest.raises(PlotError, match="thumbnail_cut='w'; choose one of none, x, y, z, auto"):
+        D.KINDS["phase-diagram"](plot_results, tmp_path / "c.png", {"k_t1": 0, "thumbnails": "0.7,0.5",
+                                                                     "thumbnail_cut": "w"})
 
 
 def test_portrait_from_run_file_and_id(plot_results, tmp_path):

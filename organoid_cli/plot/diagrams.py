@@ -395,7 +395,7 @@ def _outside_legend(ax, handles, title: str | None = None, **kw):
 
 # ------------------------------------------------------------------------ phase diagram
 
-PHASE_OPTIONS = ("k_t1", "n_cells", "hatch_above", "thumbnails", "include_nonphysical", "unstable")
+PHASE_OPTIONS = ("k_t1", "n_cells", "hatch_above", "thumbnails", "thumbnail_cut", "include_nonphysical", "unstable")
 
 
 def phase_diagram(path: Path, out: Path, options: dict) -> Path:
@@ -405,6 +405,7 @@ def phase_diagram(path: Path, out: Path, options: dict) -> Path:
     out = check_output(out)
     hatch = opts.float("hatch_above", HATCH_ABOVE)
     thumbs = opts.points("thumbnails")
+    thumb_cut = opts.str("thumbnail_cut", "none", choices=("none", "x", "y", "z", "auto"))
     show_unstable = opts.bool("unstable", True)
     df = _catalog(path, opts, what, default_nonphysical=True,
                   statuses=("finished", "unstable") if show_unstable else ("finished",))
@@ -444,17 +445,19 @@ def phase_diagram(path: Path, out: Path, options: dict) -> Path:
     ax.set_title(title)
     _outside_legend(ax, handles, title=legend_title)
     if has_thumbs:
-        _thumbnails(fig, ax, axes[1, 0], df, table, thumbs, what)
+        _thumbnails(fig, ax, axes[1, 0], df, table, thumbs, what, thumb_cut)
     return save(fig, out)
 
 
-def _thumbnails(fig, ax, strip, df, table, thumbs, what: str) -> None:
-    """Small views of the runs at ``thumbs`` under the diagram, numbered on it."""
+def _thumbnails(fig, ax, strip, df, table, thumbs, what: str, cut: str = "none") -> None:
+    """Small views (render.draw_shape_thumbnail, cut away with ``cut``) of the runs at
+    ``thumbs`` under the diagram, numbered on it."""
     import matplotlib.patheffects as pe
+
+    from .render import draw_shape_thumbnail
 
     strip.axis("off")
     n = len(thumbs)
-    draw = _thumbnail_drawer()
     for i, (a, b) in enumerate(thumbs, start=1):
         rows = df[np.isclose(df["_a"], a, atol=ATOL) & np.isclose(df["_b"], b, atol=ATOL)]
         if rows.empty:
@@ -468,41 +471,8 @@ def _thumbnails(fig, ax, strip, df, table, thumbs, what: str) -> None:
         ax.text(a, b, str(i), ha="center", va="center", fontsize=8, fontweight="bold", color="white", zorder=5,
                 path_effects=[pe.withStroke(linewidth=2, foreground="black")])
         inset = strip.inset_axes([i / n - 1.0 / n + 0.05 / n, 0.0, 0.9 / n, 1.0])
-        draw(inset, pick["path"])
-        inset.set_title(f"{i}: ({_fmt(a)}, {_fmt(b)}) {label or ''}", fontsize=7)
-
-
-def _thumbnail_drawer() -> Callable:
-    """render.draw_shape_thumbnail(ax, run_path) when plot/render.py provides it, else
-    a 2D projection of the basal vertices."""
-    try:
-        from .render import draw_shape_thumbnail  # type: ignore[attr-defined]
-    except Exception:  # noqa: BLE001 - render.py absent or broken: fall back
-        return _projection_thumbnail
-    return draw_shape_thumbnail
-
-
-def _projection_thumbnail(ax, run_path) -> None:
-    """Basal vertices projected on their two main axes, shaded by depth."""
-    import h5py
-
-    try:
-        with h5py.File(run_path, "r") as f:
-            basal = np.asarray(f["final/basal"][()])
-    except (OSError, KeyError) as err:
-        raise PlotError(f"{run_path}: cannot read the final shape ({err})") from None
-    x = basal - basal.mean(axis=0)
-    _, _, vt = np.linalg.svd(x, full_matrices=False)
-    p = x @ vt.T
-    depth = p[:, 2]
-    order = np.argsort(depth)
-    shade = (depth[order] - depth.min()) / (np.ptp(depth) or 1.0)
-    ax.scatter(p[order, 0], p[order, 1], c=shade, cmap="Greys_r", vmin=-0.3, vmax=1.1, s=1.5, linewidths=0)
-    ax.set_aspect("equal")
-    ax.set_xticks([])
-    ax.set_yticks([])
-    for spine in ax.spines.values():
-        spine.set_visible(False)
+        draw_shape_thumbnail(inset, pick["path"], cut=cut)
+        inset.set_title(f"{i}: ({_fmt(a)}, {_fmt(b)})" + (f"\n{label}" if label else ""), fontsize=7)
 
 
 # ------------------------------------------------------------------------ reduced volume
@@ -1042,8 +1012,8 @@ def vesicle_plane(path: Path, out: Path, options: dict) -> Path:
         ax.set_title(f"{KT1} = {_fmt(k)}, {len(rows)} shapes")
     axes[0, 0].set_ylabel(f"{SYMBOLS['c0']} {C_UNIT}")
     fig.legend(handles=_label_handles(seen, seen), loc="outside right upper", frameon=False, title="label (shapes)")
-    fig.suptitle(rf"Shapes in the $(v, c_0)$ plane, $c_0 = 2(\alpha+\beta)^{{1/3}}(\alpha-\beta)$, "
-                 f"{NC} = {int(df['_n'].iloc[0])}")
+    fig.suptitle(f"Shapes in the $(v, c_0)$ plane, {NC} = {int(df['_n'].iloc[0])}\n"
+                 r"$c_0 = 2(\alpha+\beta)^{1/3}(\alpha-\beta)$")
     return save(fig, out)
 
 
