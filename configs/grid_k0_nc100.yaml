@@ -2,11 +2,14 @@
 # rescaled lumen: a cheap survey of the k_T1 = 0 phase diagram of a small organoid.
 # It is NOT the paper's Fig. 1e (N_c = 300, v_lumen = 100; configs/fig1e.yaml, and the
 # domain check configs/grid_k0_nc300.yaml): the Methods rescaling keeps the initial shell
-# thickness, not the boundaries.  Measured (2026-12-13, 11 of the 22 points): at N_c = 100
-# the shape is already spherical at (0.6, 1.2) (v = 0.984; the reduced-volume line
-# v ~ V_mid (alpha + beta) / N_c^(3/2) reaches 1 near alpha + beta ~ 1.5 here, ~2 at
-# N_c = 300), the thin 100-cell shells self-overlap at alpha + beta <= 1.2, and at
-# alpha = 0.3 dt = 1e-4 is unstable (0.3, 0.6 runs with dt = 5e-5).
+# thickness, not the boundaries.  Measured (2026-12-13, all 22 points): 13 spherical
+# (v = 0.974-0.984) down to alpha + beta = 1.5, although the reduced-volume line of
+# Eq. (2) (with this grid's V_mid = 43 it is v = 0.49 (alpha + beta), as at N_c = 300)
+# asks for v = 0.74 there: without rearrangements the small thick shell stays trapped
+# near the sphere.  One stomatocyte at (0.6, 0.9) (v = 0.837), four self-overlapping
+# (non-physical) shells at alpha + beta <= 1.2 ((0.3, 0.9), (0.6, 0.3), (0.6, 0.6),
+# (0.9, 0.3); 18-815 crossing triangle pairs), and the other four alpha = 0.3 points
+# unstable at dt = 1e-4 ((0.3, 0.6) also at 5e-5).  No budded shape.
 # t_max = 1000 instead of the paper's 2000 for k_T1 = 0: the organoid radius scales as
 # N_c^(1/3), so the overdamped relaxation time (~ R^2) is about (300/100)^(2/3) = 2.1
 # times shorter at N_c = 100.
