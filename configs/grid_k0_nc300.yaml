@@ -13,8 +13,9 @@
 # (1.3, 0.4) spherical, v = 0.964, eight bumps of 0.04-0.12 R_eq at the disclination
 # scars.  Without active T1s the topology stays that of the Thomson shell (3 passive T1s
 # in a whole run): the alpha > beta shells facet at their 5-fold scars instead of budding.
-# Continuations to t = 300 gave (1.1, 0.5) spherical (v = 0.963) and (1.2, 0.2) hybrid
-# (two invaginations between the bumps, v = 0.842 and falling).
+# (0.9, 1.3) spherical, v = 0.993; (1.1, 0.5) spherical, v = 0.957, faceted like
+# (1.3, 0.4); (1.2, 0.2) one broad dent between the bumps, labelled stomatocyte,
+# v = 0.816.
 # Runs: 6, each 2.005e7 steps (t_pre 5 plus t_max 2000), about 35 min on one core (measured for the
 # Fig. 1c runs), 3.5 core-hours in all.
 name: grid_k0_nc300
