@@ -136,8 +136,10 @@ def _face_lists(shape: dict, triangulate: bool):
     edge, all oriented out of the cell.  With ``triangulate`` every face is replaced by
     the simulator's own fan of triangles around the face's vertex mean (MODEL.md "Mesh"),
     the means appended as points (each cell's apical and basal centre, then one per
-    lateral face, shared by its two cells); returns (points, faces, layer) with layer 0
-    apical, 1 basal, 2 face centre."""
+    lateral face, shared by its two cells).  Returns (points, faces, layer): faces[c] is
+    cell c's list of model faces, each a list of polygons (one polygon, or the fan's
+    triangles), in the order apical, basal, then the lateral face of each ring edge;
+    layer is 0 apical, 1 basal, 2 face centre."""
     apical, basal = np.asarray(shape["apical"], dtype=np.float64), np.asarray(shape["basal"], dtype=np.float64)
     nv = len(apical)
     points = [apical, basal]
@@ -155,18 +157,18 @@ def _face_lists(shape: dict, triangulate: bool):
         nxt = np.roll(ring, -1)
         quads = [np.array([j, k, k + nv, j + nv]) for j, k in zip(ring, nxt)]
         if not triangulate:
-            faces.append([ring[::-1].copy(), ring + nv] + quads)
+            faces.append([[ring[::-1].copy()], [ring + nv]] + [[q] for q in quads])
             continue
         ca, cb = centre(ring), centre(ring + nv)
-        tris = [np.array([ca, k, j]) for j, k in zip(ring, nxt)]
-        tris += [np.array([cb, j + nv, k + nv]) for j, k in zip(ring, nxt)]
+        groups = [[np.array([ca, k, j]) for j, k in zip(ring, nxt)],
+                  [np.array([cb, j + nv, k + nv]) for j, k in zip(ring, nxt)]]
         for (j, k), quad in zip(zip(ring, nxt), quads):
             key = (min(int(j), int(k)), max(int(j), int(k)))
             if key not in lateral_centre:
                 lateral_centre[key] = centre(quad)
             c = lateral_centre[key]
-            tris += [np.array([c, quad[i], quad[(i + 1) % 4]]) for i in range(4)]
-        faces.append(tris)
+            groups.append([np.array([c, quad[i], quad[(i + 1) % 4]]) for i in range(4)])
+        faces.append(groups)
     layer = [np.zeros(nv, dtype=np.int64), np.ones(nv, dtype=np.int64)]
     if extra:
         points.append(np.array(extra))
@@ -178,7 +180,8 @@ def polyhedron_mesh(shape: dict, values: dict[str, np.ndarray], triangulate: boo
     """meshio.Mesh of one polyhedron per cell (module docstring)."""
     import meshio
 
-    points, faces, layer = _face_lists(shape, triangulate)
+    points, groups, layer = _face_lists(shape, triangulate)
+    faces = [[poly for group in cell for poly in group] for cell in groups]
     blocks: dict[int, list[int]] = {}
     for c, cell_faces in enumerate(faces):
         blocks.setdefault(len(np.unique(np.concatenate(cell_faces))), []).append(c)
@@ -203,14 +206,8 @@ def polygon_mesh(shape: dict, values: dict[str, np.ndarray], triangulate: bool =
             owner[(int(j), int(k))] = c
     out_faces, cell, neighbor, kind = [], [], [], []
     for c, ring in enumerate(rings):
-        n = len(ring)
         nxt = np.roll(ring, -1)
-        # the faces of _face_lists in groups: apical, basal, then one group per ring edge
-        if triangulate:
-            groups = [faces[c][:n], faces[c][n:2 * n]] + [faces[c][2 * n + 4 * i: 2 * n + 4 * i + 4] for i in range(n)]
-        else:
-            groups = [[f] for f in faces[c]]
-        for g, group in enumerate(groups):
+        for g, group in enumerate(faces[c]):  # apical, basal, then one per ring edge
             if g < 2:
                 other, what = -1, g  # 0 apical, 1 basal
             else:
