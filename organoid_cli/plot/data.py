@@ -14,6 +14,15 @@ TRUE_WORDS = ("on", "true", "yes", "1")
 FALSE_WORDS = ("off", "false", "no", "0")
 
 
+def switch_value(value: Any) -> bool | None:
+    """True/False for a bool or one of TRUE_WORDS / FALSE_WORDS (any case), else None
+    (the caller words the error)."""
+    if isinstance(value, bool):
+        return value
+    text = str(value).strip().lower()
+    return True if text in TRUE_WORDS else False if text in FALSE_WORDS else None
+
+
 class PlotError(ValueError):
     """A figure that cannot be drawn from what is there; one line saying why and what to run."""
 

@@ -27,7 +27,7 @@ from typing import Any, Callable, Iterable
 
 import numpy as np
 
-from .data import FALSE_WORDS, TRUE_WORDS, PlotError, load_catalog, require
+from .data import PlotError, load_catalog, require, switch_value
 from .style import MORPHOLOGY_COLORS, OKABE_ITO, SYMBOLS, check_output, new_figure, save
 
 # ----------------------------------------------------------------------------- labels
@@ -116,14 +116,10 @@ class Options:
         value = self.values.get(key)
         if value is None:
             return default
-        if isinstance(value, bool):
-            return value
-        text = str(value).strip().lower()
-        if text in TRUE_WORDS:
-            return True
-        if text in FALSE_WORDS:
-            return False
-        raise PlotError(f"{self.kind}: option {key}={value!r} must be true or false")
+        flag = switch_value(value)
+        if flag is None:
+            raise PlotError(f"{self.kind}: option {key}={value!r} must be true or false")
+        return flag
 
     def str(self, key: str, default: str | None = None, choices: Iterable[str] | None = None) -> str | None:
         value = self.values.get(key)
@@ -635,19 +631,28 @@ def _rv_map(df, vcol: str, opts: Options, out: Path, mode: str) -> Path:
         _squares(ax, [(r["alpha"], r["beta"]) for r in single], steps, facecolor="none", edgecolor="#777777",
                  linewidth=0.8, zorder=2)
         handles.append(Patch(facecolor="none", edgecolor="#777777", label="one run (no s.d.)"))
-    if nonphys:
-        _squares(ax, [(r["alpha"], r["beta"]) for r in nonphys], steps, facecolor=MORPHOLOGY_COLORS[NONPHYSICAL],
-                 edgecolor="white", linewidth=0.3, zorder=2)
-        handles.append(Patch(facecolor=MORPHOLOGY_COLORS[NONPHYSICAL], label=NONPHYSICAL))
-    if hatch_handle is not None:
-        handles.append(hatch_handle)
     runs = [r["physical"] for r in good]
     ax.set_title(f"{name.capitalize() if mode == 'std' else 'Mean $v$'} over "
                  f"{_n_runs(min(runs), max(runs))}, {_describe(df)}")
+    _map_legend(ax, steps, nonphys, handles, hatch_handle)
+    return save(fig, out)
+
+
+def _map_legend(ax, steps, nonphysical_rows, handles: list, hatch_handle) -> None:
+    """Grey squares at the points without a physical run, then the legend of a map
+    (``handles`` + non-physical + hatched region) under the axes."""
+    from matplotlib.patches import Patch
+
+    handles = list(handles)
+    if nonphysical_rows:
+        _squares(ax, [(r["alpha"], r["beta"]) for r in nonphysical_rows], steps,
+                 facecolor=MORPHOLOGY_COLORS[NONPHYSICAL], edgecolor="white", linewidth=0.3, zorder=2)
+        handles.append(Patch(facecolor=MORPHOLOGY_COLORS[NONPHYSICAL], label=NONPHYSICAL))
+    if hatch_handle is not None:
+        handles.append(hatch_handle)
     if handles:
         ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=len(handles),
                   frameon=False, fontsize=7)
-    return save(fig, out)
 
 
 # ------------------------------------------------------------------------ energy
@@ -848,7 +853,6 @@ def _portrait(path: Path, opts: Options, out: Path, what: str) -> Path:
 
 def _delta_map(df, opts: Options, out: Path, what: str) -> Path:
     from matplotlib.colors import TwoSlopeNorm
-    from matplotlib.patches import Patch
 
     table = _point_table(df, lambda g: float(np.nanmean(g["delta"].astype(float))) if g["delta"].notna().any()
                          else np.nan)
@@ -864,20 +868,11 @@ def _delta_map(df, opts: Options, out: Path, what: str) -> Path:
                         norm=TwoSlopeNorm(vcenter=0.0, vmin=-m, vmax=m), edgecolor="white", linewidth=0.3, zorder=2)
         coll.set_array(values)
         fig.colorbar(coll, ax=ax, label=SYMBOLS["delta"], shrink=0.85)
-    handles = []
     bad = [r for r in table if not np.isfinite(r["value"])]
-    if bad:
-        _squares(ax, [(r["alpha"], r["beta"]) for r in bad], steps, facecolor=MORPHOLOGY_COLORS[NONPHYSICAL],
-                 edgecolor="white", linewidth=0.3, zorder=2)
-        handles.append(Patch(facecolor=MORPHOLOGY_COLORS[NONPHYSICAL], label=NONPHYSICAL))
-    if hatch_handle is not None:
-        handles.append(hatch_handle)
     per_point = max([r["physical"] for r in good] or [0])
     ax.set_title(rf"Thickness modulation $\delta$, {_describe(df)}"
                  + (f"\n(mean over up to {per_point} runs per point)" if per_point > 1 else ""))
-    if handles:
-        ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=len(handles),
-                  frameon=False, fontsize=7)
+    _map_legend(ax, steps, bad, [], hatch_handle)
     return save(fig, out)
 
 

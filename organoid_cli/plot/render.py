@@ -49,7 +49,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from .data import FALSE_WORDS, TRUE_WORDS, PlotError
+from .data import PlotError, switch_value
 
 # --------------------------------------------------------------------------------------
 # options
@@ -94,26 +94,16 @@ def _number(kind: type, low: float | None = None) -> Callable[[str, Any], Any]:
 
 
 def _flag(key: str, value: Any) -> bool:
-    if isinstance(value, bool):
-        return value
-    text = str(value).strip().lower()
-    if text in TRUE_WORDS:
-        return True
-    if text in FALSE_WORDS:
-        return False
-    raise PlotError(f"option {key}={value!r}: expected on or off")
+    flag = switch_value(value)
+    if flag is None:
+        raise PlotError(f"option {key}={value!r}: expected on or off")
+    return flag
 
 
 def _title(key: str, value: Any) -> bool | str:
     """on/off, or any other text as the title itself."""
-    if isinstance(value, bool):
-        return value
-    text = str(value).strip()
-    if text.lower() in TRUE_WORDS:
-        return True
-    if text.lower() in FALSE_WORDS:
-        return False
-    return text
+    flag = switch_value(value)
+    return str(value).strip() if flag is None else flag
 
 
 def _text(key: str, value: Any) -> str:
