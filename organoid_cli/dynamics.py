@@ -47,6 +47,16 @@ class T1Rule:
     k0: float = 0.0  # k_T1^(0), already rescaled with N_c if asked [1/tau_0]
     t_max: float = 0.0  # length of the main phase, for the linear and step profiles
 
+    def activity_over(self, t: float) -> bool:
+        """True when k_T1 is zero from time t to the end of the run (the profile cannot rise again)."""
+        if self.profile == "none" or self.k0 <= 0.0:
+            return True
+        if self.profile == "linear":
+            return t >= self.t_max
+        if self.profile == "step":
+            return t >= 0.5 * self.t_max
+        return False  # constant
+
     def describe(self) -> str:
         passive = (f"passive T1 when l = (l_a + l_b)/2 < {self.dl:g} and l decreased over the last step"
                    if self.passive else "no passive T1s")
@@ -105,7 +115,7 @@ class Integrator:
                             tis.alias, tis.in_rosette, self.cell_ros, self.ros_e, self.ros_cells, self.ros_t,
                             self.prev_len, b["fptr"], b["fidx"], b["fown"], self.fpar, self.ipar,
                             int(n_steps), self.rng_state, self.dstate, self.counts, b["grad"],
-                            b["cell_vol"], b["fgeo"], b["fu"], b["terms"], self.work)
+                            b["cell_vol"], b["terms"], b["batches"], self.work)
         b["n_faces"] = int(self.counts[kd.C_N_FACES])
         return int(code), int(self.dstate[kd.D_STEPS])
 

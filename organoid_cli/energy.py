@@ -19,10 +19,9 @@ def tissue_energy(tissue: Tissue, alpha: float, beta: float, k_cell: float = 100
                   k_lumen: float = 100.0, v_lumen: float = 100.0):
     """(w, terms, grad (2V,3)) of a Tissue; ``terms`` as in :func:`energy_and_gradient`."""
     b = tissue.buffers()
-    w = mk.energy_gradient(tissue.pos, tissue.n_cells, b["n_faces"], b["fptr"], b["fidx"], b["fown"],
-                           float(alpha), float(beta), float(k_cell), tissue.v0_cell,
-                           float(k_lumen), float(v_lumen), b["grad"], b["cell_vol"],
-                           b["fgeo"], b["fu"], b["terms"])
+    w = mk.energy_gradient(tissue.pos, tissue.n_cells, float(alpha), float(beta), float(k_cell),
+                           tissue.v0_cell, float(k_lumen), float(v_lumen), b["grad"], b["cell_vol"],
+                           b["terms"], b["batches"])
     t = b["terms"]
     terms = {name: float(t[i]) for i, name in enumerate(TERM_NAMES)}
     terms["v_lumen"] = float(t[mk.T_V_LUMEN])

@@ -120,8 +120,7 @@ class Tissue:
                 fptr=np.zeros(n_faces + 1, dtype=np.uint64),
                 fidx=np.zeros(n_corners, dtype=np.uint64),
                 fown=np.zeros((n_faces, 2), dtype=np.uint64),
-                fgeo=np.zeros((n_faces, mk.N_FGEO)),
-                fu=np.zeros((n_corners, 3)),
+                batches=mk.new_face_batches(n_faces, n_corners, self.n_cells, self.pos.shape[0]),
                 grad=np.zeros_like(self.pos),
                 cell_vol=np.zeros(self.n_cells),
                 terms=np.zeros(mk.N_TERMS),
@@ -132,6 +131,7 @@ class Tissue:
             b["n_faces"] = mk.build_faces(self.n_verts, self.rings, self.n_sides, self.junctions,
                                           self.n_junctions, self.alias, self.in_rosette,
                                           b["fptr"], b["fidx"], b["fown"])
+            mk.build_face_batches(self.n_cells, b["n_faces"], b["fptr"], b["fidx"], b["fown"], b["batches"])
             b["faces_stale"] = False
         return self.scratch
 
@@ -173,8 +173,7 @@ def build_junctions(rings: np.ndarray, n_sides: np.ndarray) -> np.ndarray:
 def cell_volumes(tissue: Tissue) -> tuple[np.ndarray, float]:
     """(cell volumes (Nc,), lumen volume) by the divergence theorem on the fan triangles."""
     b = tissue.buffers()
-    lumen = mk.face_volumes(tissue.pos, tissue.n_cells, b["n_faces"], b["fptr"], b["fidx"], b["fown"],
-                            1.0, 1.0, b["fgeo"], b["fu"], b["cell_vol"])
+    lumen = mk.face_volumes(tissue.pos, tissue.n_cells, b["batches"], b["cell_vol"])
     return b["cell_vol"].copy(), float(lumen)
 
 

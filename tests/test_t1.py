@@ -810,3 +810,61 @@ def test_simulate_active_run_trace_and_final_state(active_run):
     check_invariants(tis)
     assert int(np.sum(6 - tis.n_sides.astype(np.int64))) == 12
     assert "t1" in r.rules and "threshold" in r.rules["t1"]
+
+
+def test_face_batches_are_the_face_list_regrouped(open_rosettes):
+    """The energy kernel's batches (kernels.mechanics.FaceBatches) hold every face of the
+    face list once, with its ring in order and its owners, grouped by ring size; every
+    slot is listed under its row once; the collapsed partners of the open rosettes have
+    no slot.  Checked on a tissue with three open rosettes (faces of 3 to 7+ vertices)."""
+    from organoid_cli.kernels import mechanics as mk
+
+    tis, pairs = open_rosettes
+    b = tis.buffers()
+    fb = b["batches"]
+    fptr, fidx, fown = b["fptr"], b["fidx"], b["fown"]
+    n_faces, nc = b["n_faces"], tis.n_cells
+    n_groups, n_slots = int(fb.meta[0]), int(fb.meta[1])
+    assert int(fb.meta[2]) == n_faces and n_slots == int(fptr[n_faces])
+    sizes = [int(m) for m in fb.g_size[:n_groups]]
+    assert sizes == sorted(set(np.diff(fptr[: n_faces + 1]).astype(int)))
+    seen = set()
+    for g in range(n_groups):
+        m, f0, nf, s0 = (int(x) for x in (fb.g_size[g], fb.g_face0[g], fb.g_nface[g], fb.g_slot0[g]))
+        for lane in range(nf):
+            ring = tuple(int(fb.slot_row[s0 + k * nf + lane]) for k in range(m))
+            kind, plus, minus = int(fb.face_kind[f0 + lane]), int(fb.face_plus[f0 + lane]), int(fb.face_minus[f0 + lane])
+            seen.add((ring, kind, plus, minus))
+    listed = set()
+    for f in range(n_faces):
+        ring = tuple(int(v) for v in fidx[fptr[f]: fptr[f + 1]])
+        o0, o1 = int(fown[f, 0]), int(fown[f, 1])
+        kind = 0 if f < nc else (1 if f < 2 * nc else 2)
+        listed.add((ring, kind, *((nc, o0) if kind == 0 else ((o0, nc) if kind == 1 else (o0, o1)))))
+    assert seen == listed and len(seen) == n_faces
+    ptr = fb.row_ptr.astype(np.int64)
+    slots = fb.row_slots[:n_slots].astype(np.int64)
+    assert np.array_equal(np.sort(slots), np.arange(n_slots))
+    for r in range(tis.pos.shape[0]):
+        assert np.all(fb.slot_row[slots[ptr[r]: ptr[r + 1]]] == r)
+    for _, k in pairs:
+        assert ptr[k + 1] == ptr[k] and ptr[k + tis.n_verts + 1] == ptr[k + tis.n_verts]
+    # volumes from the batches against the divergence theorem on the plain face list
+    vol_c, lumen = cell_volumes(tis)
+    ref = np.zeros(nc)
+    ref_lumen = 0.0
+    for f in range(n_faces):
+        p = tis.pos[fidx[fptr[f]: fptr[f + 1]].astype(np.int64)]
+        c = p.mean(axis=0)
+        v = float(c @ np.cross(p, np.roll(p, -1, axis=0)).sum(axis=0)) / 6.0
+        if f < nc:
+            ref[fown[f, 0]] -= v
+            ref_lumen += v
+        elif f < 2 * nc:
+            ref[fown[f, 0]] += v
+        else:
+            ref[fown[f, 0]] += v
+            ref[fown[f, 1]] -= v
+    np.testing.assert_allclose(vol_c, ref, rtol=0, atol=1e-12)
+    assert lumen == pytest.approx(ref_lumen, rel=1e-13)
+    assert mk.MAX_RING >= MAX_SIDES

@@ -162,7 +162,7 @@ def resolve_all(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, cell
 @njit(cache=True, fastmath=mk.FASTMATH, error_model="numpy")
 def run_steps(pos, n_verts, rings, n_sides, junctions, v0_cell, alias, in_rosette, cell_ros,
               ros_e, ros_cells, ros_t, prev_len, fptr, fidx, fown, fpar, ipar, n_steps,
-              rng_state, dstate, counts, grad, cell_vol, fgeo, fu, terms, work):
+              rng_state, dstate, counts, grad, cell_vol, terms, batches, work):
     """Advance ``n_steps`` steps (see the module docstring); returns a mechanics.STEP_* code.
 
     ``dstate`` carries (t, last energy, leaky rise count, integrated active rate since the
@@ -203,8 +203,8 @@ def run_steps(pos, n_verts, rings, n_sides, junctions, v0_cell, alias, in_rosett
     status = mk.STEP_OK
     done = 0
     for s in range(n_steps):
-        w = mk.energy_gradient(pos, n_cells, n_faces, fptr, fidx, fown, alpha, beta, k_cell, v0_cell,
-                               k_lumen, v_lumen, grad, cell_vol, fgeo, fu, terms)
+        w = mk.energy_gradient(pos, n_cells, alpha, beta, k_cell, v0_cell, k_lumen, v_lumen, grad,
+                               cell_vol, terms, batches)
         gmax = 0.0
         for i in range(n_rows):
             g2 = grad[i, 0] * grad[i, 0] + grad[i, 1] * grad[i, 1] + grad[i, 2] * grad[i, 2]
@@ -282,6 +282,7 @@ def run_steps(pos, n_verts, rings, n_sides, junctions, v0_cell, alias, in_rosett
         if changed:
             n_faces = mk.build_faces(n_verts, rings, n_sides, junctions, n_junctions, alias, in_rosette,
                                      fptr, fidx, fown)
+            mk.build_face_batches(n_cells, n_faces, fptr, fidx, fown, batches)
             counts[C_N_FACES] = n_faces
             # the rise test skips the next comparison (a T1 may raise the energy); an
             # organoid that flips on most steps is caught by the T1-storm test below

@@ -1,4 +1,4 @@
-"""Compiled energy, exact gradient and explicit-Euler time loop (Numba only).
+"""Compiled face list, energy and exact gradient (Numba only; the time loop is kernels.dynamics).
 
 Layout (structure of arrays, see ``organoid_cli.tissue``):
 
@@ -26,20 +26,29 @@ Every face is a fan of triangles around its vertex mean c = (1/n) sum_i p_i (MOD
     dV_f/dp_k = 1/6 [S/n + c x (p_{k-1} - p_{k+1})],   S = sum_i m_i,
 
 with u_i = m_i / |m_i|.  The gradient pass fuses both: with W_k = gamma u_k / 2 + P c / 6
-(gamma the face tension, P its signed pressure coefficient), the face adds
-W_{k-1} x a_{k-1} - W_k x a_{k+1} + (gamma dA/dc + P S / 6) / n to vertex k.  The energy (MODEL.md "Energy", no factor 1/2 on the harmonic
-terms):
+(gamma the face tension, P its signed pressure coefficient dw/dV_f), triangle k gives
+a_{k+1} x W_k to vertex k and W_k x a_k to vertex k+1, and every ring vertex gets
+(P S / 6 - sum of those) / n, its share of the centre.  The energy (MODEL.md "Energy",
+no factor 1/2 on the harmonic terms):
 
     w = sum_cells (alpha A_a + beta A_b) + sum_junctions A_l
         + K_cell sum_cells (V_c - V0_c)^2 + K_lumen (V_lumen - v_lumen)^2
 
 V_lumen is the volume enclosed by the apical surface; V_c = V(basal) - V(apical) +
 sum of its lateral quads (signed), so sum_c V_c + V_lumen = volume inside the basal
-surface exactly.  Each step makes two passes over the faces: geometry (centroid,
-triangle normals, areas, volumes), then the gradient with the pressures
-2 K (V - V0) known.
+surface exactly.
+
+Data layout of the step (:class:`FaceBatches`): the face list is regrouped by ring size
+(lateral quads, pentagons, hexagons, ...); each group's ring vertices are gathered once
+into contiguous slot arrays, two passes run over the lanes of each group -- geometry
+(centre, S, volumes), then, with the pressures 2 K (V - V0) known, areas and gradient
+-- and each vertex row sums its slots.  Every inner loop is unit-stride and writes
+each array at one offset, so LLVM vectorises it (kernels/__init__.py raises its limit
+on run-time alias checks for that).
 """
 from __future__ import annotations
+
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -57,8 +66,6 @@ FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
 T_APICAL, T_BASAL, T_LATERAL, T_CELL_VOLUME, T_LUMEN_VOLUME, T_V_LUMEN = 0, 1, 2, 3, 4, 5
 N_TERMS = 6
 
-#: columns of the per-face scratch array ``fgeo``: 0-2 centroid c, 3-5 S, 6-8 gamma dA/dc, 9 area
-N_FGEO = 10
 
 
 @njit(cache=True)
@@ -118,179 +125,368 @@ def build_faces(n_verts, rings, n_sides, junctions, n_junctions, alias, in_roset
     return f
 
 
-@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
-def face_volumes(pos, n_cells, n_faces, fptr, fidx, fown, alpha, beta, fgeo, fu, cell_vol):
-    """Pass 1 over all faces: geometry into ``fgeo``/``fu``; cell volumes into ``cell_vol``.
+class FaceBatches(NamedTuple):
+    """Scratch of the energy kernel: the face list regrouped by ring size (one record).
 
-    For face f with tension gamma (alpha apical, beta basal, 1 lateral), ``fgeo[f]`` =
-    (c, S, gamma dA/dc, A) and ``fu[t]`` = gamma u_t / 2 for its triangles.  Returns the
-    lumen volume (enclosed by the apical faces, faces 0..Nc-1).
+    Faces with the same number of vertices m form a *group*; group g holds ``g_nface[g]``
+    faces, numbered from ``g_face0[g]`` in *batch order*, and their ring vertices live in
+    ``g_nface[g] * m`` consecutive *slots* from ``g_slot0[g]``: vertex k of the face in
+    lane l is slot ``g_slot0 + k g_nface + l``.  The inner loops of the kernel run over
+    the lanes of a group, so every access is unit-stride and every array is written at
+    one offset per iteration: LLVM vectorises them (positions gathered once, computed
+    on contiguous arrays, the gradient scattered once).  Sized by
+    :func:`new_face_batches`, filled from the face list by :func:`build_face_batches`.
     """
+
+    meta: np.ndarray        # (3,) int64: number of groups, of slots, of faces
+    g_size: np.ndarray      # (MAX_RING + 1,) uint64: ring size m of group g
+    g_face0: np.ndarray     # first face (batch order) of group g
+    g_nface: np.ndarray     # number of faces of group g
+    g_slot0: np.ndarray     # first slot of group g
+    g_of_size: np.ndarray   # group of ring size m (build scratch)
+    g_fill: np.ndarray      # lanes handed out per group (build scratch)
+    slot_row: np.ndarray    # (slots,) uint64: row of ``pos`` of each slot
+    row_ptr: np.ndarray     # (2V + 1,) uint64: the slots of row r are row_slots[row_ptr[r]:row_ptr[r+1]]
+    row_slots: np.ndarray   # (slots,) uint64
+    face_kind: np.ndarray   # (faces,) int64: 0 apical, 1 basal, 2 lateral
+    face_plus: np.ndarray   # (faces,) uint64: cell whose volume gains the face volume (Nc: none)
+    face_minus: np.ndarray  # (faces,) uint64: cell whose volume loses it (Nc: none)
+    xs: np.ndarray          # (slots,) gathered positions
+    ys: np.ndarray
+    zs: np.ndarray
+    ax: np.ndarray          # (slots,) gradient of triangle k (vertices k, k+1) on vertex k, then the slot's total
+    ay: np.ndarray
+    az: np.ndarray
+    bx: np.ndarray          # ... and on vertex k + 1
+    by: np.ndarray
+    bz: np.ndarray
+    cx: np.ndarray          # (faces,) centre c (vertex mean)
+    cy: np.ndarray
+    cz: np.ndarray
+    sx: np.ndarray          # (faces,) S = sum_k p_k x p_{k+1}
+    sy: np.ndarray
+    sz: np.ndarray
+    area2: np.ndarray       # (faces,) twice the face area, sum_k |m_k|
+    pcoef: np.ndarray       # (faces,) P/6: dw/dV_f / 6
+    hgam: np.ndarray        # (faces,) gamma/2: half the face tension
+    ox: np.ndarray          # (faces,) centre term added to every ring vertex
+    oy: np.ndarray
+    oz: np.ndarray
+    pres: np.ndarray        # (Nc + 1,) 2 K_cell (V_c - V0_c); entry Nc (no cell) is 0
+
+
+#: largest face ring the batches take (a cell has at most tissue.MAX_SIDES = 16 sides)
+MAX_RING = 16
+
+
+def new_face_batches(n_faces: int, n_slots: int, n_cells: int, n_rows: int) -> FaceBatches:
+    """Zeroed :class:`FaceBatches` for at most ``n_faces`` faces with ``n_slots`` ring vertices
+    on ``n_rows`` = 2V vertex rows."""
+    groups = [np.zeros(MAX_RING + 1, dtype=np.uint64) for _ in range(6)]
+    slots_u = [np.zeros(n_slots, dtype=np.uint64), np.zeros(n_rows + 1, dtype=np.uint64),
+               np.zeros(n_slots, dtype=np.uint64)]
+    faces_i = [np.zeros(n_faces, dtype=np.int64)] + [np.zeros(n_faces, dtype=np.uint64) for _ in range(2)]
+    slots_f = [np.zeros(n_slots) for _ in range(9)]
+    faces_f = [np.zeros(n_faces) for _ in range(12)]
+    return FaceBatches(np.zeros(3, dtype=np.int64), *groups, *slots_u, *faces_i, *slots_f, *faces_f,
+                       np.zeros(n_cells + 1))
+
+
+@njit(cache=True)
+def build_face_batches(n_cells, n_faces, fptr, fidx, fown, fb):
+    """Regroup the face list (``fptr``, ``fidx``, ``fown``; :func:`build_faces`) into ``fb``.
+
+    Groups in increasing ring size; within a group the faces keep their face-list order.
+    Call after every :func:`build_faces`.  No allocation.
+    """
+    nc = np.uint64(n_cells)
+    count = fb.g_fill
+    for m in range(MAX_RING + 1):
+        count[m] = U0
+    for f in range(np.uint64(n_faces)):
+        count[fptr[f + U1] - fptr[f]] += U1
+    ng = 0
+    face0 = U0
+    slot0 = U0
+    for m in range(MAX_RING + 1):
+        if count[m] == U0:
+            continue
+        fb.g_size[ng] = m
+        fb.g_face0[ng] = face0
+        fb.g_nface[ng] = count[m]
+        fb.g_slot0[ng] = slot0
+        fb.g_of_size[m] = ng
+        face0 += count[m]
+        slot0 += count[m] * np.uint64(m)
+        ng += 1
+    fb.meta[0] = ng
+    fb.meta[1] = slot0
+    fb.meta[2] = n_faces
+    for g in range(ng):
+        count[g] = U0
+    for f in range(np.uint64(n_faces)):
+        s0 = fptr[f]
+        m = fptr[f + U1] - s0
+        g = fb.g_of_size[m]
+        lane = count[g]
+        count[g] += U1
+        nf = fb.g_nface[g]
+        bf = fb.g_face0[g] + lane
+        base = fb.g_slot0[g] + lane
+        for k in range(m):
+            fb.slot_row[base + k * nf] = fidx[s0 + k]
+        o = fown[f, U0]
+        if f < nc:  # apical: normal out of the lumen, into the cell
+            fb.face_kind[bf] = 0
+            fb.face_plus[bf] = nc
+            fb.face_minus[bf] = o
+        elif f < nc + nc:  # basal: normal out of the cell
+            fb.face_kind[bf] = 1
+            fb.face_plus[bf] = o
+            fb.face_minus[bf] = nc
+        else:  # lateral quad, outward of fown[f, 0]
+            fb.face_kind[bf] = 2
+            fb.face_plus[bf] = o
+            fb.face_minus[bf] = fown[f, U1]
+    # rows -> slots (counting sort), for the gradient reduction
+    ptr = fb.row_ptr
+    n_rows = ptr.shape[0] - 1
+    for r in range(n_rows + 1):
+        ptr[r] = U0
+    n_slots = np.uint64(slot0)
+    for s in range(n_slots):
+        ptr[fb.slot_row[s] + U1] += U1
+    for r in range(n_rows):
+        ptr[r + 1] += ptr[r]
+    for s in range(n_slots):
+        r = fb.slot_row[s]
+        fb.row_slots[ptr[r]] = s
+        ptr[r] += U1
+    for r in range(n_rows, 0, -1):
+        ptr[r] = ptr[r - 1]
+    ptr[0] = U0
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+def _gather(pos, fb):
+    """Copy the position of every slot into ``fb.xs``, ``ys``, ``zs``."""
+    xs = fb.xs
+    ys = fb.ys
+    zs = fb.zs
+    row = fb.slot_row
+    for s in range(np.uint64(fb.meta[1])):
+        r = row[s]
+        xs[s] = pos[r, 0]
+        ys[s] = pos[r, 1]
+        zs[s] = pos[r, 2]
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+def face_volumes(pos, n_cells, fb, cell_vol):
+    """Pass 1: gather, face centres c and S = sum_k p_k x p_{k+1}, volumes.
+
+    Face volume V_f = c . S / 6 (signed, MODEL.md "Mesh"); ``cell_vol`` (Nc,) receives
+    the cell volumes.  Returns the lumen volume (enclosed by the apical faces).
+    """
+    _gather(pos, fb)
+    xs = fb.xs
+    ys = fb.ys
+    zs = fb.zs
+    cx = fb.cx
+    cy = fb.cy
+    cz = fb.cz
+    sx = fb.sx
+    sy = fb.sy
+    sz = fb.sz
+    for g in range(fb.meta[0]):
+        m = fb.g_size[g]
+        f0 = fb.g_face0[g]
+        nf = fb.g_nface[g]
+        s0 = fb.g_slot0[g]
+        for f in range(f0, f0 + nf):
+            cx[f] = 0.0
+            cy[f] = 0.0
+            cz[f] = 0.0
+            sx[f] = 0.0
+            sy[f] = 0.0
+            sz[f] = 0.0
+        for k in range(m):
+            a = s0 + k * nf
+            b = s0 + ((k + U1) % m) * nf
+            for i in range(nf):
+                f = f0 + i
+                x0 = xs[a + i]
+                y0 = ys[a + i]
+                z0 = zs[a + i]
+                x1 = xs[b + i]
+                y1 = ys[b + i]
+                z1 = zs[b + i]
+                cx[f] += x0
+                cy[f] += y0
+                cz[f] += z0
+                sx[f] += y0 * z1 - z0 * y1
+                sy[f] += z0 * x1 - x0 * z1
+                sz[f] += x0 * y1 - y0 * x1
+        inv = 1.0 / np.float64(m)
+        for f in range(f0, f0 + nf):
+            cx[f] *= inv
+            cy[f] *= inv
+            cz[f] *= inv
     nc = np.uint64(n_cells)
     for c in range(n_cells):
         cell_vol[c] = 0.0
     lumen = 0.0
-    for f in range(np.uint64(n_faces)):
-        tension = alpha if f < nc else (beta if f < nc + nc else 1.0)
-        s0 = fptr[f]
-        n = fptr[f + U1] - s0
-        inv = 1.0 / np.float64(n)
-        cx = 0.0
-        cy = 0.0
-        cz = 0.0
-        for i in range(n):
-            v = fidx[s0 + i]
-            cx += pos[v, 0]
-            cy += pos[v, 1]
-            cz += pos[v, 2]
-        cx *= inv
-        cy *= inv
-        cz *= inv
-        v = fidx[s0]
-        ax = pos[v, 0] - cx
-        ay = pos[v, 1] - cy
-        az = pos[v, 2] - cz
-        sx = 0.0
-        sy = 0.0
-        sz = 0.0
-        dx = 0.0
-        dy = 0.0
-        dz = 0.0
-        area2 = 0.0
-        for i in range(n):
-            w = fidx[s0 + i + U1] if i + U1 < n else fidx[s0]
-            bx = pos[w, 0] - cx
-            by = pos[w, 1] - cy
-            bz = pos[w, 2] - cz
-            mx = ay * bz - az * by
-            my = az * bx - ax * bz
-            mz = ax * by - ay * bx
-            m = np.sqrt(mx * mx + my * my + mz * mz)
-            area2 += m
-            sx += mx
-            sy += my
-            sz += mz
-            h = 0.5 * tension / m if m > 0.0 else 0.0
-            ux = mx * h
-            uy = my * h
-            uz = mz * h
-            fu[s0 + i, 0] = ux
-            fu[s0 + i, 1] = uy
-            fu[s0 + i, 2] = uz
-            ex = bx - ax
-            ey = by - ay
-            ez = bz - az
-            dx += uy * ez - uz * ey
-            dy += uz * ex - ux * ez
-            dz += ux * ey - uy * ex
-            ax = bx
-            ay = by
-            az = bz
-        fgeo[f, 0] = cx
-        fgeo[f, 1] = cy
-        fgeo[f, 2] = cz
-        fgeo[f, 3] = sx
-        fgeo[f, 4] = sy
-        fgeo[f, 5] = sz
-        fgeo[f, 6] = dx
-        fgeo[f, 7] = dy
-        fgeo[f, 8] = dz
-        fgeo[f, 9] = 0.5 * area2
-        vol = (cx * sx + cy * sy + cz * sz) / 6.0
-        if f < nc:  # apical: inward for the cell, outward for the lumen
-            cell_vol[fown[f, U0]] -= vol
+    for f in range(np.uint64(fb.meta[2])):
+        vol = (cx[f] * sx[f] + cy[f] * sy[f] + cz[f] * sz[f]) / 6.0
+        p = fb.face_plus[f]
+        q = fb.face_minus[f]
+        if p < nc:
+            cell_vol[p] += vol
+        if q < nc:
+            cell_vol[q] -= vol
+        if fb.face_kind[f] == 0:
             lumen += vol
-        elif f < nc + nc:  # basal
-            cell_vol[fown[f, U0]] += vol
-        else:  # lateral quad, outward of fown[f, U0]
-            cell_vol[fown[f, U0]] += vol
-            cell_vol[fown[f, U1]] -= vol
     return lumen
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
-def energy_gradient(pos, n_cells, n_faces, fptr, fidx, fown, alpha, beta, k_cell, v0_cell, k_lumen,
-                    v_lumen, grad, cell_vol, fgeo, fu, terms):
+def energy_gradient(pos, n_cells, alpha, beta, k_cell, v0_cell, k_lumen, v_lumen, grad, cell_vol, terms, fb):
     """Energy w (returned) and its exact gradient (written into ``grad``, (2V, 3)).
 
-    ``v0_cell`` (Nc,) preferred cell volumes; ``cell_vol`` (Nc,) receives the cell
-    volumes; ``terms`` (N_TERMS,) receives the apical, basal, lateral, cell-volume and
-    lumen-volume energies and the lumen volume.  ``fgeo`` (F, N_FGEO) and ``fu`` (8E, 3)
-    are scratch.  No allocation.
+    ``fb`` is the :class:`FaceBatches` of the current face list; ``v0_cell`` (Nc,) the
+    preferred cell volumes; ``cell_vol`` (Nc,) receives the cell volumes; ``terms``
+    (N_TERMS,) the apical, basal, lateral, cell-volume and lumen-volume energies and the
+    lumen volume.  Pass 2, per triangle k of a face (vertices k, k+1, centre c,
+    a_k = p_k - c, m_k = a_k x a_{k+1}, W_k = gamma m_k / (2|m_k|) + P c / 6):
+    vertex k gets a_{k+1} x W_k and vertex k+1 gets W_k x a_k; every ring vertex then
+    gets (P S / 6 - sum of those)/n, the centre's share.  No allocation.
     """
-    nc = np.uint64(n_cells)
-    lumen = face_volumes(pos, n_cells, n_faces, fptr, fidx, fown, alpha, beta, fgeo, fu, cell_vol)
-    for i in range(grad.shape[0]):
-        grad[i, 0] = 0.0
-        grad[i, 1] = 0.0
-        grad[i, 2] = 0.0
-    dl = lumen - v_lumen
-    p_lumen = 2.0 * k_lumen * dl
-    area_a = 0.0
-    area_b = 0.0
-    area_l = 0.0
-    for f in range(np.uint64(n_faces)):
-        o = fown[f, U0]
-        if f < nc:
-            vcoef = p_lumen - 2.0 * k_cell * (cell_vol[o] - v0_cell[o])
-            area_a += fgeo[f, 9]
-        elif f < nc + nc:
-            vcoef = 2.0 * k_cell * (cell_vol[o] - v0_cell[o])
-            area_b += fgeo[f, 9]
-        else:
-            r = fown[f, U1]
-            vcoef = 2.0 * k_cell * (cell_vol[o] - v0_cell[o] - cell_vol[r] + v0_cell[r])
-            area_l += fgeo[f, 9]
-        s0 = fptr[f]
-        n = fptr[f + U1] - s0
-        inv = 1.0 / np.float64(n)
-        cx = fgeo[f, 0]
-        cy = fgeo[f, 1]
-        cz = fgeo[f, 2]
-        v6 = vcoef / 6.0
-        ox = (fgeo[f, 6] + v6 * fgeo[f, 3]) * inv
-        oy = (fgeo[f, 7] + v6 * fgeo[f, 4]) * inv
-        oz = (fgeo[f, 8] + v6 * fgeo[f, 5]) * inv
-        # g_k = W_{k-1} x a_{k-1} - W_k x a_{k+1} + o,  W_k = gamma u_k / 2 + vcoef c / 6
-        vp = fidx[s0 + n - U1]
-        px = pos[vp, 0] - cx
-        py = pos[vp, 1] - cy
-        pz = pos[vp, 2] - cz
-        wpx = fu[s0 + n - U1, 0] + v6 * cx
-        wpy = fu[s0 + n - U1, 1] + v6 * cy
-        wpz = fu[s0 + n - U1, 2] + v6 * cz
-        v0 = fidx[s0]
-        ax = pos[v0, 0] - cx
-        ay = pos[v0, 1] - cy
-        az = pos[v0, 2] - cz
-        for i in range(n):
-            vn = fidx[s0 + i + U1] if i + U1 < n else v0
-            nx = pos[vn, 0] - cx
-            ny = pos[vn, 1] - cy
-            nz = pos[vn, 2] - cz
-            wx = fu[s0 + i, 0] + v6 * cx
-            wy = fu[s0 + i, 1] + v6 * cy
-            wz = fu[s0 + i, 2] + v6 * cz
-            vi = fidx[s0 + i]
-            grad[vi, 0] += (wpy * pz - wpz * py) - (wy * nz - wz * ny) + ox
-            grad[vi, 1] += (wpz * px - wpx * pz) - (wz * nx - wx * nz) + oy
-            grad[vi, 2] += (wpx * py - wpy * px) - (wx * ny - wy * nx) + oz
-            px = ax
-            py = ay
-            pz = az
-            ax = nx
-            ay = ny
-            az = nz
-            wpx = wx
-            wpy = wy
-            wpz = wz
+    lumen = face_volumes(pos, n_cells, fb, cell_vol)
+    n_faces = np.uint64(fb.meta[2])
+    pres = fb.pres
     e_cv = 0.0
     for c in range(n_cells):
         d = cell_vol[c] - v0_cell[c]
         e_cv += d * d
-    terms[T_APICAL] = alpha * area_a
-    terms[T_BASAL] = beta * area_b
-    terms[T_LATERAL] = area_l
+        pres[c] = 2.0 * k_cell * d
+    pres[n_cells] = 0.0
+    dl = lumen - v_lumen
+    p_lumen = 2.0 * k_lumen * dl
+    ha = 0.5 * alpha
+    hb = 0.5 * beta
+    pcoef = fb.pcoef
+    hgam = fb.hgam
+    area2 = fb.area2
+    ox = fb.ox
+    oy = fb.oy
+    oz = fb.oz
+    for f in range(n_faces):
+        kind = fb.face_kind[f]
+        pc = pres[fb.face_plus[f]] - pres[fb.face_minus[f]]
+        if kind == 0:
+            pc += p_lumen
+        pcoef[f] = pc / 6.0
+        hgam[f] = ha if kind == 0 else (hb if kind == 1 else 0.5)
+        area2[f] = 0.0
+        ox[f] = 0.0
+        oy[f] = 0.0
+        oz[f] = 0.0
+    xs = fb.xs
+    ys = fb.ys
+    zs = fb.zs
+    cx = fb.cx
+    cy = fb.cy
+    cz = fb.cz
+    ax = fb.ax
+    ay = fb.ay
+    az = fb.az
+    bx = fb.bx
+    by = fb.by
+    bz = fb.bz
+    for g in range(fb.meta[0]):
+        m = fb.g_size[g]
+        f0 = fb.g_face0[g]
+        nf = fb.g_nface[g]
+        s0 = fb.g_slot0[g]
+        for k in range(m):
+            a = s0 + k * nf
+            b = s0 + ((k + U1) % m) * nf
+            for i in range(nf):
+                f = f0 + i
+                ccx = cx[f]
+                ccy = cy[f]
+                ccz = cz[f]
+                ux = xs[a + i] - ccx
+                uy = ys[a + i] - ccy
+                uz = zs[a + i] - ccz
+                vx = xs[b + i] - ccx
+                vy = ys[b + i] - ccy
+                vz = zs[b + i] - ccz
+                nx = uy * vz - uz * vy
+                ny = uz * vx - ux * vz
+                nz = ux * vy - uy * vx
+                ln = np.sqrt(nx * nx + ny * ny + nz * nz)
+                sc = hgam[f] / ln if ln > 0.0 else 0.0  # a zero-area triangle has no area gradient
+                area2[f] += ln
+                w = pcoef[f]
+                hx = sc * nx + w * ccx
+                hy = sc * ny + w * ccy
+                hz = sc * nz + w * ccz
+                dax = vy * hz - vz * hy
+                day = vz * hx - vx * hz
+                daz = vx * hy - vy * hx
+                dbx = hy * uz - hz * uy
+                dby = hz * ux - hx * uz
+                dbz = hx * uy - hy * ux
+                ax[a + i] = dax
+                ay[a + i] = day
+                az[a + i] = daz
+                bx[a + i] = dbx
+                by[a + i] = dby
+                bz[a + i] = dbz
+                ox[f] += dax + dbx
+                oy[f] += day + dby
+                oz[f] += daz + dbz
+        inv = 1.0 / np.float64(m)
+        for f in range(f0, f0 + nf):
+            ox[f] = (pcoef[f] * fb.sx[f] - ox[f]) * inv
+            oy[f] = (pcoef[f] * fb.sy[f] - oy[f]) * inv
+            oz[f] = (pcoef[f] * fb.sz[f] - oz[f]) * inv
+        for k in range(m):  # slot total: own triangle, previous triangle, centre share
+            a = s0 + k * nf
+            p = s0 + ((k + m - U1) % m) * nf
+            for i in range(nf):
+                ax[a + i] += bx[p + i] + ox[f0 + i]
+                ay[a + i] += by[p + i] + oy[f0 + i]
+                az[a + i] += bz[p + i] + oz[f0 + i]
+    ptr = fb.row_ptr
+    slots = fb.row_slots
+    for r in range(grad.shape[0]):  # reduction per row: no scattered read-modify-write
+        gx = 0.0
+        gy = 0.0
+        gz = 0.0
+        for q in range(ptr[r], ptr[r + 1]):
+            s = slots[q]
+            gx += ax[s]
+            gy += ay[s]
+            gz += az[s]
+        grad[r, 0] = gx
+        grad[r, 1] = gy
+        grad[r, 2] = gz
+    area_a = 0.0
+    area_b = 0.0
+    area_l = 0.0
+    for f in range(n_faces):
+        kind = fb.face_kind[f]
+        if kind == 0:
+            area_a += area2[f]
+        elif kind == 1:
+            area_b += area2[f]
+        else:
+            area_l += area2[f]
+    terms[T_APICAL] = 0.5 * alpha * area_a
+    terms[T_BASAL] = 0.5 * beta * area_b
+    terms[T_LATERAL] = 0.5 * area_l
     terms[T_CELL_VOLUME] = k_cell * e_cv
     terms[T_LUMEN_VOLUME] = k_lumen * dl * dl
     terms[T_V_LUMEN] = lumen
