@@ -19,6 +19,7 @@ from typing import Annotated, Any, Optional
 import typer
 
 from . import __version__
+from .simulate import SHAPE_STATUSES
 
 app = typer.Typer(
     name="organoid",
@@ -177,7 +178,7 @@ def run(
 
     typer.echo(f"wrote {path}")
     typer.echo(_summary(result))
-    if result.status != "finished":
+    if result.status not in SHAPE_STATUSES:
         raise _fail(f"run {result.status}: {result.message} (recorded in {path})", EXIT_FAILED)
 
 

@@ -6,11 +6,16 @@ from dataclasses import dataclass, field
 import numpy as np
 
 
+#: statuses of a run whose final shape is a result: it ran to t_max, or stopped early
+#: because nothing was left to happen (protocol.stop_when_converged)
+SHAPE_STATUSES = ("finished", "converged")
+
+
 @dataclass
 class SimulationResult:
     """Everything one run produced.  Positions in V_cell^(1/3), time in tau_0."""
 
-    status: str  # "finished" | "unstable"
+    status: str  # "finished" | "converged" | "unstable"
     message: str
     apical: np.ndarray  # (V, 3) final apical vertices
     basal: np.ndarray  # (V, 3) final basal vertices
@@ -25,7 +30,7 @@ class SimulationResult:
 
 SIDE_CLASSES = tuple(range(3, 13))
 TRACE_COLUMNS = (
-    "t", "phase", "energy", "e_apical", "e_basal", "e_lateral", "e_cell_volume",
+    "t", "phase", "energy", "force_max", "e_apical", "e_basal", "e_lateral", "e_cell_volume",
     "e_lumen_volume", "v_lumen", "cell_volume_mean", "cell_volume_std", "reduced_volume",
     "k_t1", "t1_passive", "t1_active", "t1_refused", "t1_active_lost", "n_rosettes",
     *[f"cells_n{n}" for n in SIDE_CLASSES], "cells_n13plus",
@@ -88,9 +93,37 @@ def model_rules(spec, flips: int) -> dict[str, str]:
         "t1_rate_rescaling": ("k_T1 -> k_T1 E(N_c)/E(300)" if spec.activity.rescale_with_n_cells else "off"),
         "final_rosettes": "rosettes still open at the end are resolved before the final shape is stored",
         "random": "xoshiro256** seeded by splitmix64(seed)",
+        "convergence": (f"stop early (status converged) when, over the last {spec.protocol.converge_window:g} "
+                        f"time units, k_T1 = 0, no T1, no open rosette, |dw| <= {spec.protocol.converge_energy:g} |w| "
+                        f"and max |grad_i w| <= {spec.protocol.converge_force:g}"
+                        if spec.protocol.stop_when_converged else "off (run to t_max)"),
         "instability": (f"stop when energy/gradient non-finite, dt*|grad| > {spec.protocol.max_step}, "
-                        f"or energy rising in over 1/4 of a {spec.protocol.rise_window}-step window"),
+                        f"energy rising in over 1/4 of a {spec.protocol.rise_window}-step window, or a T1 storm "
+                        f"(more than one T1 per step averaged over that window)"),
     }
+
+
+def converged(trace: dict[str, np.ndarray], window_rows: int, energy_tol: float, force_tol: float,
+              activity_over) -> bool:
+    """Convergence test on the trace so far (``protocol.stop_when_converged``).
+
+    True when the last ``window_rows`` + 1 rows are all in the main phase and over that
+    window (t - W, t]: the activity is over from t - W on (``activity_over(t)``, the T1
+    rule's), no T1 happened and no rosette is open at t, the energy changed by at most
+    ``energy_tol`` |w(t)|, and the largest vertex force at t is at most ``force_tol``
+    [Gamma_l V_cell^(1/3)].  ``trace``: column name -> array, as :meth:`_Recorder.columns`.
+    """
+    t = trace["t"]
+    if t.size <= window_rows or np.any(trace["phase"][-1 - window_rows:] != PHASE_MAIN):
+        return False
+    first, last = -1 - window_rows, -1
+    if not activity_over(float(t[first])) or trace["n_rosettes"][last] != 0:
+        return False
+    t1 = trace["t1_passive"] + trace["t1_active"]
+    if t1[last] != t1[first]:
+        return False
+    w = trace["energy"]
+    return bool(abs(w[last] - w[first]) <= energy_tol * abs(w[last]) and trace["force_max"][last] <= force_tol)
 
 
 class _Recorder:
@@ -107,14 +140,15 @@ class _Recorder:
         from .kernels.dynamics import PROFILES, k_t1
 
         m = self.spec.model
-        w, terms, _ = tissue_energy(self.tissue, m.alpha, m.beta, m.k_cell, m.k_lumen, m.resolved_v_lumen())
+        w, terms, grad = tissue_energy(self.tissue, m.alpha, m.beta, m.k_cell, m.k_lumen, m.resolved_v_lumen())
         vols = terms["cell_volumes"]
         rule = integrator.rule
         c = integrator.t1_counts()
         if replace_last and self.rows:
             self.rows.pop()
         sides = np.bincount(self.tissue.n_sides, minlength=SIDE_CLASSES[-1] + 2)
-        self.rows.append((t, phase, w, terms["apical"], terms["basal"], terms["lateral"],
+        force_max = float(np.sqrt((grad * grad).sum(axis=1).max()))
+        self.rows.append((t, phase, w, force_max, terms["apical"], terms["basal"], terms["lateral"],
                           terms["cell_volume"], terms["lumen_volume"], terms["v_lumen"],
                           float(vols.mean()), float(vols.std()), reduced_volume(self.tissue),
                           k_t1(t, PROFILES[rule.profile], rule.k0, rule.t_max),
@@ -126,6 +160,11 @@ class _Recorder:
     def snapshot(self, t: float, integrator) -> None:
         a, b, ptr, verts = integrator.resolved_csr()
         self.snapshots.append(dict(t=t, apical=a, basal=b, cell_ptr=ptr, cell_verts=verts))
+
+    def columns(self, last: int) -> dict[str, np.ndarray]:
+        """The last ``last`` rows as float arrays by column name (for the convergence test)."""
+        arr = np.asarray(self.rows[-last:], dtype=np.float64).reshape(-1, len(TRACE_COLUMNS))
+        return {name: arr[:, i] for i, name in enumerate(TRACE_COLUMNS)}
 
     def table(self) -> dict[str, np.ndarray]:
         arr = np.asarray(self.rows, dtype=np.float64).reshape(-1, len(TRACE_COLUMNS))
@@ -142,7 +181,9 @@ def simulate(spec, progress=None) -> SimulationResult:
     ``progress(t_done, t_total)`` is called after every compiled chunk.  The run stops
     with status "unstable" (message naming dt) when the energy or the positions stop
     being finite, a vertex would move more than ``protocol.max_step`` in one step, or
-    the energy keeps rising (``protocol.rise_window``).  T1 transitions follow the
+    the energy keeps rising (``protocol.rise_window``).  With
+    ``protocol.stop_when_converged`` the main phase ends early with status "converged"
+    at the first trace row where :func:`converged` holds.  T1 transitions follow the
     spec's ``t1`` and ``activity`` blocks (kernels/dynamics.py).
     """
     import time
@@ -163,6 +204,7 @@ def simulate(spec, progress=None) -> SimulationResult:
     phases = [(PHASE_PRE, -p.t_pre, int(round(p.t_pre / dt))), (PHASE_MAIN, 0.0, int(round(p.t_max / dt)))]
     total_steps = sum(n for _, _, n in phases)
     status, message, done = "finished", "", 0
+    window_rows = int(round(p.converge_window / o.trace_dt))
     rec.trace(phases[0][1], PHASE_PRE, integ)
     if snap_steps:
         rec.snapshot(phases[0][1], integ)
@@ -191,6 +233,16 @@ def simulate(spec, progress=None) -> SimulationResult:
                 integ.resolve_rosettes()
             if k % trace_steps == 0 or k == n_phase:
                 rec.trace(t, phase, integ)
+                if (p.stop_when_converged and phase == PHASE_MAIN and k < n_phase
+                        and converged(rec.columns(window_rows + 1), window_rows, p.converge_energy,
+                                      p.converge_force, integ.rule.activity_over)):
+                    status = "converged"
+                    message = (f"converged at t = {t:.6g} of {p.t_max:g}: no activity, no T1 and an energy change "
+                               f"<= {p.converge_energy:g} relative over the last {p.converge_window:g}, largest "
+                               f"vertex force <= {p.converge_force:g}")
+                    if snap_steps:
+                        rec.snapshot(t, integ)
+                    break
             if snap_steps and (k % snap_steps == 0 or k == n_phase):
                 rec.snapshot(t, integ)
             if progress is not None:

@@ -75,6 +75,15 @@ class ProtocolParams(_Strict):
     rise_window: int = Field(
         100, ge=4, description="window (steps) of the rising-energy test: unstable when over a quarter of it rose"
     )
+    stop_when_converged: bool = Field(
+        False, description="end the main phase early (status converged) once the activity is over and the shape "
+                           "has converged (see converge_*)")
+    converge_window: float = Field(
+        50.0, gt=0.0, description="time window of the convergence test (a multiple of output.trace_dt)")
+    converge_energy: float = Field(
+        1e-7, gt=0.0, description="converged: |w(t) - w(t - window)| <= converge_energy |w(t)|")
+    converge_force: float = Field(
+        1e-3, gt=0.0, description="converged: the largest vertex force |grad_i w| <= converge_force")
 
     @model_validator(mode="after")
     def _dt_small(self) -> "ProtocolParams":
@@ -148,6 +157,8 @@ class RunSpec(_Strict):
     @model_validator(mode="after")
     def _output_on_steps(self) -> "RunSpec":
         check_multiple(self.output.trace_dt, self.protocol.dt, "output.trace_dt")
+        if self.protocol.stop_when_converged:
+            check_multiple(self.protocol.converge_window, self.output.trace_dt, "protocol.converge_window")
         if self.output.snapshot_dt is not None:
             check_multiple(self.output.snapshot_dt, self.protocol.dt, "output.snapshot_dt")
         return self

@@ -32,6 +32,7 @@ from pathlib import Path
 from typing import Any, Callable, Iterable, Iterator
 
 from .spec import SpecError, SweepRun, SweepSpec, expand_sweep, shard
+from .simulate import SHAPE_STATUSES
 
 RUNS_DIR = "runs"
 MANIFEST = "sweep.json"
@@ -39,7 +40,7 @@ CATALOG = "catalog.csv"
 MANIFEST_FORMAT = "organoid-sweep"
 
 #: Statuses of a run that count as done (skipped by a rerun).
-DONE = ("finished", "unstable")
+DONE = ("finished", "converged", "unstable")
 #: Statuses reported as failures at the end of a sweep.
 FAILED = ("unstable", "error", "damaged")
 
@@ -92,7 +93,7 @@ def run_state(path: Path, rid: str | None = None) -> tuple[str, str]:
 
 def needs_run(state: str, retry_failed: bool = False) -> bool:
     """Whether a run in ``state`` is (re)run by a sweep."""
-    return state not in DONE or (retry_failed and state != "finished")
+    return state not in DONE or (retry_failed and state not in SHAPE_STATUSES)
 
 
 # ----------------------------------------------------------------------------- cost
@@ -114,7 +115,7 @@ def calibrate(out_dir: str | Path) -> float | None:
         except StoreError:
             continue
         steps, n_cells = attrs.get("steps", 0), attrs["spec"]["model"]["n_cells"]
-        if attrs["status"] == "finished" and steps > 0 and attrs["wall_s"] > COST_OVERHEAD_S:
+        if attrs["status"] in SHAPE_STATUSES and steps > 0 and attrs["wall_s"] > COST_OVERHEAD_S:
             rates.append((attrs["wall_s"] - COST_OVERHEAD_S) / (steps * n_cells))
     return statistics.median(rates) if rates else None
 
@@ -577,7 +578,7 @@ def status_report(out_dir: str | Path, slowest: int = 5) -> str:
     manifest = read_manifest(out_dir)
     lines = [f"{out_dir}: {len(df)} runs" + (f" (sweep {manifest['name']!r}, {len(manifest['runs'])} in its "
                                               f"expansion)" if manifest else "")]
-    order = ["finished", "unstable", "error", "damaged", "pending"]
+    order = ["finished", "converged", "unstable", "error", "damaged", "pending"]
     counts = df["status"].value_counts()
     for status in order + sorted(set(counts.index) - set(order)):
         if status in counts:

@@ -26,6 +26,8 @@ from typing import Any
 
 import numpy as np
 
+from ..simulate import SHAPE_STATUSES
+
 #: Version of the analysis layout and definitions, stored with every section.
 ANALYSIS_VERSION = 1
 
@@ -59,7 +61,7 @@ def _read_finished(path: Path) -> tuple[dict, dict | None]:
         run = read_run(path)
     except StoreError as err:
         raise AnalysisError(str(err)) from None
-    if run["status"] != "finished":
+    if run["status"] not in SHAPE_STATUSES:
         return run, {"file": str(path), "run_id": run["run_id"], "skipped": f"status {run['status']}"}
     return run, None
 

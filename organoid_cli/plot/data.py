@@ -8,6 +8,7 @@ from typing import Any, Iterable
 
 import pandas as pd
 
+from ..simulate import SHAPE_STATUSES
 
 #: Words accepted for on/off options of the figures (compared lower-case).
 TRUE_WORDS = ("on", "true", "yes", "1")
@@ -28,7 +29,7 @@ class PlotError(ValueError):
 
 
 def load_catalog(path: str | Path, include_nonphysical: bool = False,
-                 statuses: tuple[str, ...] = ("finished",)) -> pd.DataFrame:
+                 statuses: tuple[str, ...] = SHAPE_STATUSES) -> pd.DataFrame:
     """Catalog rows of a results directory (or of the run files in a plain directory,
     or of one run file) whose status is in ``statuses`` (finished runs only by default),
     by default without self-overlapping and non-physical shapes
@@ -44,7 +45,7 @@ def load_catalog(path: str | Path, include_nonphysical: bool = False,
     else:
         df = catalog_of_files(files)
     df = df[df["status"].isin(statuses)].reset_index(drop=True)
-    if df.empty or not df["status"].eq("finished").any():
+    if df.empty or not df["status"].isin(SHAPE_STATUSES).any():
         raise PlotError(f"{path}: no finished runs")
     return physical_only(df, include_nonphysical).reset_index(drop=True)
 

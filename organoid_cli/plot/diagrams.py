@@ -27,6 +27,7 @@ from typing import Any, Callable, Iterable
 
 import numpy as np
 
+from ..simulate import SHAPE_STATUSES
 from .data import PlotError, load_catalog, require, switch_value
 from .style import MORPHOLOGY_COLORS, OKABE_ITO, SYMBOLS, check_output, new_figure, save
 
@@ -173,7 +174,7 @@ SELECT_KEYS = ("alpha", "beta", "k_t1", "n_cells")
 
 
 def _catalog(path: Path, opts: Options, what: str, default_nonphysical: bool = False,
-             statuses: tuple[str, ...] = ("finished",)):
+             statuses: tuple[str, ...] = SHAPE_STATUSES):
     df = load_catalog(path, include_nonphysical=opts.bool("include_nonphysical", default_nonphysical),
                       statuses=statuses)
     if df.empty:
@@ -404,8 +405,8 @@ def phase_diagram(path: Path, out: Path, options: dict) -> Path:
     thumb_cut = opts.str("thumbnail_cut", "none", choices=("none", "x", "y", "z", "auto"))
     show_unstable = opts.bool("unstable", True)
     df = _catalog(path, opts, what, default_nonphysical=True,
-                  statuses=("finished", "unstable") if show_unstable else ("finished",))
-    require(df[df["status"] == "finished"], ["label"], what)
+                  statuses=(*SHAPE_STATUSES, "unstable") if show_unstable else SHAPE_STATUSES)
+    require(df[df["status"].isin(SHAPE_STATUSES)], ["label"], what)
     df = _with_keys(_select(df, opts, what, keys=("k_t1", "n_cells"), single=("k_t1", "n_cells")))
     df.loc[df["status"] == "unstable", "label"] = UNSTABLE
     unlabelled = int(df["label"].isna().sum())
@@ -458,7 +459,7 @@ def _thumbnails(fig, ax, strip, df, table, thumbs, what: str, cut: str = "none")
         rows = df[np.isclose(df["_a"], a, atol=ATOL) & np.isclose(df["_b"], b, atol=ATOL)]
         if rows.empty:
             raise PlotError(f"{what}: thumbnail ({_fmt(a)}, {_fmt(b)}): no run at this point")
-        rows = rows[rows["status"] == "finished"]
+        rows = rows[rows["status"].isin(SHAPE_STATUSES)]
         if rows.empty:
             raise PlotError(f"{what}: thumbnail ({_fmt(a)}, {_fmt(b)}): the runs at this point stopped as "
                             f"unstable and have no final shape")
@@ -826,7 +827,7 @@ def _portrait(path: Path, opts: Options, out: Path, what: str) -> Path:
         summary = read_summary(run_path)
     except StoreError as err:
         raise PlotError(str(err)) from None
-    if summary["status"] != "finished":
+    if summary["status"] not in SHAPE_STATUSES:
         raise PlotError(f"{what}: {run_path} has status {summary['status']}, not finished")
     cells = _cell_arrays(run_path, ("height", "curvature"), what)
     shape = summary["analysis"].get("shape", {})
