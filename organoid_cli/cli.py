@@ -288,6 +288,11 @@ class _SweepProgress:
     def stop(self) -> None:
         if self._bar is not None:
             self._bar.stop()
+            self._bar = None
+
+    def refined(self, refinement) -> None:
+        if self.enabled:
+            typer.echo(f"organoid: {refinement.describe()}", err=True)
 
 
 def _check_results_target(out: Path) -> None:
@@ -341,6 +346,8 @@ def sweep(
         typer.echo(f"organoid: sweep {spec.name}: {where_txt}{len(plan.planned)} runs, {len(plan.done)} already "
                    f"done, {len(todo)} to run on {n_jobs} {backend} worker{'s' if n_jobs != 1 else ''}"
                    f"{' at ' + scheduler if scheduler else ''}", err=True)
+        if plan.refinement is not None:
+            typer.echo(f"organoid: {plan.refinement.describe()}", err=True)
     try:
         report = sw.run_sweep(plan, n_jobs, backend, scheduler, events=_SweepProgress(not quiet),
                               source=str(sweep_file))

@@ -283,6 +283,19 @@ class Override(_Strict):
     set: dict[str, Any]
 
 
+class Refine(_Strict):
+    """Boundary refinement (organoid_cli.refine): bisect the grid of two range axes where
+    the morphology labels of neighbouring points differ, down to ``resolution``."""
+
+    axes: tuple[str, str] = Field(("model.alpha", "model.beta"),
+                                  description="the two refined axes: range axes of the sweep")
+    resolution: float | dict[str, float] = Field(
+        description="finest spacing, one for both axes or one per axis; each axis step must be a power of "
+                    "two times it, the same power for both")
+    thresholds: dict[str, float] = Field(default_factory=dict,
+                                         description="classification threshold overrides for the labels")
+
+
 class SweepSpec(_Strict):
     """A campaign: a base run spec, axes over any run-spec field, replicas, constraints."""
 
@@ -294,6 +307,44 @@ class SweepSpec(_Strict):
     sweep_seed: int = Field(0, ge=0, description="seed from which the replica seeds are derived")
     constraints: list[str] = Field(default_factory=list, description="expressions every run must satisfy")
     overrides: list[Override] = Field(default_factory=list, description="conditional overrides, in order")
+    refine: Optional[Refine] = Field(None, description="add points between neighbours whose labels differ")
+
+    @model_validator(mode="after")
+    def _refine_axes(self) -> "SweepSpec":
+        if self.refine is None:
+            return self
+        a, b = self.refine.axes
+        if a == b:
+            raise ValueError("refine.axes: two different axes")
+        levels = []
+        for name in (a, b):
+            axis = self.axes.get(name)
+            if not isinstance(axis, Range):
+                raise ValueError(f"refine.axes: {name} must be an axis given as {{start, stop, step}}")
+            res = self.refine.resolution
+            res = res.get(name) if isinstance(res, dict) else res
+            if res is None or res <= 0:
+                raise ValueError(f"refine.resolution: no positive resolution for {name}")
+            from .refine import levels_for
+
+            levels.append(levels_for(axis.step, res, name))
+        if levels[0] != levels[1]:
+            raise ValueError(f"refine.resolution: {a} needs {levels[0]} halvings, {b} {levels[1]}; "
+                             f"make them equal")
+        return self
+
+    def refine_grid(self):
+        """The :class:`organoid_cli.refine.RefineGrid` of ``refine`` (None without it)."""
+        if self.refine is None:
+            return None
+        from .refine import RefineGrid, levels_for
+
+        a, b = self.refine.axes
+        ra, rb = self.axes[a], self.axes[b]
+        res = self.refine.resolution
+        res_a = res[a] if isinstance(res, dict) else res
+        return RefineGrid(fields=(a, b), start=(ra.start, rb.start), step=(ra.step, rb.step),
+                          n=(len(ra.values()), len(rb.values())), levels=levels_for(ra.step, res_a, a))
 
 
 @dataclass(frozen=True)
@@ -367,8 +418,20 @@ def expand_sweep(sweep: SweepSpec, base_dir: str | Path = ".") -> list[SweepRun]
     are left out (constraints see the resolved spec and ``replica``).  Each
     run's id is the hash of its resolved spec, so a rerun finds its file.  Raises
     SpecError (one line naming the axis or field) when a run's spec is invalid."""
-    import copy
     import itertools
+
+    axes = [(fields, values) for fields, values in (_axis(k, v) for k, v in sweep.axes.items())]
+    combos = itertools.product(*[v for _, v in axes]) if axes else [()]
+    points = [{f: v for (fields, _), values in zip(axes, combo) for f, v in zip(fields, values)} for combo in combos]
+    return expand_points(sweep, base_dir, points)
+
+
+def expand_points(sweep: SweepSpec, base_dir: str | Path, points: list[dict], first_index: int = 0,
+                  known_ids: frozenset[str] = frozenset()) -> list[SweepRun]:
+    """The runs of the given grid points (field -> value), replicas innermost, indexed
+    from ``first_index``; the rules of :func:`expand_sweep`.  ``known_ids``: run ids that
+    already exist elsewhere in the sweep (a repeat is an error)."""
+    import copy
 
     from .expressions import Expression, ExpressionError
 
@@ -390,11 +453,8 @@ def expand_sweep(sweep: SweepSpec, base_dir: str | Path = ".") -> list[SweepRun]
     except ExpressionError as err:
         raise SpecError(f"overrides: {err}") from None
     defaults = RunSpec().model_dump(mode="json")
-    axes = [(fields, values) for fields, values in (_axis(k, v) for k, v in sweep.axes.items())]
     runs: list[SweepRun] = []
-    combos = itertools.product(*[v for _, v in axes]) if axes else [()]
-    for combo in combos:
-        point = {f: v for (fields, _), values in zip(axes, combo) for f, v in zip(fields, values)}
+    for point in points:
         where = ", ".join(f"{k}={v}" for k, v in point.items()) or "base"
         for r in range(sweep.replicas):
             data = apply_overrides(copy.deepcopy(base), [f"{k}={json.dumps(v)}" for k, v in point.items()])
@@ -416,10 +476,10 @@ def expand_sweep(sweep: SweepSpec, base_dir: str | Path = ".") -> list[SweepRun]
                     continue
             except ExpressionError as err:
                 raise SpecError(f"constraints: {err}") from None
-            runs.append(SweepRun(index=len(runs), run_id=run_id(spec), point=point, replica=r,
+            runs.append(SweepRun(index=first_index + len(runs), run_id=run_id(spec), point=point, replica=r,
                                  seed=spec.seed, spec=spec))
     ids = [run.run_id for run in runs]
-    if len(set(ids)) != len(ids):
+    if len(set(ids)) != len(ids) or known_ids.intersection(ids):
         raise SpecError("axes: two runs of the sweep resolve to the same spec (repeated axis values?)")
     return runs
 

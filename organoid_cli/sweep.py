@@ -162,6 +162,9 @@ class Plan:
     planned: list[PlannedRun]  # this shard
     s_per_cell_step: float | None
     shard: tuple[int, int] | None = None
+    refinement: "Refinement | None" = None  # the refinement so far (sweeps with ``refine:``)
+    base_dir: Path = Path(".")  # where the sweep file lives (to plan further levels)
+    retry_failed: bool = False
 
     @property
     def todo(self) -> list[PlannedRun]:
@@ -175,9 +178,12 @@ class Plan:
 def plan_sweep(sweep: SweepSpec, base_dir: str | Path, out_dir: str | Path,
                shard_of: tuple[int, int] | None = None, retry_failed: bool = False) -> Plan:
     """Expand a sweep, select the shard and look at which runs already have a result.
-    Reads only; raises SpecError (one line) for a bad sweep."""
+    With ``refine:`` the runs are those of the refinement levels the results so far
+    determine (:func:`refine_sweep`).  Reads only; raises SpecError (one line) for a
+    bad sweep."""
     out_dir = Path(out_dir)
-    runs = expand_sweep(sweep, base_dir)
+    refinement = refine_sweep(sweep, base_dir, out_dir) if sweep.refine is not None else None
+    runs = refinement.runs if refinement else expand_sweep(sweep, base_dir)
     mine = shard(runs, *shard_of) if shard_of else runs
     rate = calibrate(out_dir) if (out_dir / RUNS_DIR).is_dir() else None
     planned = []
@@ -187,7 +193,154 @@ def plan_sweep(sweep: SweepSpec, base_dir: str | Path, out_dir: str | Path,
         planned.append(PlannedRun(run=run, path=path, state=state, message=message,
                                   estimate_s=estimate_seconds(run.spec, rate),
                                   todo=needs_run(state, retry_failed)))
-    return Plan(sweep=sweep, out_dir=out_dir, runs=runs, planned=planned, s_per_cell_step=rate, shard=shard_of)
+    return Plan(sweep=sweep, out_dir=out_dir, runs=runs, planned=planned, s_per_cell_step=rate, shard=shard_of,
+                refinement=refinement, base_dir=Path(base_dir), retry_failed=retry_failed)
+
+
+# ----------------------------------------------------------------------------- refinement
+
+
+@dataclass
+class Refinement:
+    """The runs of a refined sweep that its results so far determine (organoid_cli.refine).
+
+    ``runs``: level 0 (the sweep's own expansion), then every level whose cells could be
+    decided, in order; ``level``: run id -> level; ``points_per_level``: grid points per
+    level (over all slices of the other axes); ``waiting``: runs of the newest level
+    without a decisive result yet (pending, failed, or finished without a label);
+    ``complete``: no cell left to refine (or the finest level reached and decided)."""
+
+    levels: int
+    runs: list[SweepRun]
+    level: dict[str, int]
+    points_per_level: list[int]
+    waiting: int
+    complete: bool
+
+    def describe(self) -> str:
+        done = len(self.points_per_level) - 1
+        per = ", ".join(f"level {i}: {n}" for i, n in enumerate(self.points_per_level))
+        state = ("complete" if self.complete else
+                 f"level {done} waits for {self.waiting} run(s) to finish before level {done + 1} can be planned")
+        return f"refinement to level {self.levels}: points {per}; {state}"
+
+
+def point_label(path: Path, rid: str, thresholds: dict | None = None, classify: bool = True) -> str | None:
+    """The morphology label of a run for the refinement: the stored classification of a
+    finished (or converged) run -- analysed and classified now, in place, if it has
+    none and ``classify`` -- ``"unstable"`` for an unstable run, None when undecided."""
+    state, _ = run_state(path, rid)
+    if state == "unstable":
+        return "unstable"
+    if state not in SHAPE_STATUSES:
+        return None
+    from .store import StoreError, read_summary
+
+    label = read_summary(path).get("analysis", {}).get("classification", {}).get("label")
+    if label is None and classify:
+        from .analysis.runs import AnalysisError, analyze_file, classify_file, load_thresholds
+
+        try:
+            analyze_file(path)
+            label = classify_file(path, load_thresholds(overrides=[f"{k}={v}" for k, v in
+                                                                   (thresholds or {}).items()]))["label"]
+        except (AnalysisError, StoreError):
+            return None
+    return label
+
+
+def refine_sweep(sweep: SweepSpec, base_dir: str | Path, out_dir: str | Path,
+                 classify: bool = True) -> Refinement:
+    """Walk the refinement levels as far as the run files in ``out_dir`` decide them.
+
+    Level 0 is the sweep's expansion.  The cells of each slice (one combination of the
+    other axes' values) start as the coarse grid squares; a level's cells are refined
+    (:func:`organoid_cli.refine.next_level`) once every run at their corners has a
+    decisive result, and a point's label is the most common one of its replicas (ties:
+    alphabetical).  Finished runs without a label are classified on the way (with
+    ``refine.thresholds``) unless ``classify`` is false.  Deterministic: the same run
+    files give the same plan."""
+    from collections import Counter
+
+    from . import refine as rf
+    from .spec import expand_points
+
+    grid = sweep.refine_grid()
+    fa, fb = grid.fields
+    out_dir = Path(out_dir)
+    runs = expand_sweep(sweep, base_dir)
+    level = {r.run_id: 0 for r in runs}
+    slices: dict[tuple, dict[rf.Point, list[SweepRun]]] = {}
+
+    def lattice(axis: int, value: float) -> int:
+        return int(round((value - grid.start[axis]) / grid.step[axis] * grid.scale))
+
+    def slice_key(point: dict) -> tuple:
+        return tuple(sorted((k, json.dumps(v)) for k, v in point.items() if k not in (fa, fb)))
+
+    def add(new_runs):
+        for r in new_runs:
+            pts = slices.setdefault(slice_key(r.point), {})
+            pts.setdefault((lattice(0, r.point[fa]), lattice(1, r.point[fb])), []).append(r)
+
+    add(runs)
+    labels: dict[str, str | None] = {}
+
+    def label_of_run(r: SweepRun) -> str | None:
+        if r.run_id not in labels:
+            labels[r.run_id] = point_label(run_path(out_dir, r.run_id), r.run_id, sweep.refine.thresholds, classify)
+        return labels[r.run_id]
+
+    cells = {key: grid.coarse_cells() for key in slices}
+    points_per_level = [len({(k, p) for k, pts in slices.items() for p in pts})]
+    waiting, complete = 0, False
+    for lev in range(1, grid.levels + 1):
+        needed = [r for key, cs in cells.items() for p in {q for c in cs for q in rf.corners(c)}
+                  for r in slices[key].get(p, [])]
+        undecided = [r for r in needed if label_of_run(r) is None]
+        if undecided:
+            waiting = len(undecided)
+            break
+        new_cells, new_pts = {}, []
+        for key, cs in cells.items():
+            pts = slices[key]
+
+            def label_of(p, pts=pts):
+                got = [label_of_run(r) for r in pts.get(p, [])]
+                got = [g for g in got if g is not None]
+                if not got:
+                    return None
+                counts = Counter(got)
+                best = max(counts.values())
+                return min(g for g, n in counts.items() if n == best)
+
+            nxt = rf.next_level(cs, label_of)
+            if nxt:
+                new_cells[key] = nxt
+                base_point = {k: json.loads(v) for k, v in key}
+                for p in rf.new_points(nxt, set(pts)):
+                    new_pts.append({**base_point, **grid.values(p)})
+        if not new_cells:
+            complete = True
+            break
+        # keep the sweep's axis order in every point (the run id does not depend on it)
+        order = [f.strip() for k in sweep.axes for f in k.split(",")]
+        new_pts = [{f: pt[f] for f in order if f in pt} for pt in new_pts]
+        new_runs = expand_points(sweep, base_dir, new_pts, first_index=len(runs),
+                                 known_ids=frozenset(level))
+        for r in new_runs:
+            level[r.run_id] = lev
+        runs.extend(new_runs)
+        add(new_runs)
+        cells = new_cells
+        points_per_level.append(len({(r.point[fa], r.point[fb], slice_key(r.point)) for r in new_runs}))
+    else:
+        # the finest level is planned: done once its runs are decided
+        needed = [r for r in runs if level[r.run_id] == grid.levels]
+        waiting = sum(label_of_run(r) is None for r in needed)
+        complete = waiting == 0
+    return Refinement(levels=grid.levels, runs=runs, level=level, points_per_level=points_per_level,
+                      waiting=waiting, complete=complete)
 
 
 def axis_fields(sweep: SweepSpec) -> list[str]:
@@ -218,6 +371,8 @@ def dry_run_table(plan: Plan, jobs: int) -> str:
     lines.append("")
     lines.append(f"{where}{len(plan.planned)} runs of {len(plan.runs)} in the sweep: {len(plan.done)} done, "
                  f"{len(todo)} to run")
+    if plan.refinement is not None:
+        lines.append(f"{plan.refinement.describe()}; later levels add runs as labels come in (not in the estimate)")
     lines.append(f"estimated cost: {core_s / 3600:.3g} core-hours ({format_duration(core_s)} on one core); about {format_duration(wall_s)} on {jobs} "
                  f"worker{'s' if jobs != 1 else ''} ({rate * 1e6:.3f} us per cell-step, {source})")
     return "\n".join(lines)
@@ -247,9 +402,14 @@ def write_manifest(plan: Plan, source: str | None = None) -> Path:
         "source": source,
         "sweep": plan.sweep.model_dump(mode="json"),
         "axes": axis_fields(plan.sweep),
-        "runs": [{"index": r.index, "run_id": r.run_id, "point": r.point, "replica": r.replica, "seed": r.seed}
+        "runs": [{"index": r.index, "run_id": r.run_id, "point": r.point, "replica": r.replica, "seed": r.seed,
+                  **({"level": plan.refinement.level[r.run_id]} if plan.refinement else {})}
                  for r in plan.runs],
     }
+    if plan.refinement is not None:
+        ref = plan.refinement
+        doc["refinement"] = {"levels": ref.levels, "points_per_level": ref.points_per_level,
+                             "waiting": ref.waiting, "complete": ref.complete, "text": ref.describe()}
     return _write_text_atomically(plan.out_dir / MANIFEST, json.dumps(doc, indent=1, sort_keys=False))
 
 
@@ -283,12 +443,15 @@ def _write_text_atomically(path: Path, text: str) -> Path:
 # ----------------------------------------------------------------------------- executing
 
 
-def execute_run(spec, path: str) -> dict[str, Any]:
+def execute_run(spec, path: str, labels: dict | None = None) -> dict[str, Any]:
     """Worker entry point: simulate one run and write its run file.
 
     A run that raises is recorded by a failure record (status ``error``) at ``path``;
-    this function itself does not raise for a failing run.  Returns a small summary:
-    run_id, status, message, wall_s, recorded (whether a file was written)."""
+    this function itself does not raise for a failing run.  With ``labels`` (the
+    threshold overrides of a refined sweep) a finished run is also analysed and
+    classified in place (:func:`point_label`), so that the labels are computed in
+    parallel.  Returns a small summary: run_id, status, message, wall_s, recorded
+    (whether a file was written)."""
     from .simulate import simulate
     from .spec import run_id
     from .store import StoreError, write_failure, write_run
@@ -298,6 +461,8 @@ def execute_run(spec, path: str) -> dict[str, Any]:
     try:
         result = simulate(spec)
         write_run(path, spec, result)
+        if labels is not None:
+            point_label(Path(path), rid, labels)
         return {"run_id": rid, "status": result.status, "message": result.message,
                 "wall_s": result.wall_s, "recorded": True}
     except Exception as err:  # a failing run must not stop the sweep
@@ -312,19 +477,20 @@ def execute_run(spec, path: str) -> dict[str, Any]:
         return {"run_id": rid, "status": "error", "message": message, "wall_s": wall, "recorded": recorded}
 
 
-def _loky(tasks: list[PlannedRun], jobs: int, **_: Any) -> Iterator[dict]:
+def _loky(tasks: list[PlannedRun], jobs: int, labels: dict | None = None, **_: Any) -> Iterator[dict]:
     from joblib import Parallel, delayed
     from joblib.externals.loky.process_executor import TerminatedWorkerError
 
     par = Parallel(n_jobs=jobs, backend="loky", return_as="generator_unordered", batch_size=1,
                    pre_dispatch="n_jobs")
     try:
-        yield from par(delayed(execute_run)(t.run.spec, str(t.path)) for t in tasks)
+        yield from par(delayed(execute_run)(t.run.spec, str(t.path), labels) for t in tasks)
     except TerminatedWorkerError as err:
         raise SweepAborted(f"a worker process died ({' '.join(str(err).split())[:200]})") from None
 
 
-def _dask(tasks: list[PlannedRun], jobs: int, scheduler: str | None = None, **_: Any) -> Iterator[dict]:
+def _dask(tasks: list[PlannedRun], jobs: int, scheduler: str | None = None, labels: dict | None = None,
+          **_: Any) -> Iterator[dict]:
     from dask.distributed import Client, LocalCluster, as_completed
 
     cluster = None
@@ -335,7 +501,7 @@ def _dask(tasks: list[PlannedRun], jobs: int, scheduler: str | None = None, **_:
                                dashboard_address=None, silence_logs=40)
         client = Client(cluster)
     try:
-        futures = [client.submit(execute_run, t.run.spec, str(t.path), key=f"organoid-run-{t.run.run_id}",
+        futures = [client.submit(execute_run, t.run.spec, str(t.path), labels, key=f"organoid-run-{t.run.run_id}",
                                  pure=False) for t in tasks]
         for future in as_completed(futures):
             try:
@@ -393,11 +559,13 @@ class SweepReport:
 
 
 class _Events:
-    """Progress callbacks: start(plan, todo), done(outcome), stop()."""
+    """Progress callbacks: start(plan, todo), done(outcome), stop(), refined(refinement)
+    (a refined sweep planned its next level)."""
 
     def start(self, plan: Plan, todo: list[PlannedRun]) -> None: ...
     def done(self, outcome: Outcome) -> None: ...
     def stop(self) -> None: ...
+    def refined(self, refinement: Refinement) -> None: ...
 
 
 def run_sweep(plan: Plan, jobs: int | None = None, backend: str = "loky", scheduler: str | None = None,
@@ -406,11 +574,43 @@ def run_sweep(plan: Plan, jobs: int | None = None, backend: str = "loky", schedu
 
     Creates the results directory, writes the manifest, removes temporary files of
     dead writers, dispatches the runs to the backend and, whatever happens (including
-    KeyboardInterrupt, which is re-raised), rebuilds the catalog from the run files."""
-    from .store import stale_temp_files
-
+    KeyboardInterrupt, which is re-raised), rebuilds the catalog from the run files.
+    A refined sweep (``plan.refinement``) then plans the next level from the labels of
+    the runs just done and goes on until the refinement is complete or waits for runs
+    this invocation does not run (other shards; failures already tried once here)."""
     jobs = jobs or default_jobs()
     events = events or _Events()
+    t0 = time.perf_counter()
+    report = _run_plan(plan, jobs, backend, scheduler, events, source)
+    outcomes = {o.planned.run.run_id: o for o in report.outcomes}
+    attempted = {rid for rid, o in outcomes.items() if o.ran}
+    while plan.refinement is not None and not report.aborted:
+        plan = plan_sweep(plan.sweep, plan.base_dir, plan.out_dir, plan.shard, plan.retry_failed)
+        events.refined(plan.refinement)
+        for p in plan.planned:
+            if p.todo and p.run.run_id in attempted:
+                p.todo = False  # failed once in this invocation: not again
+        if not plan.todo:
+            write_manifest(plan, source)
+            break
+        report = _run_plan(plan, jobs, backend, scheduler, events, source)
+        for o in report.outcomes:
+            rid = o.planned.run.run_id
+            if o.ran or rid not in outcomes:
+                outcomes[rid] = o
+                if o.ran:
+                    attempted.add(rid)
+    report.plan = plan
+    report.outcomes = list(outcomes.values())
+    report.wall_s = time.perf_counter() - t0
+    return report
+
+
+def _run_plan(plan: Plan, jobs: int, backend: str, scheduler: str | None, events: _Events,
+              source: str | None) -> SweepReport:
+    """One pass of :func:`run_sweep` over ``plan`` (no refinement)."""
+    from .store import stale_temp_files
+
     t0 = time.perf_counter()
     runs_dir = plan.out_dir / RUNS_DIR
     runs_dir.mkdir(parents=True, exist_ok=True)
@@ -423,12 +623,13 @@ def run_sweep(plan: Plan, jobs: int | None = None, backend: str = "loky", schedu
     todo = plan.todo
     by_id = {p.run.run_id: p for p in todo}
     dispatch = {"loky": _loky, "dask": _dask}[backend]
+    labels = plan.sweep.refine.thresholds if plan.refinement is not None else None
     events.start(plan, todo)
     seen: set[str] = set()
     try:
         if todo:
             for summary in dispatch(todo, min(jobs, len(todo)) if backend == "loky" else jobs,
-                                    scheduler=scheduler):
+                                    scheduler=scheduler, labels=labels):
                 p = by_id[summary["run_id"]]
                 seen.add(p.run.run_id)
                 outcome = Outcome(p, summary["status"], summary["message"], summary["wall_s"], ran=True)
@@ -488,6 +689,7 @@ def build_catalog(out_dir: str | Path):
     axes = list(manifest.get("axes", []))
     replica_of = {r["run_id"]: r["replica"] for r in manifest.get("runs", [])}
     index_of = {r["run_id"]: r["index"] for r in manifest.get("runs", [])}
+    level_of = {r["run_id"]: r["level"] for r in manifest.get("runs", []) if "level" in r}
     taken = set(SPEC_COLUMNS)
     axis_cols = {}
     for a in axes:
@@ -496,7 +698,8 @@ def build_catalog(out_dir: str | Path):
         col = _axis_column(a, taken)
         axis_cols[col] = a
         taken.add(col)
-    columns = ["run_id", "status", "message", "index", *axis_cols, "replica", *SPEC_COLUMNS, "k_t1_effective",
+    columns = ["run_id", "status", "message", "index", *(["refine_level"] if level_of else []), *axis_cols,
+               "replica", *SPEC_COLUMNS, "k_t1_effective",
                *[f"final_{c}" if c == "t" else c for c in TRACE_COLUMNS], "steps", "wall_s", "version",
                "created", "file"]
     rows = []
@@ -506,6 +709,8 @@ def build_catalog(out_dir: str | Path):
         rid = path.stem
         row: dict[str, Any] = {"run_id": rid, "file": str(path.relative_to(out_dir)),
                                "index": index_of.get(rid), "replica": replica_of.get(rid)}
+        if level_of:
+            row["refine_level"] = level_of.get(rid)
         try:
             s = read_summary(path)
         except StoreError as err:
@@ -538,7 +743,7 @@ def build_catalog(out_dir: str | Path):
     for r in manifest.get("runs", []):
         if r["run_id"] not in found and not (out_dir / RUNS_DIR / f"{r['run_id']}.h5").exists():
             row = {"run_id": r["run_id"], "status": "pending", "message": "", "index": r["index"],
-                   "replica": r["replica"], "seed": r["seed"]}
+                   "replica": r["replica"], "seed": r["seed"], **({"refine_level": r["level"]} if level_of else {})}
             for col, dotted in axis_cols.items():
                 row[col] = r["point"].get(dotted)
             for col, dotted in SPEC_COLUMNS.items():
@@ -549,6 +754,8 @@ def build_catalog(out_dir: str | Path):
     df = df.sort_values(["index", "run_id"], na_position="last", kind="stable").reset_index(drop=True)
     df["index"] = df["index"].astype("Int64")
     df["replica"] = df["replica"].astype("Int64")
+    if level_of:
+        df["refine_level"] = df["refine_level"].astype("Int64")
     return df
 
 
@@ -583,6 +790,12 @@ def status_report(out_dir: str | Path, slowest: int = 5) -> str:
     for status in order + sorted(set(counts.index) - set(order)):
         if status in counts:
             lines.append(f"  {status:<9} {counts[status]:>6}")
+    if manifest and manifest.get("refinement"):
+        lines.append("  " + manifest["refinement"]["text"])
+        if "refine_level" in df:
+            for lev, group in df.groupby("refine_level"):
+                done = int(group["status"].isin((*SHAPE_STATUSES, "unstable")).sum())
+                lines.append(f"    level {lev}: {len(group)} runs, {done} done")
     temps = list((out_dir / RUNS_DIR).glob(f".*{TEMP_MARK}*")) if (out_dir / RUNS_DIR).is_dir() else []
     if temps:
         lines.append(f"  {len(temps)} temporary file(s) in {RUNS_DIR}/: runs being written now, or left by "
