@@ -25,6 +25,7 @@ def tissue_energy(tissue: Tissue, alpha: float, beta: float, k_cell: float = 100
     t = b["terms"]
     terms = {name: float(t[i]) for i, name in enumerate(TERM_NAMES)}
     terms["v_lumen"] = float(t[mk.T_V_LUMEN])
+    terms["force_max"] = float(np.sqrt(t[mk.T_FORCE2]))  # largest vertex force max_i |grad_i w|
     terms["cell_volumes"] = b["cell_vol"].copy()
     return float(w), terms, b["grad"].copy()
 

@@ -140,15 +140,14 @@ class _Recorder:
         from .kernels.dynamics import PROFILES, k_t1
 
         m = self.spec.model
-        w, terms, grad = tissue_energy(self.tissue, m.alpha, m.beta, m.k_cell, m.k_lumen, m.resolved_v_lumen())
+        w, terms, _ = tissue_energy(self.tissue, m.alpha, m.beta, m.k_cell, m.k_lumen, m.resolved_v_lumen())
         vols = terms["cell_volumes"]
         rule = integrator.rule
         c = integrator.t1_counts()
         if replace_last and self.rows:
             self.rows.pop()
         sides = np.bincount(self.tissue.n_sides, minlength=SIDE_CLASSES[-1] + 2)
-        force_max = float(np.sqrt((grad * grad).sum(axis=1).max()))
-        self.rows.append((t, phase, w, force_max, terms["apical"], terms["basal"], terms["lateral"],
+        self.rows.append((t, phase, w, terms["force_max"], terms["apical"], terms["basal"], terms["lateral"],
                           terms["cell_volume"], terms["lumen_volume"], terms["v_lumen"],
                           float(vols.mean()), float(vols.std()), reduced_volume(self.tissue),
                           k_t1(t, PROFILES[rule.profile], rule.k0, rule.t_max),

@@ -20,7 +20,9 @@ One call advances ``n_steps`` steps without returning to Python.  Each step
    the cells that lost a side), perpendicular to the local apico-basal axis;
 4. passive T1s: every junction not in a rosette with l = (l_a + l_b)/2 < dl whose length
    decreased over the last step (the rule against flip-flop: a fresh junction that the
-   forces open survives, one they close flips back);
+   forces open survives, one they close flips back); a junction with l_a or l_b >= 2 dl
+   is skipped without square roots (its l >= dl) and remembered as infinitely long, which
+   decides the next step's "decreased" test the same way;
 5. active T1s: a Poisson process of total rate k_T1(t) (per unit time) drawn by
    next-event sampling -- the integrated rate is compared with an Exp(1) threshold,
    and each event picks a uniformly random junction, which is the same as a probability
@@ -186,6 +188,7 @@ def run_steps(pos, n_verts, rings, n_sides, junctions, v0_cell, alias, in_rosett
     leak = 1.0 - 1.0 / fpar[F_RISE_WINDOW]
     rise_limit = 0.25 * fpar[F_RISE_WINDOW]
     dl = fpar[F_DL]
+    dl2x4 = 4.0 * dl * dl
     rosette_time = fpar[F_ROSETTE_TIME]
     split = fpar[F_SPLIT]
     passive = ipar[I_PASSIVE] != 0
@@ -205,10 +208,7 @@ def run_steps(pos, n_verts, rings, n_sides, junctions, v0_cell, alias, in_rosett
     for s in range(n_steps):
         w = mk.energy_gradient(pos, n_cells, alpha, beta, k_cell, v0_cell, k_lumen, v_lumen, grad,
                                cell_vol, terms, batches)
-        gmax = 0.0
-        for i in range(n_rows):
-            g2 = grad[i, 0] * grad[i, 0] + grad[i, 1] * grad[i, 1] + grad[i, 2] * grad[i, 2]
-            gmax = max(gmax, g2)
+        gmax = terms[mk.T_FORCE2]
         if w_prev < np.inf:  # not right after a topology change, which may raise the energy
             rising *= leak
             if w > w_prev + 1e-6 * abs(w_prev):
@@ -253,7 +253,21 @@ def run_steps(pos, n_verts, rings, n_sides, junctions, v0_cell, alias, in_rosett
             for e in range(n_junctions):
                 if in_rosette[e] != 0:
                     continue
-                length = kt.junction_length(pos, n_verts, junctions[e, 0], junctions[e, 1])
+                j = junctions[e, 0]
+                k = junctions[e, 1]
+                la2 = 0.0
+                lb2 = 0.0
+                for d in range(3):
+                    x = pos[j, d] - pos[k, d]
+                    y = pos[j + n_verts, d] - pos[k + n_verts, d]
+                    la2 += x * x
+                    lb2 += y * y
+                if la2 >= dl2x4 or lb2 >= dl2x4:
+                    # l_a or l_b >= 2 dl, so l >= dl: no T1 now, and whenever l < dl next
+                    # step it is below this step's length -- inf decides the same
+                    prev_len[e] = np.inf
+                    continue
+                length = 0.5 * (np.sqrt(la2) + np.sqrt(lb2))
                 if length < dl and length < prev_len[e]:
                     if start_rosette(pos, n_verts, rings, n_sides, junctions, n_junctions, alias, in_rosette,
                                      cell_ros, ros_e, ros_cells, ros_t, counts, e,

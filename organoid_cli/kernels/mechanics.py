@@ -63,8 +63,8 @@ U1 = np.uint64(1)
 FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
 
 #: indices into the ``terms`` output array
-T_APICAL, T_BASAL, T_LATERAL, T_CELL_VOLUME, T_LUMEN_VOLUME, T_V_LUMEN = 0, 1, 2, 3, 4, 5
-N_TERMS = 6
+T_APICAL, T_BASAL, T_LATERAL, T_CELL_VOLUME, T_LUMEN_VOLUME, T_V_LUMEN, T_FORCE2 = 0, 1, 2, 3, 4, 5, 6
+N_TERMS = 7
 
 
 
@@ -355,8 +355,8 @@ def energy_gradient(pos, n_cells, alpha, beta, k_cell, v0_cell, k_lumen, v_lumen
 
     ``fb`` is the :class:`FaceBatches` of the current face list; ``v0_cell`` (Nc,) the
     preferred cell volumes; ``cell_vol`` (Nc,) receives the cell volumes; ``terms``
-    (N_TERMS,) the apical, basal, lateral, cell-volume and lumen-volume energies and the
-    lumen volume.  Pass 2, per triangle k of a face (vertices k, k+1, centre c,
+    (N_TERMS,) the apical, basal, lateral, cell-volume and lumen-volume energies, the
+    lumen volume and the largest squared vertex force max_i |grad_i w|^2.  Pass 2, per triangle k of a face (vertices k, k+1, centre c,
     a_k = p_k - c, m_k = a_k x a_{k+1}, W_k = gamma m_k / (2|m_k|) + P c / 6):
     vertex k gets a_{k+1} x W_k and vertex k+1 gets W_k x a_k; every ring vertex then
     gets (P S / 6 - sum of those)/n, the centre's share.  No allocation.
@@ -461,6 +461,7 @@ def energy_gradient(pos, n_cells, alpha, beta, k_cell, v0_cell, k_lumen, v_lumen
                 az[a + i] += bz[p + i] + oz[f0 + i]
     ptr = fb.row_ptr
     slots = fb.row_slots
+    force2 = 0.0
     for r in range(grad.shape[0]):  # reduction per row: no scattered read-modify-write
         gx = 0.0
         gy = 0.0
@@ -473,6 +474,7 @@ def energy_gradient(pos, n_cells, alpha, beta, k_cell, v0_cell, k_lumen, v_lumen
         grad[r, 0] = gx
         grad[r, 1] = gy
         grad[r, 2] = gz
+        force2 = max(force2, gx * gx + gy * gy + gz * gz)
     area_a = 0.0
     area_b = 0.0
     area_l = 0.0
@@ -490,6 +492,7 @@ def energy_gradient(pos, n_cells, alpha, beta, k_cell, v0_cell, k_lumen, v_lumen
     terms[T_CELL_VOLUME] = k_cell * e_cv
     terms[T_LUMEN_VOLUME] = k_lumen * dl * dl
     terms[T_V_LUMEN] = lumen
+    terms[T_FORCE2] = force2
     return (terms[T_APICAL] + terms[T_BASAL] + terms[T_LATERAL]
             + terms[T_CELL_VOLUME] + terms[T_LUMEN_VOLUME])
 
