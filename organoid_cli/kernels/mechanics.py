@@ -51,7 +51,7 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+from numba import literally, njit
 
 # Face-list indices are unsigned (uint64): Numba then emits no negative-index
 # wrap-around on the hot gathers (about 20 % of the step at Nc = 300).
@@ -154,12 +154,9 @@ class FaceBatches(NamedTuple):
     xs: np.ndarray          # (slots,) gathered positions
     ys: np.ndarray
     zs: np.ndarray
-    ax: np.ndarray          # (slots,) gradient of triangle k (vertices k, k+1) on vertex k, then the slot's total
+    ax: np.ndarray          # (slots,) gradient of the face on the slot's vertex
     ay: np.ndarray
     az: np.ndarray
-    bx: np.ndarray          # ... and on vertex k + 1
-    by: np.ndarray
-    bz: np.ndarray
     cx: np.ndarray          # (faces,) centre c (vertex mean)
     cy: np.ndarray
     cz: np.ndarray
@@ -169,9 +166,6 @@ class FaceBatches(NamedTuple):
     area2: np.ndarray       # (faces,) twice the face area, sum_k |m_k|
     pcoef: np.ndarray       # (faces,) P/6: dw/dV_f / 6
     hgam: np.ndarray        # (faces,) gamma/2: half the face tension
-    ox: np.ndarray          # (faces,) centre term added to every ring vertex
-    oy: np.ndarray
-    oz: np.ndarray
     pres: np.ndarray        # (Nc + 1,) 2 K_cell (V_c - V0_c); entry Nc (no cell) is 0
 
 
@@ -186,8 +180,8 @@ def new_face_batches(n_faces: int, n_slots: int, n_cells: int, n_rows: int) -> F
     slots_u = [np.zeros(n_slots, dtype=np.uint64), np.zeros(n_rows + 1, dtype=np.uint64),
                np.zeros(n_slots, dtype=np.uint64)]
     faces_i = [np.zeros(n_faces, dtype=np.int64)] + [np.zeros(n_faces, dtype=np.uint64) for _ in range(2)]
-    slots_f = [np.zeros(n_slots) for _ in range(9)]
-    faces_f = [np.zeros(n_faces) for _ in range(12)]
+    slots_f = [np.zeros(n_slots) for _ in range(6)]
+    faces_f = [np.zeros(n_faces) for _ in range(9)]
     return FaceBatches(np.zeros(3, dtype=np.int64), *groups, *slots_u, *faces_i, *slots_f, *faces_f,
                        np.zeros(n_cells + 1))
 
@@ -267,6 +261,175 @@ def build_face_batches(n_cells, n_faces, fptr, fidx, fown, fb):
     ptr[0] = U0
 
 
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
+def _group_geometry(m, nf, s0, f0, xs, ys, zs, cx, cy, cz, sx, sy, sz):
+    """Centre c = (1/m) sum_k p_k and S = sum_k p_k x p_{k+1} of the nf faces of one group.
+
+    Called with ``m`` a compile-time constant (:func:`_group`), the ring loop is
+    unrolled, so the loop over the lanes is the innermost one, vectorised, with c and S
+    in registers.
+    """
+    mu = np.uint64(m)  # unsigned index arithmetic throughout (no wrap-around checks)
+    inv = 1.0 / m
+    for i in range(nf):
+        px = 0.0
+        py = 0.0
+        pz = 0.0
+        qx = 0.0
+        qy = 0.0
+        qz = 0.0
+        last = s0 + (mu - U1) * nf + i
+        x0 = xs[last]
+        y0 = ys[last]
+        z0 = zs[last]
+        for k in range(mu):
+            a = s0 + k * nf + i
+            x1 = xs[a]
+            y1 = ys[a]
+            z1 = zs[a]
+            px += x1
+            py += y1
+            pz += z1
+            qx += y0 * z1 - z0 * y1
+            qy += z0 * x1 - x0 * z1
+            qz += x0 * y1 - y0 * x1
+            x0 = x1
+            y0 = y1
+            z0 = z1
+        f = f0 + i
+        cx[f] = px * inv
+        cy[f] = py * inv
+        cz[f] = pz * inv
+        sx[f] = qx
+        sy[f] = qy
+        sz[f] = qz
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
+def _group_gradient(m, nf, s0, f0, xs, ys, zs, cx, cy, cz, sx, sy, sz, hgam, pcoef, area2, dx, dy, dz):
+    """Twice the area and the gradient of the nf faces of one group, slot by slot.
+
+    Triangle k (vertices k, k+1, a = p - c) adds a_{k+1} x W_k to vertex k and W_k x a_k
+    to vertex k+1, W_k = gamma m_k / (2|m_k|) + P c / 6; then every vertex gets
+    (P S / 6 - sum of those) / m, its share of the centre.  The slot's total goes to
+    ``dx``, ``dy``, ``dz``.  ``m`` is a compile-time constant, as in _group_geometry.
+    """
+    mu = np.uint64(m)  # unsigned index arithmetic throughout (no wrap-around checks)
+    inv = 1.0 / m
+    for i in range(nf):
+        f = f0 + i
+        ccx = cx[f]
+        ccy = cy[f]
+        ccz = cz[f]
+        hg = hgam[f]
+        w = pcoef[f]
+        area = 0.0
+        ox = 0.0
+        oy = 0.0
+        oz = 0.0
+        first_x = 0.0
+        first_y = 0.0
+        first_z = 0.0
+        prev_x = 0.0
+        prev_y = 0.0
+        prev_z = 0.0
+        a = s0 + i
+        ux = xs[a] - ccx
+        uy = ys[a] - ccy
+        uz = zs[a] - ccz
+        for k in range(mu):
+            b = s0 + ((k + U1) % mu) * nf + i
+            vx = xs[b] - ccx
+            vy = ys[b] - ccy
+            vz = zs[b] - ccz
+            nx = uy * vz - uz * vy
+            ny = uz * vx - ux * vz
+            nz = ux * vy - uy * vx
+            ln = np.sqrt(nx * nx + ny * ny + nz * nz)
+            sc = hg / ln if ln > 0.0 else 0.0  # a zero-area triangle has no area gradient
+            area += ln
+            hx = sc * nx + w * ccx
+            hy = sc * ny + w * ccy
+            hz = sc * nz + w * ccz
+            dax = vy * hz - vz * hy
+            day = vz * hx - vx * hz
+            daz = vx * hy - vy * hx
+            dbx = hy * uz - hz * uy
+            dby = hz * ux - hx * uz
+            dbz = hx * uy - hy * ux
+            ox += dax + dbx
+            oy += day + dby
+            oz += daz + dbz
+            if k == 0:
+                first_x = dax
+                first_y = day
+                first_z = daz
+            else:
+                a = s0 + k * nf + i
+                dx[a] = dax + prev_x
+                dy[a] = day + prev_y
+                dz[a] = daz + prev_z
+            prev_x = dbx
+            prev_y = dby
+            prev_z = dbz
+            ux = vx
+            uy = vy
+            uz = vz
+        dx[s0 + i] = first_x + prev_x
+        dy[s0 + i] = first_y + prev_y
+        dz[s0 + i] = first_z + prev_z
+        area2[f] = area
+        ox = (w * sx[f] - ox) * inv
+        oy = (w * sy[f] - oy) * inv
+        oz = (w * sz[f] - oz) * inv
+        for k in range(mu):
+            a = s0 + k * nf + i
+            dx[a] += ox
+            dy[a] += oy
+            dz[a] += oz
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+def _group(which, m, nf, s0, f0, fb):
+    """Pass ``which`` (0 geometry, 1 gradient) on one group, ring size m at run time."""
+    if which == 0:
+        _group_geometry(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz)
+    else:
+        _group_gradient(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz, fb.hgam,
+                        fb.pcoef, fb.area2, fb.ax, fb.ay, fb.az)
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+def _group_fixed(which, m, nf, s0, f0, fb):
+    """:func:`_group` compiled once per ring size: m is a literal, the ring loops unroll."""
+    literally(m)
+    if which == 0:
+        _group_geometry(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz)
+    else:
+        _group_gradient(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz, fb.hgam,
+                        fb.pcoef, fb.area2, fb.ax, fb.ay, fb.az)
+
+
+@njit(cache=True)
+def _dispatch(which, m, nf, s0, f0, fb):
+    """Run pass ``which`` on one group: the ring sizes of nearly every face (3 .. 8) by
+    kernels compiled for that size, rarer ones by the run-time-size kernel."""
+    if m == 4:
+        _group_fixed(which, 4, nf, s0, f0, fb)
+    elif m == 6:
+        _group_fixed(which, 6, nf, s0, f0, fb)
+    elif m == 5:
+        _group_fixed(which, 5, nf, s0, f0, fb)
+    elif m == 7:
+        _group_fixed(which, 7, nf, s0, f0, fb)
+    elif m == 8:
+        _group_fixed(which, 8, nf, s0, f0, fb)
+    elif m == 3:
+        _group_fixed(which, 3, nf, s0, f0, fb)
+    else:
+        _group(which, m, nf, s0, f0, fb)
+
+
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def _gather(pos, fb):
     """Copy the position of every slot into ``fb.xs``, ``ys``, ``zs``."""
@@ -289,49 +452,14 @@ def face_volumes(pos, n_cells, fb, cell_vol):
     the cell volumes.  Returns the lumen volume (enclosed by the apical faces).
     """
     _gather(pos, fb)
-    xs = fb.xs
-    ys = fb.ys
-    zs = fb.zs
+    for g in range(fb.meta[0]):
+        _dispatch(0, fb.g_size[g], fb.g_nface[g], fb.g_slot0[g], fb.g_face0[g], fb)
     cx = fb.cx
     cy = fb.cy
     cz = fb.cz
     sx = fb.sx
     sy = fb.sy
     sz = fb.sz
-    for g in range(fb.meta[0]):
-        m = fb.g_size[g]
-        f0 = fb.g_face0[g]
-        nf = fb.g_nface[g]
-        s0 = fb.g_slot0[g]
-        for f in range(f0, f0 + nf):
-            cx[f] = 0.0
-            cy[f] = 0.0
-            cz[f] = 0.0
-            sx[f] = 0.0
-            sy[f] = 0.0
-            sz[f] = 0.0
-        for k in range(m):
-            a = s0 + k * nf
-            b = s0 + ((k + U1) % m) * nf
-            for i in range(nf):
-                f = f0 + i
-                x0 = xs[a + i]
-                y0 = ys[a + i]
-                z0 = zs[a + i]
-                x1 = xs[b + i]
-                y1 = ys[b + i]
-                z1 = zs[b + i]
-                cx[f] += x0
-                cy[f] += y0
-                cz[f] += z0
-                sx[f] += y0 * z1 - z0 * y1
-                sy[f] += z0 * x1 - x0 * z1
-                sz[f] += x0 * y1 - y0 * x1
-        inv = 1.0 / np.float64(m)
-        for f in range(f0, f0 + nf):
-            cx[f] *= inv
-            cy[f] *= inv
-            cz[f] *= inv
     nc = np.uint64(n_cells)
     for c in range(n_cells):
         cell_vol[c] = 0.0
@@ -377,9 +505,6 @@ def energy_gradient(pos, n_cells, alpha, beta, k_cell, v0_cell, k_lumen, v_lumen
     pcoef = fb.pcoef
     hgam = fb.hgam
     area2 = fb.area2
-    ox = fb.ox
-    oy = fb.oy
-    oz = fb.oz
     for f in range(n_faces):
         kind = fb.face_kind[f]
         pc = pres[fb.face_plus[f]] - pres[fb.face_minus[f]]
@@ -387,78 +512,11 @@ def energy_gradient(pos, n_cells, alpha, beta, k_cell, v0_cell, k_lumen, v_lumen
             pc += p_lumen
         pcoef[f] = pc / 6.0
         hgam[f] = ha if kind == 0 else (hb if kind == 1 else 0.5)
-        area2[f] = 0.0
-        ox[f] = 0.0
-        oy[f] = 0.0
-        oz[f] = 0.0
-    xs = fb.xs
-    ys = fb.ys
-    zs = fb.zs
-    cx = fb.cx
-    cy = fb.cy
-    cz = fb.cz
+    for g in range(fb.meta[0]):
+        _dispatch(1, fb.g_size[g], fb.g_nface[g], fb.g_slot0[g], fb.g_face0[g], fb)
     ax = fb.ax
     ay = fb.ay
     az = fb.az
-    bx = fb.bx
-    by = fb.by
-    bz = fb.bz
-    for g in range(fb.meta[0]):
-        m = fb.g_size[g]
-        f0 = fb.g_face0[g]
-        nf = fb.g_nface[g]
-        s0 = fb.g_slot0[g]
-        for k in range(m):
-            a = s0 + k * nf
-            b = s0 + ((k + U1) % m) * nf
-            for i in range(nf):
-                f = f0 + i
-                ccx = cx[f]
-                ccy = cy[f]
-                ccz = cz[f]
-                ux = xs[a + i] - ccx
-                uy = ys[a + i] - ccy
-                uz = zs[a + i] - ccz
-                vx = xs[b + i] - ccx
-                vy = ys[b + i] - ccy
-                vz = zs[b + i] - ccz
-                nx = uy * vz - uz * vy
-                ny = uz * vx - ux * vz
-                nz = ux * vy - uy * vx
-                ln = np.sqrt(nx * nx + ny * ny + nz * nz)
-                sc = hgam[f] / ln if ln > 0.0 else 0.0  # a zero-area triangle has no area gradient
-                area2[f] += ln
-                w = pcoef[f]
-                hx = sc * nx + w * ccx
-                hy = sc * ny + w * ccy
-                hz = sc * nz + w * ccz
-                dax = vy * hz - vz * hy
-                day = vz * hx - vx * hz
-                daz = vx * hy - vy * hx
-                dbx = hy * uz - hz * uy
-                dby = hz * ux - hx * uz
-                dbz = hx * uy - hy * ux
-                ax[a + i] = dax
-                ay[a + i] = day
-                az[a + i] = daz
-                bx[a + i] = dbx
-                by[a + i] = dby
-                bz[a + i] = dbz
-                ox[f] += dax + dbx
-                oy[f] += day + dby
-                oz[f] += daz + dbz
-        inv = 1.0 / np.float64(m)
-        for f in range(f0, f0 + nf):
-            ox[f] = (pcoef[f] * fb.sx[f] - ox[f]) * inv
-            oy[f] = (pcoef[f] * fb.sy[f] - oy[f]) * inv
-            oz[f] = (pcoef[f] * fb.sz[f] - oz[f]) * inv
-        for k in range(m):  # slot total: own triangle, previous triangle, centre share
-            a = s0 + k * nf
-            p = s0 + ((k + m - U1) % m) * nf
-            for i in range(nf):
-                ax[a + i] += bx[p + i] + ox[f0 + i]
-                ay[a + i] += by[p + i] + oy[f0 + i]
-                az[a + i] += bz[p + i] + oz[f0 + i]
     ptr = fb.row_ptr
     slots = fb.row_slots
     force2 = 0.0
