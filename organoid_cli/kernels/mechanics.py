@@ -412,8 +412,9 @@ def _group_fixed(which, m, nf, s0, f0, fb):
 
 @njit(cache=True)
 def _dispatch(which, m, nf, s0, f0, fb):
-    """Run pass ``which`` on one group: the ring sizes of nearly every face (3 .. 8) by
-    kernels compiled for that size, rarer ones by the run-time-size kernel."""
+    """Run pass ``which`` on one group: the ring sizes of nearly every face (4: the
+    lateral quads; 5, 6, 7: most cells) by kernels compiled for that size, rarer ones by
+    the run-time-size kernel (each literal size costs compile time)."""
     if m == 4:
         _group_fixed(which, 4, nf, s0, f0, fb)
     elif m == 6:
@@ -422,10 +423,6 @@ def _dispatch(which, m, nf, s0, f0, fb):
         _group_fixed(which, 5, nf, s0, f0, fb)
     elif m == 7:
         _group_fixed(which, 7, nf, s0, f0, fb)
-    elif m == 8:
-        _group_fixed(which, 8, nf, s0, f0, fb)
-    elif m == 3:
-        _group_fixed(which, 3, nf, s0, f0, fb)
     else:
         _group(which, m, nf, s0, f0, fb)
 
