@@ -93,9 +93,10 @@ def model_rules(spec, flips: int) -> dict[str, str]:
         "t1_rate_rescaling": ("k_T1 -> k_T1 E(N_c)/E(300)" if spec.activity.rescale_with_n_cells else "off"),
         "final_rosettes": "rosettes still open at the end are resolved before the final shape is stored",
         "random": "xoshiro256** seeded by splitmix64(seed)",
-        "convergence": (f"stop early (status converged) when, over the last {spec.protocol.converge_window:g} "
-                        f"time units, k_T1 = 0, no T1, no open rosette, |dw| <= {spec.protocol.converge_energy:g} |w| "
-                        f"and max |grad_i w| <= {spec.protocol.converge_force:g}"
+        "convergence": (f"stop early (status converged) at a multiple of {spec.protocol.converge_window:g} "
+                        f"of the main phase when, over the window since the last one, k_T1 = 0, no T1, no open "
+                        f"rosette, |dw| <= {spec.protocol.converge_energy:g} |w| and no vertex moved more than "
+                        f"{spec.protocol.converge_displacement:g}"
                         if spec.protocol.stop_when_converged else "off (run to t_max)"),
         "instability": (f"stop when energy/gradient non-finite, dt*|grad| > {spec.protocol.max_step}, "
                         f"energy rising in over 1/4 of a {spec.protocol.rise_window}-step window, or a T1 storm "
@@ -103,15 +104,18 @@ def model_rules(spec, flips: int) -> dict[str, str]:
     }
 
 
-def converged(trace: dict[str, np.ndarray], window_rows: int, energy_tol: float, force_tol: float,
-              activity_over) -> bool:
+def converged(trace: dict[str, np.ndarray], window_rows: int, energy_tol: float, displacement: float,
+              displacement_tol: float, activity_over) -> bool:
     """Convergence test on the trace so far (``protocol.stop_when_converged``).
 
     True when the last ``window_rows`` + 1 rows are all in the main phase and over that
     window (t - W, t]: the activity is over from t - W on (``activity_over(t)``, the T1
     rule's), no T1 happened and no rosette is open at t, the energy changed by at most
-    ``energy_tol`` |w(t)|, and the largest vertex force at t is at most ``force_tol``
-    [Gamma_l V_cell^(1/3)].  ``trace``: column name -> array, as :meth:`_Recorder.columns`.
+    ``energy_tol`` |w(t)|, and no vertex moved farther than ``displacement_tol``
+    [V_cell^(1/3)] (``displacement``: the largest vertex displacement over the window).
+    The largest vertex force is no test: at a kink of the energy (a fan triangle of zero
+    area) a resting shape keeps a force of a few 1e-2 that only makes it chatter by
+    dt |F| per step.  ``trace``: column name -> array, as :meth:`_Recorder.columns`.
     """
     t = trace["t"]
     if t.size <= window_rows or np.any(trace["phase"][-1 - window_rows:] != PHASE_MAIN):
@@ -123,7 +127,7 @@ def converged(trace: dict[str, np.ndarray], window_rows: int, energy_tol: float,
     if t1[last] != t1[first]:
         return False
     w = trace["energy"]
-    return bool(abs(w[last] - w[first]) <= energy_tol * abs(w[last]) and trace["force_max"][last] <= force_tol)
+    return bool(abs(w[last] - w[first]) <= energy_tol * abs(w[last]) and displacement <= displacement_tol)
 
 
 class _Recorder:
@@ -182,7 +186,7 @@ def simulate(spec, progress=None) -> SimulationResult:
     being finite, a vertex would move more than ``protocol.max_step`` in one step, or
     the energy keeps rising (``protocol.rise_window``).  With
     ``protocol.stop_when_converged`` the main phase ends early with status "converged"
-    at the first trace row where :func:`converged` holds.  T1 transitions follow the
+    at the first multiple of ``protocol.converge_window`` where :func:`converged` holds.  T1 transitions follow the
     spec's ``t1`` and ``activity`` blocks (kernels/dynamics.py).
     """
     import time
@@ -204,6 +208,8 @@ def simulate(spec, progress=None) -> SimulationResult:
     total_steps = sum(n for _, _, n in phases)
     status, message, done = "finished", "", 0
     window_rows = int(round(p.converge_window / o.trace_dt))
+    window_steps = window_rows * trace_steps
+    window_start_pos = None  # positions at the start of the current convergence window
     rec.trace(phases[0][1], PHASE_PRE, integ)
     if snap_steps:
         rec.snapshot(phases[0][1], integ)
@@ -232,16 +238,19 @@ def simulate(spec, progress=None) -> SimulationResult:
                 integ.resolve_rosettes()
             if k % trace_steps == 0 or k == n_phase:
                 rec.trace(t, phase, integ)
-                if (p.stop_when_converged and phase == PHASE_MAIN and k < n_phase
-                        and converged(rec.columns(window_rows + 1), window_rows, p.converge_energy,
-                                      p.converge_force, integ.rule.activity_over)):
-                    status = "converged"
-                    message = (f"converged at t = {t:.6g} of {p.t_max:g}: no activity, no T1 and an energy change "
-                               f"<= {p.converge_energy:g} relative over the last {p.converge_window:g}, largest "
-                               f"vertex force <= {p.converge_force:g}")
-                    if snap_steps:
-                        rec.snapshot(t, integ)
-                    break
+                if p.stop_when_converged and phase == PHASE_MAIN and k % window_steps == 0 and k < n_phase:
+                    moved = (np.inf if window_start_pos is None
+                             else float(np.sqrt(((tissue.pos - window_start_pos) ** 2).sum(axis=1).max())))
+                    window_start_pos = tissue.pos.copy()
+                    if converged(rec.columns(window_rows + 1), window_rows, p.converge_energy, moved,
+                                 p.converge_displacement, integ.rule.activity_over):
+                        status = "converged"
+                        message = (f"converged at t = {t:.6g} of {p.t_max:g}: over the last {p.converge_window:g} "
+                                   f"no activity, no T1, an energy change of {p.converge_energy:g} relative at "
+                                   f"most and no vertex moved more than {moved:.3g}")
+                        if snap_steps:
+                            rec.snapshot(t, integ)
+                        break
             if snap_steps and (k % snap_steps == 0 or k == n_phase):
                 rec.snapshot(t, integ)
             if progress is not None:

@@ -79,11 +79,12 @@ class ProtocolParams(_Strict):
         False, description="end the main phase early (status converged) once the activity is over and the shape "
                            "has converged (see converge_*)")
     converge_window: float = Field(
-        50.0, gt=0.0, description="time window of the convergence test (a multiple of output.trace_dt)")
+        50.0, gt=0.0, description="time window of the convergence test, checked at its multiples of the main "
+                                  "phase (a multiple of output.trace_dt)")
     converge_energy: float = Field(
         1e-7, gt=0.0, description="converged: |w(t) - w(t - window)| <= converge_energy |w(t)|")
-    converge_force: float = Field(
-        1e-3, gt=0.0, description="converged: the largest vertex force |grad_i w| <= converge_force")
+    converge_displacement: float = Field(
+        1e-3, gt=0.0, description="converged: no vertex moved farther than this over the window [V_cell^(1/3)]")
 
     @model_validator(mode="after")
     def _dt_small(self) -> "ProtocolParams":

@@ -1,8 +1,8 @@
 """Early stop of converged runs (``protocol.stop_when_converged``, simulate.converged).
 
 The rule: over the last window the activity is over, no T1 happened, no rosette is
-open, the energy changed by at most converge_energy |w| and the largest vertex force
-is at most converge_force.  Unit tests flip each condition on a synthetic trace; the
+open, the energy changed by at most converge_energy |w| and no vertex moved farther
+than converge_displacement.  Unit tests flip each condition on a synthetic trace; the
 simulation tests run a relaxing N_c = 100 shell (rescaled lumen, alpha = beta = 1.2,
 as in test_simulate) with and without the stop.
 """
@@ -31,25 +31,25 @@ def always(t):
     return True
 
 
-@pytest.mark.parametrize("change, expect", [
-    ({}, True),
-    ({"energy": (0, 100.0 + 2e-5)}, False),   # |dw| = 2e-5 > 1e-7 * 100
-    ({"energy": (0, 100.0 + 5e-6)}, True),    # 5e-6 <= 1e-5
-    ({"force_max": (-1, 2e-3)}, False),
-    ({"force_max": (0, 2e-3)}, True),         # only the force at t counts
-    ({"t1_passive": (-1, 4.0)}, False),       # a passive T1 inside the window
-    ({"t1_active": (-1, 6.0)}, False),
-    ({"n_rosettes": (-1, 1.0)}, False),
-    ({"phase": (0, PHASE_PRE)}, False),       # the window reaches into the pre-relaxation
+@pytest.mark.parametrize("change, moved, expect", [
+    ({}, 1e-4, True),
+    ({"energy": (0, 100.0 + 2e-5)}, 1e-4, False),   # |dw| = 2e-5 > 1e-7 * 100
+    ({"energy": (0, 100.0 + 5e-6)}, 1e-4, True),    # 5e-6 <= 1e-5
+    ({}, 2e-3, False),                              # a vertex moved more than 1e-3
+    ({"force_max": (-1, 5e-2)}, 1e-4, True),        # the force is no test (kinks keep it at ~1e-2)
+    ({"t1_passive": (-1, 4.0)}, 1e-4, False),       # a passive T1 inside the window
+    ({"t1_active": (-1, 6.0)}, 1e-4, False),
+    ({"n_rosettes": (-1, 1.0)}, 1e-4, False),
+    ({"phase": (0, PHASE_PRE)}, 1e-4, False),       # the window reaches into the pre-relaxation
 ])
-def test_each_condition_of_the_rule(change, expect):
-    assert converged(_trace(**change), 10, 1e-7, 1e-3, always) is expect
+def test_each_condition_of_the_rule(change, moved, expect):
+    assert converged(_trace(**change), 10, 1e-7, moved, 1e-3, always) is expect
 
 
 def test_needs_a_full_window_and_finished_activity():
-    assert not converged(_trace(n=10), 10, 1e-7, 1e-3, always)  # 10 rows span only 9 intervals
+    assert not converged(_trace(n=10), 10, 1e-7, 0.0, 1e-3, always)  # 10 rows span only 9 intervals
     seen = []
-    assert not converged(_trace(), 10, 1e-7, 1e-3, lambda t: seen.append(t) or False)
+    assert not converged(_trace(), 10, 1e-7, 0.0, 1e-3, lambda t: seen.append(t) or False)
     assert seen == [0.0]  # the activity is asked about the start of the window
 
 
@@ -65,7 +65,8 @@ def test_activity_over(profile, k0, t, over):
 def _spec(t_max=20.0, stop=True, **protocol):
     data = {"model": {"n_cells": 100, "alpha": 1.2, "beta": 1.2, "lumen_rescaling": True, "v_lumen": None},
             "protocol": {"t_pre": 0.5, "t_max": t_max, "dt": 1e-4, "stop_when_converged": stop,
-                         "converge_window": 1.0, "converge_energy": 1e-6, "converge_force": 0.05, **protocol},
+                         "converge_window": 1.0, "converge_energy": 1e-6, "converge_displacement": 1e-3,
+                         **protocol},
             "output": {"trace_dt": 0.25, "snapshot_dt": 5.0}}
     return spec_from_dict(data)
 
@@ -102,7 +103,7 @@ def test_a_relaxed_shell_stops_early_with_the_same_shape(runs):
 
 
 def test_active_runs_do_not_stop_while_the_activity_lasts():
-    """Without activity this shell stops at t = 9.25; with a step profile (k_T1 = 50 until
+    """Without activity this shell stops at t = 14; with a step profile (k_T1 = 50 until
     t_max/2 = 6) it cannot stop before 6 + window, with a constant one not at all."""
     data = _spec(t_max=12.0).model_dump()
     data["activity"] = {"profile": "step", "k_t1": 50.0}
