@@ -23,6 +23,8 @@
 # compensates in part for the shorter active phase.
 #
 # Runs: 9 (3 alpha x 3 beta, 1 replica each).
+# (Costs below: the kernel of 2026-12-13. Since 2026-12-15 a step is 1.7-1.8x faster,
+#  about 0.19 us per cell-step: README "Performance".)
 # Cost: N_c = 100 runs at about 30-35 us/step (measured 31 us with T1s on this
 # machine; 0.35 us/cell/step rule), (5 + 300)/1e-4 = 3.05e6 steps -> 1.5-1.8 min per
 # run; 9 runs on 2 workers = 5 rounds -> about 8-9 min of simulation plus kernel

@@ -31,6 +31,8 @@
 # - Snapshots every 500 (t = -5, 0, 500, ..., 2000) to check that shapes settled.
 #
 # Runs: 325.
+# (Costs below: the kernel of 2026-12-13. Since 2026-12-15 a step is 1.7-1.8x faster,
+#  about 0.19 us per cell-step: README "Performance".)
 # Cost (measured on this machine: ~0.35 us per cell per step, N_c = 300: 105 us/step
 # with two runs sharing the 2 cores; without active T1s a little less, 88-95 us):
 # (5 + 2000)/1e-4 = 2.005e7 steps -> about 35 min = 0.585 core-hours per run;

@@ -20,6 +20,8 @@
 # - Snapshots every 100 (t = -5, 0, 100, ..., t_max).
 #
 # Runs: 5 rates x 100 replicas + 1 (k_T1^(0) = 0) = 501.
+# (Costs below: the kernel of 2026-12-13. Since 2026-12-15 a step is 1.7-1.8x faster,
+#  about 0.19 us per cell-step: README "Performance".)
 # Cost (measured on this machine: ~0.35 us per cell per step, N_c = 300: 105 us/step
 # with two runs sharing the 2 cores, T1s on): active runs (5 + 1000)/1e-4 = 1.005e7
 # steps -> 17.6 min = 0.293 core-hours each; the k = 0 run 2.005e7 steps -> 35 min.

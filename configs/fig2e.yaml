@@ -15,6 +15,8 @@
 # sequence (t = 250, 500, ...) can be drawn from the k0 = 200 run.
 #
 # Runs: 5.
+# (Costs below: the kernel of 2026-12-13. Since 2026-12-15 a step is 1.7-1.8x faster,
+#  about 0.19 us per cell-step: README "Performance".)
 # Cost (measured on this machine: ~0.35 us per cell per step, N_c = 300: 105 us/step
 # with two runs sharing the 2 cores, T1s on): (5 + 1000)/1e-4 = 1.005e7 steps ->
 # 17.6 min = 0.293 core-hours per run; 5 runs -> about 1.5 core-hours (about

@@ -19,6 +19,8 @@
 # The four pairs form one zipped axis (they vary together, not as a 4 x 4 grid).
 #
 # Runs: 5 N_c x 4 pairs = 20.
+# (Costs below: the kernel of 2026-12-13. Since 2026-12-15 a step is 1.7-1.8x faster,
+#  about 0.19 us per cell-step: README "Performance".)
 # Cost (measured on this machine: ~0.35 us per cell per step, N_c = 300: 105 us/step
 # with two runs sharing the 2 cores, T1s on; README: ~0.31-0.32 us/cell at N_c = 1000,
 # so the per-cell rule holds up to 632): (5 + 1000)/1e-4 = 1.005e7 steps -> per run

@@ -18,6 +18,8 @@
 # The four pairs form one zipped axis (they vary together, not as a 4 x 4 grid).
 #
 # Runs: 4 pairs x 300 replicas = 1200.
+# (Costs below: the kernel of 2026-12-13. Since 2026-12-15 a step is 1.7-1.8x faster,
+#  about 0.19 us per cell-step: README "Performance".)
 # Cost (measured on this machine: ~0.35 us per cell per step, N_c = 300: 105 us/step
 # with two runs sharing the 2 cores, T1s on): (5 + 1000)/1e-4 = 1.005e7 steps ->
 # 17.6 min = 0.293 core-hours per run; 1200 runs -> about 352 core-hours

@@ -93,7 +93,8 @@ def model_rules(spec, flips: int) -> dict[str, str]:
         "t1_rate_rescaling": ("k_T1 -> k_T1 E(N_c)/E(300)" if spec.activity.rescale_with_n_cells else "off"),
         "final_rosettes": "rosettes still open at the end are resolved before the final shape is stored",
         "random": "xoshiro256** seeded by splitmix64(seed)",
-        "convergence": (f"stop early (status converged) at a multiple of {spec.protocol.converge_window:g} "
+        "convergence": (f"stop early (status converged) at a multiple of "
+                        f"{convergence_rows(spec) * spec.output.trace_dt:g} "
                         f"of the main phase when, over the window since the last one, k_T1 = 0, no T1, no open "
                         f"rosette, |dw| <= {spec.protocol.converge_energy:g} |w| and no vertex moved more than "
                         f"{spec.protocol.converge_displacement:g}"
@@ -102,6 +103,14 @@ def model_rules(spec, flips: int) -> dict[str, str]:
                         f"energy rising in over 1/4 of a {spec.protocol.rise_window}-step window, or a T1 storm "
                         f"(more than one T1 per step averaged over that window)"),
     }
+
+
+def convergence_rows(spec) -> int:
+    """Trace rows per convergence window: protocol.converge_window rounded up to a whole
+    number of output.trace_dt (at least one)."""
+    import math
+
+    return max(1, math.ceil(spec.protocol.converge_window / spec.output.trace_dt - 1e-9))
 
 
 def converged(trace: dict[str, np.ndarray], window_rows: int, energy_tol: float, displacement: float,
@@ -207,7 +216,7 @@ def simulate(spec, progress=None) -> SimulationResult:
     phases = [(PHASE_PRE, -p.t_pre, int(round(p.t_pre / dt))), (PHASE_MAIN, 0.0, int(round(p.t_max / dt)))]
     total_steps = sum(n for _, _, n in phases)
     status, message, done = "finished", "", 0
-    window_rows = int(round(p.converge_window / o.trace_dt))
+    window_rows = convergence_rows(spec)
     window_steps = window_rows * trace_steps
     window_start_pos = None  # positions at the start of the current convergence window
     rec.trace(phases[0][1], PHASE_PRE, integ)
@@ -245,7 +254,8 @@ def simulate(spec, progress=None) -> SimulationResult:
                     if converged(rec.columns(window_rows + 1), window_rows, p.converge_energy, moved,
                                  p.converge_displacement, integ.rule.activity_over):
                         status = "converged"
-                        message = (f"converged at t = {t:.6g} of {p.t_max:g}: over the last {p.converge_window:g} "
+                        message = (f"converged at t = {t:.6g} of {p.t_max:g}: over the last "
+                                   f"{window_rows * o.trace_dt:g} "
                                    f"no activity, no T1, an energy change of {p.converge_energy:g} relative at "
                                    f"most and no vertex moved more than {moved:.3g}")
                         if snap_steps:

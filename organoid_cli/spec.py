@@ -76,11 +76,11 @@ class ProtocolParams(_Strict):
         100, ge=4, description="window (steps) of the rising-energy test: unstable when over a quarter of it rose"
     )
     stop_when_converged: bool = Field(
-        False, description="end the main phase early (status converged) once the activity is over and the shape "
-                           "has converged (see converge_*)")
+        True, description="end the main phase early (status converged) once the activity is over and the shape "
+                          "has converged (see converge_*); false runs every run to t_max")
     converge_window: float = Field(
         50.0, gt=0.0, description="time window of the convergence test, checked at its multiples of the main "
-                                  "phase (a multiple of output.trace_dt)")
+                                  "phase (rounded up to a multiple of output.trace_dt)")
     converge_energy: float = Field(
         1e-7, gt=0.0, description="converged: |w(t) - w(t - window)| <= converge_energy |w(t)|")
     converge_displacement: float = Field(
@@ -158,8 +158,6 @@ class RunSpec(_Strict):
     @model_validator(mode="after")
     def _output_on_steps(self) -> "RunSpec":
         check_multiple(self.output.trace_dt, self.protocol.dt, "output.trace_dt")
-        if self.protocol.stop_when_converged:
-            check_multiple(self.protocol.converge_window, self.output.trace_dt, "protocol.converge_window")
         if self.output.snapshot_dt is not None:
             check_multiple(self.output.snapshot_dt, self.protocol.dt, "output.snapshot_dt")
         return self

@@ -45,10 +45,11 @@ DONE = ("finished", "converged", "unstable")
 FAILED = ("unstable", "error", "damaged")
 
 #: Cost model of ``--dry-run``: wall seconds per cell per time step, measured on the
-#: development machine (2 cores) in the Nc = 300 paper runs (105 us/step with T1s on,
-#: two runs sharing the cores; ``organoid bench`` alone: 88 us/step).  Replaced by the
-#: median of the finished runs of the results directory when there are any.
-COST_S_PER_CELL_STEP = 0.35e-6
+#: development machine (2 cores) in N_c = 300 preset runs with passive T1s (53.5 us/step,
+#: 18,700 steps/s, with a second simulation on the other core; 2026-12-15).  Replaced by
+#: the median of the finished runs of the results directory when there are any.  Runs
+#: that stop early (protocol.stop_when_converged) cost less than this estimate.
+COST_S_PER_CELL_STEP = 0.19e-6
 #: Per-run overhead (process start, loading compiled kernels, initial shell, writing).
 COST_OVERHEAD_S = 3.0
 

@@ -13,7 +13,7 @@ import pytest
 
 from organoid_cli.dynamics import T1Rule
 from organoid_cli.simulate import PHASE_MAIN, PHASE_PRE, SHAPE_STATUSES, converged, simulate
-from organoid_cli.spec import SpecError, spec_from_dict
+from organoid_cli.spec import spec_from_dict
 from organoid_cli.sweep import needs_run
 
 
@@ -115,9 +115,17 @@ def test_active_runs_do_not_stop_while_the_activity_lasts():
     assert r.status == "finished" and r.trace["t"][-1] == 12.0
 
 
-def test_window_must_be_a_multiple_of_the_trace_interval():
-    with pytest.raises(SpecError, match="converge_window"):
-        _spec(converge_window=0.3)
+def test_the_window_is_rounded_up_to_whole_trace_rows_and_recorded():
+    from organoid_cli.simulate import convergence_rows, model_rules
+
+    spec = _spec(converge_window=0.3)  # trace_dt 0.25: two rows, an effective window of 0.5
+    assert convergence_rows(spec) == 2
+    assert "multiple of 0.5 " in model_rules(spec, 0)["convergence"]
+    assert convergence_rows(_spec(converge_window=1.0)) == 4
+
+
+def test_on_by_default():
+    assert spec_from_dict({}).protocol.stop_when_converged
 
 
 def test_a_converged_run_counts_as_done_in_a_sweep():

@@ -29,6 +29,7 @@ RUN_COUNTS = {
     "suppfig5": 4 * 300,
     "grid_k0_nc100": 5 * 5 - 3,  # alpha + beta <= 2.6 drops (1.2, 1.5), (1.5, 1.2), (1.5, 1.5)
     "grid_k0_nc300": 6,
+    "fig1e_refined": sum(1 for i in range(13) for j in range(13) if i + j <= 12),  # 0.1 + 0.2 i, level 0
 }
 FIG1D_PAIRS = [(0.7, 0.5), (1.1, 0.5), (0.5, 1.1), (1.2, 1.2)]
 
@@ -221,3 +222,25 @@ def test_suppfig5_300_distinct_instances_per_fig1d_pair():
         assert s.model.n_cells == 300 and s.model.resolved_v_lumen() == 100.0
         assert (s.activity.profile, s.activity.k_t1, s.protocol.t_max) == ("linear", 200.0, 1000.0)
         assert s.output.snapshot_dt is None
+
+
+def test_fig1e_refined_is_fig1e_on_a_coarse_grid_refined_to_0_05_with_the_early_stop():
+    sweep, runs = expand("fig1e_refined")
+    _, full = expand("fig1e")
+    grid = sweep.refine_grid()
+    assert grid.levels == 2 and grid.step == (0.2, 0.2) and grid.n == (13, 13)
+    assert len(runs) == 91
+    fine = {pair(r) for r in full}
+    for r in runs:
+        assert pair(r) in fine  # every coarse point is a fig1e point ...
+        s = r.spec
+        assert s.protocol.stop_when_converged and (s.protocol.t_pre, s.protocol.t_max) == (5.0, 2000.0)
+        assert (s.activity.profile, s.model.n_cells, s.model.v_lumen) == ("none", 300, 100.0)
+    twin = {pair(r): r for r in full}
+    r = runs[0]  # ... with the same spec apart from the name and the early stop
+    a = r.spec.model_dump()
+    b = twin[pair(r)].spec.model_dump()
+    for d in (a, b):
+        d.pop("name")
+        d["protocol"].pop("stop_when_converged")
+    assert a == b
