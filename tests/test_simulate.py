@@ -152,3 +152,30 @@ def test_a_converged_shell_is_not_flagged_unstable():
     assert r.status == "finished", r.message
     e = r.trace["energy"]
     assert abs(e[-1] - e[-6]) < 1e-6 * abs(e[-1])  # converged: the last 5 time units are flat
+
+
+_SUBPROCESS_RUN = """
+import sys
+import numpy as np
+from organoid_cli.spec import spec_from_dict
+from organoid_cli.simulate import simulate
+junk = [np.zeros(int(sys.argv[1]) + k) for k in range(7)]  # another heap layout in each process
+data = {"model": {"n_cells": 100, "alpha": 0.7, "beta": 0.5, "lumen_rescaling": True, "v_lumen": None},
+        "protocol": {"t_pre": 0.2, "t_max": 0.4, "dt": 1e-4}, "activity": {"profile": "linear", "k_t1": 100.0},
+        "output": {"trace_dt": 0.2}}
+r = simulate(spec_from_dict(data))
+print(np.vstack([r.apical, r.basal]).tobytes().hex())
+"""
+
+
+def test_same_spec_is_bit_identical_in_another_process():
+    """Two processes whose arrays lie elsewhere in memory give the same final shape to
+    the bit.  (The vectorised loops fall back to scalar code where a run-time alias
+    check fails; kernels/mechanics.EXACT_LANES keeps both paths identical.  With
+    contraction and reassociation allowed there, the shapes differed by 8e-15.)"""
+    import subprocess
+    import sys
+
+    out = [subprocess.run([sys.executable, "-c", _SUBPROCESS_RUN, str(n)], capture_output=True, text=True,
+                          timeout=300, check=True).stdout for n in (1, 3)]
+    assert out[0] and out[0] == out[1]

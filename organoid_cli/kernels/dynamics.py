@@ -253,15 +253,7 @@ def run_steps(pos, n_verts, rings, n_sides, junctions, v0_cell, alias, in_rosett
             for e in range(n_junctions):
                 if in_rosette[e] != 0:
                     continue
-                j = junctions[e, 0]
-                k = junctions[e, 1]
-                la2 = 0.0
-                lb2 = 0.0
-                for d in range(3):
-                    x = pos[j, d] - pos[k, d]
-                    y = pos[j + n_verts, d] - pos[k + n_verts, d]
-                    la2 += x * x
-                    lb2 += y * y
+                la2, lb2 = kt.junction_squared_lengths(pos, n_verts, junctions[e, 0], junctions[e, 1])
                 if la2 >= dl2x4 or lb2 >= dl2x4:
                     # l_a or l_b >= 2 dl, so l >= dl: no T1 now, and whenever l < dl next
                     # step it is below this step's length -- inf decides the same

@@ -61,6 +61,12 @@ U1 = np.uint64(1)
 # Safe fast-math: contraction and reassociation, but NaN / Inf stay observable so the
 # stability check keeps working.
 FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
+#: The group kernels' loops run vectorised or, where a run-time alias check fails, as
+#: scalar code, and which depends on where the arrays happen to lie in memory; without
+#: contraction and reassociation both paths do the same IEEE operations in the same
+#: order, so a run is bit-identical in every process (measured: with FASTMATH the final
+#: positions of one spec differed by 8e-15 between two processes).
+EXACT_LANES = {"nsz", "arcp", "afn"}
 
 #: indices into the ``terms`` output array
 T_APICAL, T_BASAL, T_LATERAL, T_CELL_VOLUME, T_LUMEN_VOLUME, T_V_LUMEN, T_FORCE2 = 0, 1, 2, 3, 4, 5, 6
@@ -261,7 +267,7 @@ def build_face_batches(n_cells, n_faces, fptr, fidx, fown, fb):
     ptr[0] = U0
 
 
-@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
+@njit(cache=True, fastmath=EXACT_LANES, error_model="numpy", inline="always")
 def _group_geometry(m, nf, s0, f0, xs, ys, zs, cx, cy, cz, sx, sy, sz):
     """Centre c = (1/m) sum_k p_k and S = sum_k p_k x p_{k+1} of the nf faces of one group.
 
@@ -305,7 +311,7 @@ def _group_geometry(m, nf, s0, f0, xs, ys, zs, cx, cy, cz, sx, sy, sz):
         sz[f] = qz
 
 
-@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
+@njit(cache=True, fastmath=EXACT_LANES, error_model="numpy", inline="always")
 def _group_gradient(m, nf, s0, f0, xs, ys, zs, cx, cy, cz, sx, sy, sz, hgam, pcoef, area2, dx, dy, dz):
     """Twice the area and the gradient of the nf faces of one group, slot by slot.
 
@@ -389,7 +395,7 @@ def _group_gradient(m, nf, s0, f0, xs, ys, zs, cx, cy, cz, sx, sy, sz, hgam, pco
             dz[a] += oz
 
 
-@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+@njit(cache=True, fastmath=EXACT_LANES, error_model="numpy")
 def _group(which, m, nf, s0, f0, fb):
     """Pass ``which`` (0 geometry, 1 gradient) on one group, ring size m at run time."""
     if which == 0:
@@ -399,7 +405,7 @@ def _group(which, m, nf, s0, f0, fb):
                         fb.pcoef, fb.area2, fb.ax, fb.ay, fb.az)
 
 
-@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+@njit(cache=True, fastmath=EXACT_LANES, error_model="numpy")
 def _group_fixed(which, m, nf, s0, f0, fb):
     """:func:`_group` compiled once per ring size: m is a literal, the ring loops unroll."""
     literally(m)
@@ -427,6 +433,13 @@ def _dispatch(which, m, nf, s0, f0, fb):
         _group(which, m, nf, s0, f0, fb)
 
 
+@njit(cache=True)
+def _every_group(which, fb):
+    """Pass ``which`` (0 geometry, 1 gradient) over every group of the batches."""
+    for g in range(fb.meta[0]):
+        _dispatch(which, fb.g_size[g], fb.g_nface[g], fb.g_slot0[g], fb.g_face0[g], fb)
+
+
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def _gather(pos, fb):
     """Copy the position of every slot into ``fb.xs``, ``ys``, ``zs``."""
@@ -449,8 +462,7 @@ def face_volumes(pos, n_cells, fb, cell_vol):
     the cell volumes.  Returns the lumen volume (enclosed by the apical faces).
     """
     _gather(pos, fb)
-    for g in range(fb.meta[0]):
-        _dispatch(0, fb.g_size[g], fb.g_nface[g], fb.g_slot0[g], fb.g_face0[g], fb)
+    _every_group(0, fb)
     cx = fb.cx
     cy = fb.cy
     cz = fb.cz
@@ -509,8 +521,7 @@ def energy_gradient(pos, n_cells, alpha, beta, k_cell, v0_cell, k_lumen, v_lumen
             pc += p_lumen
         pcoef[f] = pc / 6.0
         hgam[f] = ha if kind == 0 else (hb if kind == 1 else 0.5)
-    for g in range(fb.meta[0]):
-        _dispatch(1, fb.g_size[g], fb.g_nface[g], fb.g_slot0[g], fb.g_face0[g], fb)
+    _every_group(1, fb)
     ax = fb.ax
     ay = fb.ay
     az = fb.az

@@ -138,8 +138,8 @@ def t1_swap(rings, n_sides, junctions, n_junctions, e, cells_out):
 
 
 @njit(cache=True, inline="always")
-def junction_length(pos, n_verts, j, k):
-    """Junction length l = (l_apical + l_basal)/2 of the junction (j, k) [V_cell^(1/3)]."""
+def junction_squared_lengths(pos, n_verts, j, k):
+    """(l_apical^2, l_basal^2) of the junction (j, k) [V_cell^(2/3)]."""
     la = 0.0
     lb = 0.0
     for d in range(3):
@@ -147,6 +147,13 @@ def junction_length(pos, n_verts, j, k):
         y = pos[j + n_verts, d] - pos[k + n_verts, d]
         la += x * x
         lb += y * y
+    return la, lb
+
+
+@njit(cache=True)
+def junction_length(pos, n_verts, j, k):
+    """Junction length l = (l_apical + l_basal)/2 of the junction (j, k) [V_cell^(1/3)]."""
+    la, lb = junction_squared_lengths(pos, n_verts, j, k)
     return 0.5 * (np.sqrt(la) + np.sqrt(lb))
 
 
