@@ -202,7 +202,6 @@ def run_steps(pos, n_verts, rings, n_sides, junctions, v0_cell, alias, in_rosett
     tau = dstate[D_TAU]
     t1_rate = dstate[D_T1_RATE]
     t1_before = counts[C_PASSIVE] + counts[C_ACTIVE]
-    n_faces = counts[C_N_FACES]
     status = mk.STEP_OK
     done = 0
     for s in range(n_steps):
@@ -286,10 +285,9 @@ def run_steps(pos, n_verts, rings, n_sides, junctions, v0_cell, alias, in_rosett
         t1_rate = t1_rate * leak + (t1_now - t1_before)
         t1_before = t1_now
         if changed:
-            n_faces = mk.build_faces(n_verts, rings, n_sides, junctions, n_junctions, alias, in_rosette,
-                                     fptr, fidx, fown)
-            mk.build_face_batches(n_cells, n_faces, fptr, fidx, fown, batches)
-            counts[C_N_FACES] = n_faces
+            counts[C_N_FACES] = mk.build_faces(n_verts, rings, n_sides, junctions, n_junctions, alias,
+                                               in_rosette, fptr, fidx, fown)
+            mk.build_face_batches(n_cells, counts[C_N_FACES], fptr, fidx, fown, batches)
             # the rise test skips the next comparison (a T1 may raise the energy); an
             # organoid that flips on most steps is caught by the T1-storm test below
             w_prev = np.inf
