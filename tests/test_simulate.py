@@ -168,14 +168,18 @@ print(np.vstack([r.apical, r.basal]).tobytes().hex())
 """
 
 
-def test_same_spec_is_bit_identical_in_another_process():
-    """Two processes whose arrays lie elsewhere in memory give the same final shape to
-    the bit.  (The vectorised loops fall back to scalar code where a run-time alias
-    check fails; kernels/mechanics.EXACT_LANES keeps both paths identical.  With
-    contraction and reassociation allowed there, the shapes differed by 8e-15.)"""
+def test_same_spec_is_bit_identical_in_another_process(tmp_path):
+    """A process that compiles the kernels and one that loads them from its cache, with
+    their arrays elsewhere in memory, give the same final shape to the bit.  Measured:
+    group kernels with contraction and reassociation (kernels/mechanics.EXACT_LANES
+    keeps them off) differed by 8e-15 between heap layouts; a version that called the
+    inlined run-time-size pass from the literal-size one differed between the compiling
+    and the loading process (caught by CI's dask test on a cold cache)."""
+    import os
     import subprocess
     import sys
 
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba")}
     out = [subprocess.run([sys.executable, "-c", _SUBPROCESS_RUN, str(n)], capture_output=True, text=True,
-                          timeout=300, check=True).stdout for n in (1, 3)]
+                          timeout=600, check=True, env=env).stdout for n in (1, 3)]
     assert out[0] and out[0] == out[1]

@@ -395,7 +395,7 @@ def _group_gradient(m, nf, s0, f0, xs, ys, zs, cx, cy, cz, sx, sy, sz, hgam, pco
             dz[a] += oz
 
 
-@njit(cache=True, fastmath=EXACT_LANES, error_model="numpy", inline="always")
+@njit(cache=True, fastmath=EXACT_LANES, error_model="numpy")
 def _group(which, m, nf, s0, f0, fb):
     """Pass ``which`` (0 geometry, 1 gradient) on one group, ring size m at run time."""
     if which == 0:
@@ -409,7 +409,11 @@ def _group(which, m, nf, s0, f0, fb):
 def _group_fixed(which, m, nf, s0, f0, fb):
     """:func:`_group` compiled once per ring size: m is a literal, the ring loops unroll."""
     literally(m)
-    _group(which, m, nf, s0, f0, fb)
+    if which == 0:
+        _group_geometry(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz)
+    else:
+        _group_gradient(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz, fb.hgam,
+                        fb.pcoef, fb.area2, fb.ax, fb.ay, fb.az)
 
 
 @njit(cache=True)
