@@ -7,6 +7,9 @@ rescaled lumen below Nc = 100, where dt = 1e-4 is unstable with v_lumen = 100;
 MODEL.md "Time-step stability"), relaxed for ``relax_steps`` at alpha = beta = 1.2,
 then ``repeats`` timed calls of ``steps`` steps each.  Reported: the median rate and
 the time of the first call (compilation, or loading the on-disk kernel cache).
+With ``scheme="lumen_implicit"`` (and a larger ``dt``) the same step with the lumen
+term linearly implicit; the rate in simulated time per second (steps/s x dt) compares
+the schemes.
 """
 from __future__ import annotations
 
@@ -34,17 +37,18 @@ def bench_tissue(n_cells: int, seed: int = 0) -> tuple[Tissue, float]:
     return tissue, v_lumen
 
 
-def bench_integrator(n_cells: int, k_t1: float = 0.0, seed: int = 0) -> Integrator:
+def bench_integrator(n_cells: int, k_t1: float = 0.0, seed: int = 0, scheme: str = "euler",
+                     dt: float = BENCH_DT) -> Integrator:
     """Integrator of the benchmark: no T1s at all when k_t1 = 0, else passive T1s and a
-    constant active rate k_t1."""
+    constant active rate k_t1; time step ``dt`` with ``scheme`` (dynamics.Integrator)."""
     tissue, v_lumen = bench_tissue(n_cells, seed)
     rule = (T1Rule(passive=True, profile="constant", k0=k_t1) if k_t1 > 0
             else T1Rule(passive=False, profile="none"))
-    return Integrator(tissue, Mechanics(BENCH_ALPHA, BENCH_BETA, v_lumen=v_lumen), rule, BENCH_DT, seed)
+    return Integrator(tissue, Mechanics(BENCH_ALPHA, BENCH_BETA, v_lumen=v_lumen), rule, dt, seed, scheme=scheme)
 
 
 def run_benchmarks(n_cells: list[int], steps: int = 2000, repeats: int = 7, k_t1: float = 0.0,
-                   relax_steps: int = 2000) -> list[dict]:
+                   relax_steps: int = 2000, scheme: str = "euler", dt: float = BENCH_DT) -> list[dict]:
     """Median steps/s of the full time step (one thread), one row per cell number -- and,
     when k_t1 > 0, a second row per cell number with T1s at rate k_t1.
 
@@ -56,7 +60,7 @@ def run_benchmarks(n_cells: list[int], steps: int = 2000, repeats: int = 7, k_t1
     configs = []
     for n in n_cells:
         for k in rates:
-            integ = bench_integrator(n, k)
+            integ = bench_integrator(n, k, scheme=scheme, dt=dt)
             t0 = time.perf_counter()
             integ.advance(1)
             first_call = time.perf_counter() - t0
@@ -78,7 +82,8 @@ def run_benchmarks(n_cells: list[int], steps: int = 2000, repeats: int = 7, k_t1
         n_t1 = (t1["t1_active"] + t1["t1_passive"]) - (c["t1_start"]["t1_active"] + c["t1_start"]["t1_passive"])
         rows.append(dict(n_cells=c["n_cells"], k_t1=c["k_t1"], n_vertices=integ.tissue.pos.shape[0],
                          n_junctions=integ.tissue.n_junctions, steps=steps, repeats=repeats,
-                         compile_s=c["compile_s"], steps_per_s=steps / med, us_per_step=med / steps * 1e6,
+                         scheme=scheme, dt=dt, compile_s=c["compile_s"], steps_per_s=steps / med,
+                         time_per_s=steps / med * dt, us_per_step=med / steps * 1e6,
                          best_us_per_step=min(times) / steps * 1e6,
                          t1_per_1000_steps=1000.0 * n_t1 / (steps * repeats)))
     return rows

@@ -186,12 +186,15 @@ def run(
 
 
 def _bench_table(rows: list[dict]) -> str:
-    header = (f"{'Nc':>6}  {'k_T1':>6}  {'steps':>8}  {'steps/s (median)':>16}  {'us/step':>9}  "
-              f"{'T1/1000 steps':>13}  {'compile s':>9}")
+    header = (f"{'Nc':>6}  {'k_T1':>6}  {'scheme':>14}  {'dt':>7}  {'steps':>8}  {'steps/s (median)':>16}  "
+              f"{'us/step':>9}  {'tau_0/s':>8}  {'T1/1000 steps':>13}  {'compile s':>9}")
     lines = [header, "-" * len(header)]
     for r in rows:
-        lines.append(f"{r['n_cells']:>6}  {r.get('k_t1', 0.0):>6g}  {r['steps']:>8}  {r['steps_per_s']:>16,.0f}  "
-                     f"{r['us_per_step']:>9.2f}  {r.get('t1_per_1000_steps', 0.0):>13.2f}  {r['compile_s']:>9.2f}")
+        dt = r.get("dt", 1e-4)
+        lines.append(f"{r['n_cells']:>6}  {r.get('k_t1', 0.0):>6g}  {r.get('scheme', 'euler'):>14}  {dt:>7.1e}  "
+                     f"{r['steps']:>8}  {r['steps_per_s']:>16,.0f}  {r['us_per_step']:>9.2f}  "
+                     f"{r.get('time_per_s', r['steps_per_s'] * dt):>8.2f}  {r.get('t1_per_1000_steps', 0.0):>13.2f}  "
+                     f"{r['compile_s']:>9.2f}")
     return "\n".join(lines)
 
 
@@ -203,6 +206,9 @@ def bench(
     repeats: Annotated[int, typer.Option("--repeats", min=1, help="Timed calls per Nc (median reported).")] = 7,
     k_t1: Annotated[float, typer.Option(
         "--k-t1", min=0.0, help="Also time with T1s on: passive T1s and a constant active rate k_T1.")] = 0.0,
+    integrator: Annotated[str, typer.Option(
+        "--integrator", help="Time-step scheme: euler or lumen_implicit (protocol.integrator).")] = "euler",
+    dt: Annotated[float, typer.Option("--dt", min=1e-7, max=1e-2, help="Time step (tau_0).")] = 1e-4,
     as_json: Annotated[bool, typer.Option("--json", help="Print JSON instead of a table.")] = False,
 ) -> None:
     """Time the compiled time loop: steps/s and us/step per Nc (compile time apart)."""
@@ -210,8 +216,10 @@ def bench(
     bad = [n for n in cells if n < 22]
     if bad:
         raise _fail(f"--nc {bad[0]}: at least 22 cells (the benchmark shell uses the rescaled lumen)")
+    if integrator not in ("euler", "lumen_implicit"):
+        raise _fail(f"--integrator {integrator}: euler or lumen_implicit")
     bench_mod = importlib.import_module("organoid_cli.bench")
-    rows = bench_mod.run_benchmarks(cells, steps, repeats=repeats, k_t1=k_t1)
+    rows = bench_mod.run_benchmarks(cells, steps, repeats=repeats, k_t1=k_t1, scheme=integrator, dt=dt)
     if as_json:
         typer.echo(json.dumps(rows, indent=2))
     else:

@@ -68,10 +68,14 @@ class T1Rule:
 
 
 class Integrator:
-    """Explicit-Euler dynamics with T1 transitions of one tissue (in place)."""
+    """Overdamped dynamics with T1 transitions of one tissue (in place).
+
+    ``scheme``: "euler" (explicit Euler, the paper's) or "lumen_implicit" (the lumen
+    volume term linearly implicit, the rest explicit; kernels.dynamics).
+    """
 
     def __init__(self, tissue, mechanics: Mechanics, rule: T1Rule, dt: float, seed: int,
-                 t0: float = 0.0, max_step: float = 0.5, rise_window: int = 100):
+                 t0: float = 0.0, max_step: float = 0.5, rise_window: int = 100, scheme: str = "euler"):
         self.tissue = tissue
         self.mechanics = mechanics
         self.rule = rule
@@ -92,7 +96,7 @@ class Integrator:
         self.fpar[[kd.F_DT, kd.F_MAX_STEP, kd.F_RISE_WINDOW]] = dt, max_step, rise_window
         self.fpar[[kd.F_DL, kd.F_ROSETTE_TIME, kd.F_SPLIT, kd.F_K0, kd.F_T_MAX]] = (
             rule.dl, rule.rosette_time, rule.split_length, rule.k0, rule.t_max)
-        self.ipar = np.array([int(rule.passive), kd.PROFILES[rule.profile]], dtype=np.int64)
+        self.ipar = np.array([int(rule.passive), kd.PROFILES[rule.profile], kd.SCHEMES[scheme]], dtype=np.int64)
         self.dstate = np.zeros(kd.N_DSTATE)
         self.dstate[kd.D_T] = t0
         self.dstate[kd.D_ENERGY] = np.inf

@@ -84,7 +84,9 @@ def model_rules(spec, flips: int) -> dict[str, str]:
         "energy": "sum alpha*A_a + beta*A_b + sum_junctions A_l + K_cell*sum (V-V0)^2 + K_lumen*(V_l-v_l)^2 (no 1/2)",
         "faces": "fan of triangles around the vertex mean (mean moves with the vertices)",
         "lumen_volume": "volume enclosed by the apical surface",
-        "integrator": "explicit Euler r <- r - dt grad w, mobility 1",
+        "integrator": ("explicit Euler r <- r - dt grad w, mobility 1" if spec.protocol.integrator == "euler" else
+                       "linearly implicit lumen term: r <- r - dt (I + 2 K_lumen dt a a^T)^-1 grad w, "
+                       "a = dV_lumen/dr (Sherman-Morrison), the rest explicit Euler, mobility 1"),
         "protocol": "pre-relaxation (t in [-t_pre, 0], k_T1 = 0) then main phase t in [0, t_max]",
         "initial_shell": (f"dual of the lowest Thomson minimum of {spec.initial.thomson_starts} seeded starts; "
                           f"{flips} junction(s) shorter than {spec.initial.min_junction} flipped"),
@@ -209,7 +211,7 @@ def simulate(spec, progress=None) -> SimulationResult:
     dt = p.dt
     integ = Integrator(tissue, Mechanics(m.alpha, m.beta, m.k_cell, m.k_lumen, m.resolved_v_lumen()),
                        t1_rule(spec), dt, spec.seed, t0=-p.t_pre, max_step=p.max_step,
-                       rise_window=p.rise_window)
+                       rise_window=p.rise_window, scheme=p.integrator)
     rec = _Recorder(tissue, spec)
     trace_steps = max(1, int(round(o.trace_dt / dt)))
     snap_steps = max(1, int(round(o.snapshot_dt / dt))) if o.snapshot_dt else 0

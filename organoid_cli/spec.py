@@ -67,6 +67,10 @@ class ProtocolParams(_Strict):
     """Time integration and protocol (MODEL.md "Dynamics")."""
 
     dt: float = Field(1e-4, gt=0.0, description="Euler time step in tau_0")
+    integrator: Literal["euler", "lumen_implicit"] = Field(
+        "euler", description="euler: explicit Euler (the paper's); lumen_implicit: the lumen-volume term "
+                             "linearly implicit (Sherman-Morrison), the rest explicit, stable at dt about 10x "
+                             "larger (MODEL.md \"Time-step stability\")")
     t_pre: float = Field(5.0, ge=0.0, description="pre-relaxation time at k_T1 = 0")
     t_max: float = Field(2000.0, ge=0.0, description="length of the main phase")
     max_step: float = Field(

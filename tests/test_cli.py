@@ -235,9 +235,9 @@ def test_run_fake_unstable_exit_1_file_written(tiny, outdir, fake_simulate):
 def fake_bench(monkeypatch):
     calls = []
 
-    def run_benchmarks(n_cells, steps, repeats=5, k_t1=0.0):
-        calls.append((list(n_cells), steps, repeats))
-        return [dict(n_cells=n, steps=steps, repeats=repeats, compile_s=1.5,
+    def run_benchmarks(n_cells, steps, repeats=5, k_t1=0.0, scheme="euler", dt=1e-4):
+        calls.append((list(n_cells), steps, repeats, scheme, dt))
+        return [dict(n_cells=n, steps=steps, repeats=repeats, compile_s=1.5, scheme=scheme, dt=dt,
                      steps_per_s=1e6 / n, us_per_step=n / 1.0) for n in n_cells]
 
     mod = types.ModuleType("organoid_cli.bench")
@@ -249,7 +249,7 @@ def fake_bench(monkeypatch):
 def test_bench_fake_table(fake_bench):
     res = invoke("bench", "--nc", "32", "--nc", "100", "--steps", "50", "--repeats", "3")
     assert res.exit_code == 0, res.stderr
-    assert fake_bench == [([32, 100], 50, 3)]
+    assert fake_bench == [([32, 100], 50, 3, "euler", 1e-4)]
     lines = res.stdout.strip().splitlines()
     assert "Nc" in lines[0] and "steps/s" in lines[0] and "us/step" in lines[0] and "compile" in lines[0]
     assert lines[2].split()[0] == "32" and lines[3].split()[0] == "100"
@@ -260,6 +260,17 @@ def test_bench_fake_json(fake_bench):
     assert res.exit_code == 0
     rows = json.loads(res.stdout)
     assert rows[0]["n_cells"] == 32 and rows[0]["repeats"] == 7
+
+
+def test_bench_fake_integrator(fake_bench):
+    res = invoke("bench", "--nc", "100", "--integrator", "lumen_implicit", "--dt", "5e-4")
+    assert res.exit_code == 0, res.stderr
+    assert fake_bench == [([100], 2000, 7, "lumen_implicit", 5e-4)]
+    row = res.stdout.strip().splitlines()[2].split()
+    assert row[2] == "lumen_implicit" and float(row[3]) == 5e-4
+    assert float(row[7]) == pytest.approx(1e6 / 100 * 5e-4, abs=0.01)  # tau_0 per second = steps/s x dt
+    bad = invoke("bench", "--integrator", "rk4")
+    assert bad.exit_code == 2 and bad.stderr.strip() == "organoid: error: --integrator rk4: euler or lumen_implicit"
 
 
 def test_bench_bad_nc():

@@ -30,6 +30,8 @@ RUN_COUNTS = {
     "grid_k0_nc100": 5 * 5 - 3,  # alpha + beta <= 2.6 drops (1.2, 1.5), (1.5, 1.2), (1.5, 1.5)
     "grid_k0_nc300": 6,
     "fig1e_refined": sum(1 for i in range(13) for j in range(13) if i + j <= 12),  # 0.1 + 0.2 i, level 0
+    "dt_study_nc100": 4 * 2 * 5,  # Fig. 1d points x (Euler 1e-4, lumen-implicit 5e-4) x seeds 1-5
+    "dt_study_nc300": 4 * 2 * 5,
 }
 FIG1D_PAIRS = [(0.7, 0.5), (1.1, 0.5), (0.5, 1.1), (1.2, 1.2)]
 
@@ -92,10 +94,13 @@ def test_preset_runs_are_distinct_labelled_and_on_whole_steps(name):
     assert [r.index for r in runs] == list(range(len(runs)))
     for r in runs:
         assert r.spec.name == name  # run files say which campaign they belong to
-        assert r.spec.protocol.dt == 1e-4
+        dt = r.spec.protocol.dt
+        # the paper's explicit step everywhere, except the larger steps of the time-step study
+        assert (dt, r.spec.protocol.integrator) == (1e-4, "euler") or (
+            name.startswith("dt_study") and (dt, r.spec.protocol.integrator) == (5e-4, "lumen_implicit"))
         for value in (r.spec.protocol.t_pre, r.spec.protocol.t_max, r.spec.output.trace_dt,
-                      r.spec.output.snapshot_dt or r.spec.protocol.dt):
-            assert abs(value / 1e-4 - round(value / 1e-4)) < 1e-6
+                      r.spec.output.snapshot_dt or dt):
+            assert abs(value / dt - round(value / dt)) < 1e-6
 
 
 def test_smoke_is_a_small_2x2_grid_with_t1s():
@@ -244,3 +249,20 @@ def test_fig1e_refined_is_fig1e_on_a_coarse_grid_refined_to_0_05_with_the_early_
         d.pop("name")
         d["protocol"].pop("stop_when_converged")
     assert a == b
+
+
+@pytest.mark.parametrize("name, n_cells", [("dt_study_nc100", 100), ("dt_study_nc300", 300)])
+def test_dt_study_arms_run_the_same_fig1d_points_and_seeds(name, n_cells):
+    """Both arms of the time-step study: the four Fig. 1d points, seeds 1-5, the Fig. 1d
+    protocol (linear k_T1 from 200, t_max = 1000); Euler at dt = 1e-4 and the lumen-implicit
+    step at 5e-4; at Nc = 100 the Methods lumen and rate rescaling."""
+    _, runs = expand(name)
+    arms = {}
+    for run in runs:
+        p, m, a = run.spec.protocol, run.spec.model, run.spec.activity
+        assert (a.profile, a.k_t1, p.t_max, p.t_pre, m.n_cells) == ("linear", 200.0, 1000.0, 5.0, n_cells)
+        assert m.resolved_v_lumen() == pytest.approx(100.0 if n_cells == 300 else rescaled_lumen_volume(100))
+        assert a.rescale_with_n_cells == (n_cells == 100)
+        arms.setdefault((p.integrator, p.dt), set()).add((pair(run), run.spec.seed))
+    want = {(ab, s) for ab in FIG1D_PAIRS for s in range(1, 6)}
+    assert arms == {("euler", 1e-4): want, ("lumen_implicit", 5e-4): want}

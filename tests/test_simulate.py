@@ -183,3 +183,67 @@ def test_same_spec_is_bit_identical_in_another_process(tmp_path):
     out = [subprocess.run([sys.executable, "-c", _SUBPROCESS_RUN, str(n)], capture_output=True, text=True,
                           timeout=600, check=True, env=env).stdout for n in (1, 3)]
     assert out[0] and out[0] == out[1]
+
+
+def _lumen_gradient_fd(a, b, ptr, verts, v_lumen, h=1e-6):
+    """dV_lumen/dr by central differences of the energy kernel's lumen volume (2V, 3)."""
+    x = np.vstack([a, b])
+    nv = a.shape[0]
+    out = np.zeros_like(x)
+    for i in range(nv):  # the lumen is bounded by the apical surface: basal rows are 0
+        for d in range(3):
+            vals = []
+            for sign in (1.0, -1.0):
+                y = x.copy()
+                y[i, d] += sign * h
+                vals.append(energy_and_gradient(y[:nv], y[nv:], ptr, verts, 1.2, 1.2, v_lumen=v_lumen)[1]["v_lumen"])
+            out[i, d] = (vals[0] - vals[1]) / (2 * h)
+    return out
+
+
+def test_one_step_is_linearly_implicit_in_the_lumen():
+    """integrator lumen_implicit, one step of dt = 1e-3 from the initial shell: the step is
+    r <- r - dt (I + 2 K_lumen dt a a^T)^-1 grad w, with a = dV_lumen/dr taken here by
+    central differences and the system solved densely (numpy.linalg.solve), to 1e-10
+    absolute (the FD error of a, 1e-9 relative, enters at 2 K_lumen dt |a|^2 ~ 1)."""
+    import organoid_cli
+
+    dt = 1e-3
+    v_l = rescaled_lumen_volume(100)
+    r = simulate(_spec(protocol__t_pre=0.0, protocol__t_max=dt, protocol__dt=dt, output__trace_dt=dt,
+                       protocol__integrator="lumen_implicit", t1__passive=False))
+    assert r.status == "finished" and r.steps == 1
+    a, b, ptr, verts = organoid_cli.spherical_shell(100, v_lumen=v_l)
+    _, _, ga, gb = energy_and_gradient(a, b, ptr, verts, 1.2, 1.2, v_lumen=v_l)
+    g = np.vstack([ga, gb]).ravel()
+    lg = _lumen_gradient_fd(a, b, ptr, verts, v_l).ravel()
+    m = np.eye(g.size) + 2.0 * 100.0 * dt * np.outer(lg, lg)
+    step = (-dt * np.linalg.solve(m, g)).reshape(-1, 3)
+    nv = a.shape[0]
+    assert np.abs(r.apical - (a + step[:nv])).max() <= 1e-10
+    assert np.abs(r.basal - (b + step[nv:])).max() <= 1e-10
+    # and it is not the explicit step: along a the implicit step is shorter
+    explicit = -dt * g
+    assert abs(lg @ step.ravel()) < 0.9 * abs(lg @ explicit)
+    assert "implicit" in r.rules["integrator"] and "Sherman-Morrison" in r.rules["integrator"]
+
+
+def test_lumen_implicit_is_stable_where_euler_is_not_and_agrees_with_it():
+    """Nc = 100 at the unrescaled v_lumen = 100, where the lumen mode limits explicit Euler
+    to dt < 2.0e-4 (MODEL.md "Time-step stability"): at dt = 5e-4 Euler goes unstable,
+    the linearly implicit lumen step runs, and at t = 5 its energy, lumen volume and
+    reduced volume are those of Euler at dt = 2.5e-5 to 1e-7 relative (measured: 3e-9
+    in the energy), with no T1 in either.  (Euler at dt = 1e-4, where 2 K_lumen |a|^2 dt
+    is about 1, is stable here but makes 18 spurious passive T1s by t = 10 and ends 7e-4
+    higher in energy.)"""
+    common = dict(model__lumen_rescaling=False, model__v_lumen=100.0, protocol__t_pre=0.0,
+                  protocol__t_max=5.0, output__trace_dt=1.0)
+    bad = simulate(_spec(protocol__dt=5e-4, **common))
+    assert bad.status == "unstable"
+    imp = simulate(_spec(protocol__dt=5e-4, protocol__integrator="lumen_implicit", **common))
+    ref = simulate(_spec(protocol__dt=2.5e-5, **common))
+    assert imp.status == ref.status == "finished", (imp.message, ref.message)
+    assert imp.steps * 20 == ref.steps
+    assert imp.trace["t1_passive"][-1] == ref.trace["t1_passive"][-1] == 0
+    for col in ("energy", "v_lumen", "reduced_volume"):
+        assert imp.trace[col][-1] == pytest.approx(ref.trace[col][-1], rel=1e-7), col

@@ -868,3 +868,36 @@ def test_face_batches_are_the_face_list_regrouped(open_rosettes):
     np.testing.assert_allclose(vol_c, ref, rtol=0, atol=1e-12)
     assert lumen == pytest.approx(ref_lumen, rel=1e-13)
     assert mk.MAX_RING >= MAX_SIDES
+
+
+def test_lumen_volume_gradient_matches_central_differences(open_rosettes):
+    """kernels.mechanics.lumen_volume_gradient (the vector a of the linearly implicit lumen
+    step) against central differences of the lumen volume, h = 1e-6, on every coordinate
+    of a tissue with three open rosettes: |fd - a| <= 1e-7 max|a|; basal rows and the
+    collapsed partners are exactly 0 (moving them does not change V_lumen)."""
+    from organoid_cli.kernels import mechanics as mk
+
+    tis, pairs = open_rosettes
+    tis = _clone(tis)
+    nv = tis.n_verts
+    tissue_energy(tis, ALPHA, BETA, K_CELL, K_LUMEN, V_LUMEN)
+    fb = tis.buffers()["batches"]
+    mk.lumen_volume_gradient(fb, nv)
+    a = fb.lumen_grad.copy()
+    x0 = tis.pos.copy()
+    fd = np.zeros_like(a)
+    h = 1e-6
+    for i in range(nv):  # apical rows; a partner moved alone has no slot, so FD there is 0 too
+        for d in range(3):
+            vals = []
+            for sign in (1.0, -1.0):
+                tis.pos[:] = x0
+                tis.pos[i, d] += sign * h
+                vals.append(tissue_energy(tis, ALPHA, BETA, K_CELL, K_LUMEN, V_LUMEN)[1]["v_lumen"])
+            fd[i, d] = (vals[0] - vals[1]) / (2 * h)
+    tis.pos[:] = x0
+    assert np.abs(a).max() > 0.1
+    assert np.abs(fd - a).max() <= 1e-7 * np.abs(a).max()
+    assert np.all(a[nv:] == 0.0)
+    for _, k in pairs:
+        assert np.all(a[k] == 0.0)

@@ -1,4 +1,4 @@
-"""The compiled time loop: explicit Euler + T1 transitions with rosettes (Numba only).
+"""The compiled time loop: Euler steps + T1 transitions with rosettes (Numba only).
 
 One call advances ``n_steps`` steps without returning to Python.  Each step
 (MODEL.md "Dynamics", "T1 transitions"):
@@ -15,6 +15,9 @@ One call advances ``n_steps`` steps without returning to Python.  Each step
    O(dt) and the energy rise by ~1e-8 relative in about a quarter of the steps, which is
    not an instability; an unstable mode grows past 1e-6 within tens of steps.  Then
    r <- r - dt grad w (a collapsed pair moves as one vertex: its partner is copied onto it);
+   with the ``lumen_implicit`` scheme the lumen term is linearly implicit instead,
+   r <- r - dt (I + 2 K_L dt a a^T)^-1 grad w, a = dV_lumen/dr (Sherman--Morrison, O(V));
+   the checks above look at grad w itself, which bounds the step from above;
 3. t <- t + dt; rosettes older than ``rosette_time`` are resolved: the pair is split by
    ``split_length`` along the direction from cell L's face centroid to cell R's (L, R:
    the cells that lost a side), perpendicular to the local apico-basal axis;
@@ -49,8 +52,11 @@ F_ALPHA, F_BETA, F_K_CELL, F_K_LUMEN, F_V_LUMEN, F_DT, F_MAX_STEP, F_RISE_WINDOW
 F_DL, F_ROSETTE_TIME, F_SPLIT, F_K0, F_T_MAX = 8, 9, 10, 11, 12
 N_FPAR = 13
 # integer parameters (ipar)
-I_PASSIVE, I_PROFILE = 0, 1
-N_IPAR = 2
+I_PASSIVE, I_PROFILE, I_SCHEME = 0, 1, 2
+N_IPAR = 3
+# time-step schemes (ipar[I_SCHEME]; MODEL.md "Time-step stability")
+SCHEME_EULER, SCHEME_LUMEN_IMPLICIT = 0, 1
+SCHEMES = {"euler": SCHEME_EULER, "lumen_implicit": SCHEME_LUMEN_IMPLICIT}
 # activity profiles k_T1(t)
 PROFILE_NONE, PROFILE_CONSTANT, PROFILE_LINEAR, PROFILE_STEP = 0, 1, 2, 3
 PROFILES = {"none": PROFILE_NONE, "constant": PROFILE_CONSTANT, "linear": PROFILE_LINEAR, "step": PROFILE_STEP}
@@ -193,6 +199,8 @@ def run_steps(pos, n_verts, rings, n_sides, junctions, v0_cell, alias, in_rosett
     split = fpar[F_SPLIT]
     passive = ipar[I_PASSIVE] != 0
     profile = ipar[I_PROFILE]
+    lumen_implicit = ipar[I_SCHEME] == SCHEME_LUMEN_IMPLICIT
+    c_lumen = 2.0 * k_lumen * dt
     k0 = fpar[F_K0]
     t_max = fpar[F_T_MAX]
     t = dstate[D_T]
@@ -222,6 +230,9 @@ def run_steps(pos, n_verts, rings, n_sides, junctions, v0_cell, alias, in_rosett
         if rising > rise_limit:
             status = mk.STEP_ENERGY_RISING
             break
+        if lumen_implicit:  # grad becomes (I + 2 K_L dt a a^T)^-1 grad
+            mk.lumen_volume_gradient(batches, n_verts)
+            mk.implicit_lumen_direction(grad, batches.lumen_grad, n_verts, c_lumen)
         for i in range(n_rows):
             pos[i, 0] -= dt * grad[i, 0]
             pos[i, 1] -= dt * grad[i, 1]

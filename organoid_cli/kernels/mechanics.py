@@ -173,6 +173,7 @@ class FaceBatches(NamedTuple):
     pcoef: np.ndarray       # (faces,) P/6: dw/dV_f / 6
     hgam: np.ndarray        # (faces,) gamma/2: half the face tension
     pres: np.ndarray        # (Nc + 1,) 2 K_cell (V_c - V0_c); entry Nc (no cell) is 0
+    lumen_grad: np.ndarray  # (2V, 3) gradient of the lumen volume, dV_lumen/dr (apical rows; basal rows 0)
 
 
 #: largest face ring the batches take (a cell has at most tissue.MAX_SIDES = 16 sides)
@@ -189,7 +190,7 @@ def new_face_batches(n_faces: int, n_slots: int, n_cells: int, n_rows: int) -> F
     slots_f = [np.zeros(n_slots) for _ in range(6)]
     faces_f = [np.zeros(n_faces) for _ in range(9)]
     return FaceBatches(np.zeros(3, dtype=np.int64), *groups, *slots_u, *faces_i, *slots_f, *faces_f,
-                       np.zeros(n_cells + 1))
+                       np.zeros(n_cells + 1), np.zeros((n_rows, 3)))
 
 
 @njit(cache=True)
@@ -561,6 +562,76 @@ def energy_gradient(pos, n_cells, alpha, beta, k_cell, v0_cell, k_lumen, v_lumen
     terms[T_FORCE2] = force2
     return (terms[T_APICAL] + terms[T_BASAL] + terms[T_LATERAL]
             + terms[T_CELL_VOLUME] + terms[T_LUMEN_VOLUME])
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+def lumen_volume_gradient(fb, n_verts):
+    """Gradient of the lumen volume, a = dV_lumen/dr, into ``fb.lumen_grad`` (2V, 3).
+
+    Call after :func:`face_volumes` (it uses the gathered positions, the centres c and
+    S of pass 1).  V_lumen = sum over apical faces of c . S / 6 with c the vertex mean
+    of the m ring vertices, so ring vertex j of a face gets
+    a_j = (S / m + c x (p_{j-1} - p_{j+1})) / 6 [V_cell^(2/3)]; only apical rows
+    (r < ``n_verts``) are non-zero.  A collapsed partner row (no slot) stays 0.
+    """
+    out = fb.lumen_grad
+    for r in range(n_verts):
+        out[r, 0] = 0.0
+        out[r, 1] = 0.0
+        out[r, 2] = 0.0
+    xs = fb.xs
+    ys = fb.ys
+    zs = fb.zs
+    for g in range(fb.meta[0]):
+        m = fb.g_size[g]
+        nf = fb.g_nface[g]
+        s0 = fb.g_slot0[g]
+        f0 = fb.g_face0[g]
+        inv = 1.0 / m
+        for i in range(nf):
+            f = f0 + i
+            if fb.face_kind[f] != 0:
+                continue
+            ccx = fb.cx[f]
+            ccy = fb.cy[f]
+            ccz = fb.cz[f]
+            bx = fb.sx[f] * inv
+            by = fb.sy[f] * inv
+            bz = fb.sz[f] * inv
+            for k in range(m):
+                a = s0 + k * nf + i
+                p = s0 + ((k + m - U1) % m) * nf + i
+                q = s0 + ((k + U1) % m) * nf + i
+                dx = xs[p] - xs[q]
+                dy = ys[p] - ys[q]
+                dz = zs[p] - zs[q]
+                r = fb.slot_row[a]
+                out[r, 0] += (bx + ccy * dz - ccz * dy) / 6.0
+                out[r, 1] += (by + ccz * dx - ccx * dz) / 6.0
+                out[r, 2] += (bz + ccx * dy - ccy * dx) / 6.0
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+def implicit_lumen_direction(grad, a, n_verts, c):
+    """Turn ``grad`` into the linearly implicit step direction of the lumen term, in place.
+
+    The lumen term K_L (V_L - v_L)^2 has the rank-one stiff Hessian 2 K_L a a^T
+    (a = dV_L/dr, :func:`lumen_volume_gradient`).  Solving (I + c a a^T) d = g with
+    c = 2 K_L dt by Sherman--Morrison gives d = g - a c (a . g) / (1 + c |a|^2), and
+    r <- r - dt d is the step that treats the lumen volume implicitly and everything
+    else explicitly.  Only apical rows (r < ``n_verts``) change.  Returns a . g.
+    """
+    ag = 0.0
+    aa = 0.0
+    for r in range(n_verts):
+        ag += a[r, 0] * grad[r, 0] + a[r, 1] * grad[r, 1] + a[r, 2] * grad[r, 2]
+        aa += a[r, 0] * a[r, 0] + a[r, 1] * a[r, 1] + a[r, 2] * a[r, 2]
+    f = c * ag / (1.0 + c * aa)
+    for r in range(n_verts):
+        grad[r, 0] -= f * a[r, 0]
+        grad[r, 1] -= f * a[r, 1]
+        grad[r, 2] -= f * a[r, 2]
+    return ag
 
 
 # status codes of the time loop (kernels.dynamics.run_steps)
