@@ -582,6 +582,7 @@ def lumen_volume_gradient(fb, n_verts):
     xs = fb.xs
     ys = fb.ys
     zs = fb.zs
+    sixth = 1.0 / 6.0
     for g in range(fb.meta[0]):
         m = fb.g_size[g]
         nf = fb.g_nface[g]
@@ -591,24 +592,26 @@ def lumen_volume_gradient(fb, n_verts):
         for i in range(nf):
             f = f0 + i
             if fb.face_kind[f] != 0:
-                continue
-            ccx = fb.cx[f]
-            ccy = fb.cy[f]
-            ccz = fb.cz[f]
-            bx = fb.sx[f] * inv
-            by = fb.sy[f] * inv
-            bz = fb.sz[f] * inv
+                break  # lanes keep face-list order, apical faces first: the rest is basal or lateral
+            ccx = fb.cx[f] * sixth
+            ccy = fb.cy[f] * sixth
+            ccz = fb.cz[f] * sixth
+            bx = fb.sx[f] * inv * sixth
+            by = fb.sy[f] * inv * sixth
+            bz = fb.sz[f] * inv * sixth
+            sp = s0 + (m - U1) * nf + i  # slot of vertex j - 1, j, j + 1
+            sa = s0 + i
             for k in range(m):
-                a = s0 + k * nf + i
-                p = s0 + ((k + m - U1) % m) * nf + i
-                q = s0 + ((k + U1) % m) * nf + i
-                dx = xs[p] - xs[q]
-                dy = ys[p] - ys[q]
-                dz = zs[p] - zs[q]
-                r = fb.slot_row[a]
-                out[r, 0] += (bx + ccy * dz - ccz * dy) / 6.0
-                out[r, 1] += (by + ccz * dx - ccx * dz) / 6.0
-                out[r, 2] += (bz + ccx * dy - ccy * dx) / 6.0
+                sq = sa + nf if k + U1 < m else s0 + i
+                dx = xs[sp] - xs[sq]
+                dy = ys[sp] - ys[sq]
+                dz = zs[sp] - zs[sq]
+                r = fb.slot_row[sa]
+                out[r, 0] += bx + ccy * dz - ccz * dy
+                out[r, 1] += by + ccz * dx - ccx * dz
+                out[r, 2] += bz + ccx * dy - ccy * dx
+                sp = sa
+                sa = sq
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
