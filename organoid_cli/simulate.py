@@ -49,8 +49,17 @@ def reduced_volume(tissue) -> float:
     return float(6.0 * np.sqrt(np.pi) * vol / area ** 1.5)
 
 
+def initial_noise(seed: int, shape) -> np.ndarray:
+    """Standard normal draws of the initial-shell noise of a run with this seed.
+
+    numpy's PCG64 on the seed sequence (seed, 1): independent of the run's xoshiro
+    stream (which drives the active T1s) and of the Thomson starts (``shell_seed``)."""
+    return np.random.Generator(np.random.PCG64(np.random.SeedSequence([int(seed), 1]))).standard_normal(shape)
+
+
 def initial_tissue(spec):
-    """Initial shell of a spec as a Tissue, with short dual junctions flipped.
+    """Initial shell of a spec as a Tissue: the dual shell, moved by ``initial.position_noise``
+    times :func:`initial_noise` if asked, then its short junctions flipped.
 
     Returns (tissue, number of junctions flipped).
     """
@@ -63,6 +72,8 @@ def initial_tissue(spec):
         m.n_cells, v_lumen=m.resolved_v_lumen(), seed=spec.initial.shell_seed,
         n_starts=spec.initial.thomson_starts)
     tissue = Tissue.from_csr(apical, basal, cell_ptr, cell_verts, v0_cell=m.v0_cell)
+    if spec.initial.position_noise > 0:
+        tissue.pos += spec.initial.position_noise * initial_noise(spec.seed, tissue.pos.shape)
     flips = resolve_short_junctions(tissue, spec.initial.min_junction) if spec.initial.min_junction > 0 else 0
     check_invariants(tissue)
     return tissue, flips
@@ -89,7 +100,9 @@ def model_rules(spec, flips: int) -> dict[str, str]:
                        "a = dV_lumen/dr (Sherman-Morrison), the rest explicit Euler, mobility 1"),
         "protocol": "pre-relaxation (t in [-t_pre, 0], k_T1 = 0) then main phase t in [0, t_max]",
         "initial_shell": (f"dual of the lowest Thomson minimum of {spec.initial.thomson_starts} seeded starts; "
-                          f"{flips} junction(s) shorter than {spec.initial.min_junction} flipped"),
+                          f"{flips} junction(s) shorter than {spec.initial.min_junction} flipped"
+                          + (f"; every vertex coordinate moved by N(0, {spec.initial.position_noise:g}^2) "
+                             f"(PCG64, seed sequence (seed, 1)) before that" if spec.initial.position_noise > 0 else "")),
         "lumen_rescaling": "Methods Eq. (rescale)" if spec.model.lumen_rescaling else "off",
         "t1": t1_rule(spec).describe(),
         "t1_rate_rescaling": ("k_T1 -> k_T1 E(N_c)/E(300)" if spec.activity.rescale_with_n_cells else "off"),

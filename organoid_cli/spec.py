@@ -107,6 +107,10 @@ class InitialParams(_Strict):
     min_junction: float = Field(
         0.05, ge=0.0, description="junctions of the initial shell shorter than this are flipped before the run"
     )
+    position_noise: float = Field(
+        0.0, ge=0.0, le=0.2, description="standard deviation of an independent Gaussian displacement of every "
+                                         "vertex coordinate of the initial shell [V_cell^(1/3)], seeded by the "
+                                         "run's seed (0: the exact dual shell)")
 
 
 class T1Params(_Strict):

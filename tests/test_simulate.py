@@ -247,3 +247,25 @@ def test_lumen_implicit_is_stable_where_euler_is_not_and_agrees_with_it():
     assert imp.trace["t1_passive"][-1] == ref.trace["t1_passive"][-1] == 0
     for col in ("energy", "v_lumen", "reduced_volume"):
         assert imp.trace[col][-1] == pytest.approx(ref.trace[col][-1], rel=1e-7), col
+
+
+def test_initial_position_noise_is_seeded_gaussian_and_recorded():
+    """initial.position_noise = 0.02: every coordinate of the Nc = 100 dual shell moves by
+    an independent N(0, 0.02^2) draw (sample std within 5 % of 0.02 over 1176 values,
+    mean within 4 standard errors of 0); the same seed gives the same shell, another seed
+    another one; 0 leaves the exact shell; the rules say so."""
+    from organoid_cli.simulate import initial_tissue, model_rules
+
+    plain, _ = initial_tissue(_spec())
+    noisy, _ = initial_tissue(_spec(initial__position_noise=0.02))
+    again, _ = initial_tissue(_spec(initial__position_noise=0.02))
+    other, _ = initial_tissue(spec_from_dict({**_spec(initial__position_noise=0.02).model_dump(), "seed": 7}))
+    assert np.array_equal(plain.rings, noisy.rings)
+    d = (noisy.pos - plain.pos).ravel()
+    assert abs(d.std() / 0.02 - 1.0) < 0.05
+    assert abs(d.mean()) < 4 * 0.02 / np.sqrt(d.size)
+    assert np.array_equal(noisy.pos, again.pos)
+    assert not np.allclose(other.pos, noisy.pos)
+    rules = model_rules(_spec(initial__position_noise=0.02), 0)["initial_shell"]
+    assert "N(0, 0.02^2)" in rules
+    assert "N(0" not in model_rules(_spec(), 0)["initial_shell"]
