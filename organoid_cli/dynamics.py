@@ -43,6 +43,7 @@ class T1Rule:
     dl: float = 0.15
     rosette_time: float = 2e-3
     split_length: float = 5e-4
+    length: str = "mean"  # mean: (l_a + l_b)/2; midplane: |m_j - m_k|, m = (a + b)/2
     profile: str = "none"  # none | constant | linear | step
     k0: float = 0.0  # k_T1^(0), already rescaled with N_c if asked [1/tau_0]
     t_max: float = 0.0  # length of the main phase, for the linear and step profiles
@@ -58,7 +59,9 @@ class T1Rule:
         return False  # constant
 
     def describe(self) -> str:
-        passive = (f"passive T1 when l = (l_a + l_b)/2 < {self.dl:g} and l decreased over the last step"
+        measure = ("l = (l_a + l_b)/2" if self.length == "mean"
+                   else "l = |m_j - m_k| (midplane vertices m = (a + b)/2)")
+        passive = (f"passive T1 when {measure} < {self.dl:g} and l decreased over the last step"
                    if self.passive else "no passive T1s")
         return (f"threshold scheme: {passive}; active T1s as a Poisson process of rate k_T1(t) "
                 f"(profile {self.profile}, k0 = {self.k0:g}, next-event sampling, uniform junction); "
@@ -87,7 +90,7 @@ class Integrator:
         self.ros_e = np.zeros(n_e, dtype=np.int32)
         self.ros_cells = np.zeros((n_e, 4), dtype=np.int32)
         self.ros_t = np.zeros(n_e)
-        self.prev_len = junction_lengths(tissue)
+        self.prev_len = junction_lengths(tissue, rule.length)
         self.work = np.zeros((4, 3))
         self.rng_state = rng.new_state(seed)
         self.fpar = np.zeros(kd.N_FPAR)
@@ -96,7 +99,8 @@ class Integrator:
         self.fpar[[kd.F_DT, kd.F_MAX_STEP, kd.F_RISE_WINDOW]] = dt, max_step, rise_window
         self.fpar[[kd.F_DL, kd.F_ROSETTE_TIME, kd.F_SPLIT, kd.F_K0, kd.F_T_MAX]] = (
             rule.dl, rule.rosette_time, rule.split_length, rule.k0, rule.t_max)
-        self.ipar = np.array([int(rule.passive), kd.PROFILES[rule.profile], kd.SCHEMES[scheme]], dtype=np.int64)
+        self.ipar = np.array([int(rule.passive), kd.PROFILES[rule.profile], kd.SCHEMES[scheme],
+                              kd.LENGTHS[rule.length]], dtype=np.int64)
         self.dstate = np.zeros(kd.N_DSTATE)
         self.dstate[kd.D_T] = t0
         self.dstate[kd.D_ENERGY] = np.inf

@@ -117,7 +117,10 @@ class T1Params(_Strict):
     """Threshold T1 scheme (MODEL.md "T1 transitions")."""
 
     passive: bool = Field(True, description="passive T1s: l < dl and l decreased over the last step")
-    dl: float = Field(0.15, gt=0.0, description="passive threshold delta l on l = (l_apical + l_basal)/2")
+    dl: float = Field(0.15, gt=0.0, description="passive threshold delta l on the junction length l")
+    length: Literal["mean", "midplane"] = Field(
+        "mean", description="junction length of the passive threshold: mean, l = (l_apical + l_basal)/2; "
+                            "midplane, the edge between the midplane vertices (a + b)/2")
     rosette_time: float = Field(2e-3, gt=0.0, description="time a rosette (merged 4-fold vertex) lasts")
     split_length: float = Field(5e-4, gt=0.0, description="length of the fresh junction when a rosette resolves")
 

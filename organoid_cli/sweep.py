@@ -652,7 +652,7 @@ def _run_plan(plan: Plan, jobs: int, backend: str, scheduler: str | None, events
 SPEC_COLUMNS = {"n_cells": "model.n_cells", "alpha": "model.alpha", "beta": "model.beta",
                 "v_lumen_target": "model.v_lumen", "k_t1": "activity.k_t1", "profile": "activity.profile",
                 "t_max": "protocol.t_max", "dt": "protocol.dt", "integrator": "protocol.integrator",
-                "seed": "seed"}
+                "t1_length": "t1.length", "position_noise": "initial.position_noise", "seed": "seed"}
 #: Catalog columns taken from the last row of the trace (the final state).
 TRACE_COLUMNS = ("t", "energy", "e_apical", "e_basal", "e_lateral", "e_cell_volume", "e_lumen_volume",
                  "v_lumen", "cell_volume_mean", "reduced_volume", "t1_passive", "t1_active", "t1_refused",

@@ -14,10 +14,12 @@ T1_REASONS = {
 }
 
 
-def junction_lengths(tissue: Tissue) -> np.ndarray:
-    """l = (l_apical + l_basal)/2 of every junction (E,), in V_cell^(1/3)."""
+def junction_lengths(tissue: Tissue, measure: str = "mean") -> np.ndarray:
+    """Length of every junction (E,) in V_cell^(1/3): ``measure`` "mean", l = (l_apical +
+    l_basal)/2, or "midplane", the edge between the midplane vertices (a + b)/2."""
     out = np.empty(tissue.n_junctions)
-    kt.junction_lengths(tissue.pos, tissue.n_verts, tissue.junctions, tissue.n_junctions, out)
+    kt.junction_lengths(tissue.pos, tissue.n_verts, tissue.junctions, tissue.n_junctions, out,
+                        measure == "midplane")
     return out
 
 

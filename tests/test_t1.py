@@ -61,8 +61,8 @@ def _clone(t: Tissue) -> Tissue:
                   t.alias.copy(), t.in_rosette.copy())
 
 
-def _integrator(tissue, passive=True, k0=0.0, profile="constant", seed=0, t_max=1.0, split=SPLIT):
-    rule = T1Rule(passive=passive, dl=0.15, split_length=split, profile=profile, k0=k0, t_max=t_max)
+def _integrator(tissue, passive=True, k0=0.0, profile="constant", seed=0, t_max=1.0, split=SPLIT, length="mean"):
+    rule = T1Rule(passive=passive, dl=0.15, split_length=split, profile=profile, k0=k0, t_max=t_max, length=length)
     return Integrator(tissue, MECH, rule, dt=DT, seed=seed, t0=0.0)
 
 
@@ -646,6 +646,42 @@ def test_fresh_junctions_closed_by_the_forces_flip_back_and_opened_ones_survive(
     assert closed >= 1
     assert opened >= 1
     assert not missed, missed[:5]
+
+
+@pytest.mark.parametrize("length, flips", [("mean", False), ("midplane", True)])
+def test_passive_threshold_length_measures_on_a_twisted_junction(relaxed, length, flips):
+    """A hand-built junction whose apical edge (length 0.2, along t1) and basal edge (0.2,
+    along t2 perpendicular to t1 in the tangent plane) are crossed: the mean length
+    (0.2 + 0.2)/2 = 0.2 is above dl = 0.15, the midplane edge |0.1 t1 + 0.1 t2| = 0.141
+    below.  With its previous length set to infinity (it "decreased"), one step of dt =
+    1e-4 flips it under the midplane measure and not under the mean; the lengths the rule
+    saw are the measure's (prev_len), and the topology stays valid."""
+    tis = _clone(relaxed)
+    nv = tis.n_verts
+    e = int(np.argsort(junction_lengths(tis))[len(tis.junctions) // 2])
+    j, k = (int(x) for x in tis.junctions[e, :2])
+    ma = 0.5 * (tis.pos[j] + tis.pos[k])
+    mb = 0.5 * (tis.pos[j + nv] + tis.pos[k + nv])
+    t1v = tis.pos[j] - tis.pos[k]
+    t1v /= np.linalg.norm(t1v)
+    normal = ma / np.linalg.norm(ma)
+    t2v = np.cross(normal, t1v)
+    t2v /= np.linalg.norm(t2v)
+    tis.pos[j], tis.pos[k] = ma + 0.1 * t1v, ma - 0.1 * t1v
+    tis.pos[j + nv], tis.pos[k + nv] = mb + 0.1 * t2v, mb - 0.1 * t2v
+    tis.topology_changed()
+    assert junction_lengths(tis, "mean")[e] == pytest.approx(0.2, abs=1e-12)
+    assert junction_lengths(tis, "midplane")[e] == pytest.approx(0.1 * math.sqrt(2), abs=1e-12)
+    integ = _integrator(tis, passive=True, k0=0.0, length=length)
+    integ.prev_len[e] = np.inf
+    pair = frozenset(tis.junctions[e, 2:4].tolist())
+    assert integ.advance(1) == (0, 1)
+    flipped = bool(tis.in_rosette[e]) or frozenset(tis.junctions[e, 2:4].tolist()) != pair
+    assert flipped == flips
+    if not flips:  # the rule saw the mean length (l_a, l_b < 2 dl: computed, not skipped)
+        assert integ.prev_len[e] == pytest.approx(0.2, abs=5e-3)  # one step moves it by 2e-3
+    check_invariants(tis, check_volumes=False)
+    assert ("midplane" in integ.rule.describe()) == (length == "midplane")
 
 
 # --------------------------------------------------------------------------------------

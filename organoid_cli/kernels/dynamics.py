@@ -21,7 +21,8 @@ One call advances ``n_steps`` steps without returning to Python.  Each step
 3. t <- t + dt; rosettes older than ``rosette_time`` are resolved: the pair is split by
    ``split_length`` along the direction from cell L's face centroid to cell R's (L, R:
    the cells that lost a side), perpendicular to the local apico-basal axis;
-4. passive T1s: every junction not in a rosette with l = (l_a + l_b)/2 < dl whose length
+4. passive T1s: every junction not in a rosette with l = (l_a + l_b)/2 < dl (or, with
+   the ``midplane`` length, l = |m_j - m_k| with m = (a + b)/2) whose length
    decreased over the last step (the rule against flip-flop: a fresh junction that the
    forces open survives, one they close flips back); a junction with l_a or l_b >= 2 dl
    is skipped without square roots (its l >= dl) and remembered as infinitely long, which
@@ -52,8 +53,11 @@ F_ALPHA, F_BETA, F_K_CELL, F_K_LUMEN, F_V_LUMEN, F_DT, F_MAX_STEP, F_RISE_WINDOW
 F_DL, F_ROSETTE_TIME, F_SPLIT, F_K0, F_T_MAX = 8, 9, 10, 11, 12
 N_FPAR = 13
 # integer parameters (ipar)
-I_PASSIVE, I_PROFILE, I_SCHEME = 0, 1, 2
-N_IPAR = 3
+I_PASSIVE, I_PROFILE, I_SCHEME, I_LENGTH = 0, 1, 2, 3
+N_IPAR = 4
+# junction length of the passive threshold (ipar[I_LENGTH])
+LENGTH_MEAN, LENGTH_MIDPLANE = 0, 1
+LENGTHS = {"mean": LENGTH_MEAN, "midplane": LENGTH_MIDPLANE}
 # time-step schemes (ipar[I_SCHEME]; MODEL.md "Time-step stability")
 SCHEME_EULER, SCHEME_LUMEN_IMPLICIT = 0, 1
 SCHEMES = {"euler": SCHEME_EULER, "lumen_implicit": SCHEME_LUMEN_IMPLICIT}
@@ -200,6 +204,8 @@ def run_steps(pos, n_verts, rings, n_sides, junctions, v0_cell, alias, in_rosett
     passive = ipar[I_PASSIVE] != 0
     profile = ipar[I_PROFILE]
     lumen_implicit = ipar[I_SCHEME] == SCHEME_LUMEN_IMPLICIT
+    midplane = ipar[I_LENGTH] == LENGTH_MIDPLANE
+    dl2 = dl * dl
     c_lumen = 2.0 * k_lumen * dt
     k0 = fpar[F_K0]
     t_max = fpar[F_T_MAX]
@@ -263,13 +269,20 @@ def run_steps(pos, n_verts, rings, n_sides, junctions, v0_cell, alias, in_rosett
             for e in range(n_junctions):
                 if in_rosette[e] != 0:
                     continue
-                la2, lb2 = kt.junction_squared_lengths(pos, n_verts, junctions[e, 0], junctions[e, 1])
-                if la2 >= dl2x4 or lb2 >= dl2x4:
-                    # l_a or l_b >= 2 dl, so l >= dl: no T1 now, and whenever l < dl next
-                    # step it is below this step's length -- inf decides the same
-                    prev_len[e] = np.inf
-                    continue
-                length = 0.5 * (np.sqrt(la2) + np.sqrt(lb2))
+                if midplane:
+                    m2 = kt.junction_midplane_squared_length(pos, n_verts, junctions[e, 0], junctions[e, 1])
+                    if m2 >= dl2:  # l >= dl: inf decides the next step the same (below)
+                        prev_len[e] = np.inf
+                        continue
+                    length = np.sqrt(m2)
+                else:
+                    la2, lb2 = kt.junction_squared_lengths(pos, n_verts, junctions[e, 0], junctions[e, 1])
+                    if la2 >= dl2x4 or lb2 >= dl2x4:
+                        # l_a or l_b >= 2 dl, so l >= dl: no T1 now, and whenever l < dl next
+                        # step it is below this step's length -- inf decides the same
+                        prev_len[e] = np.inf
+                        continue
+                    length = 0.5 * (np.sqrt(la2) + np.sqrt(lb2))
                 if length < dl and length < prev_len[e]:
                     if start_rosette(pos, n_verts, rings, n_sides, junctions, n_junctions, alias, in_rosette,
                                      cell_ros, ros_e, ros_cells, ros_t, counts, e,

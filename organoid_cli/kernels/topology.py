@@ -151,6 +151,17 @@ def junction_squared_lengths(pos, n_verts, j, k):
 
 
 @njit(cache=True)
+def junction_midplane_squared_length(pos, n_verts, j, k):
+    """|m_j - m_k|^2 of the junction (j, k), m = (apical + basal)/2 its midplane vertices
+    [V_cell^(2/3)]: the junction "projected onto the midplane" (paper, Results)."""
+    s = 0.0
+    for d in range(3):
+        x = 0.5 * (pos[j, d] + pos[j + n_verts, d] - pos[k, d] - pos[k + n_verts, d])
+        s += x * x
+    return s
+
+
+@njit(cache=True)
 def junction_length(pos, n_verts, j, k):
     """Junction length l = (l_apical + l_basal)/2 of the junction (j, k) [V_cell^(1/3)]."""
     la, lb = junction_squared_lengths(pos, n_verts, j, k)
@@ -158,10 +169,14 @@ def junction_length(pos, n_verts, j, k):
 
 
 @njit(cache=True)
-def junction_lengths(pos, n_verts, junctions, n_junctions, out):
-    """Junction length l = (l_apical + l_basal)/2 of every junction into ``out``."""
+def junction_lengths(pos, n_verts, junctions, n_junctions, out, midplane=False):
+    """Junction length of every junction into ``out``: l = (l_apical + l_basal)/2, or the
+    midplane edge length |m_j - m_k| when ``midplane``."""
     for e in range(n_junctions):
-        out[e] = junction_length(pos, n_verts, junctions[e, 0], junctions[e, 1])
+        if midplane:
+            out[e] = np.sqrt(junction_midplane_squared_length(pos, n_verts, junctions[e, 0], junctions[e, 1]))
+        else:
+            out[e] = junction_length(pos, n_verts, junctions[e, 0], junctions[e, 1])
 
 
 @njit(cache=True)
