@@ -49,6 +49,19 @@ def reduced_volume(tissue) -> float:
     return float(6.0 * np.sqrt(np.pi) * vol / area ** 1.5)
 
 
+def unstable_hint(code: int, dt: float, integrator: str) -> str:
+    """What an instability stop (kernels.mechanics.STEP_*) most likely means, for the run message."""
+    from .kernels import mechanics as mk
+
+    if code == mk.STEP_T1_STORM:
+        return (f"the T1 guard fired (flip-flops or a mode shaking the shell; at dt = {dt:g} the limit is "
+                f"{1.0 / dt:g} T1s per unit time): see the T1 rules, or lower protocol.dt")
+    limit = ("explicit Euler needs dt < 2/lambda_max; protocol.integrator lumen_implicit lifts the lumen "
+             "mode's limit" if integrator == "euler" else
+             "the lumen mode is implicit, the cell-volume and tension modes are not")
+    return f"dt = {dt:g} is likely too large for this organoid ({limit}): lower protocol.dt"
+
+
 def initial_noise(seed: int, shape) -> np.ndarray:
     """Standard normal draws of the initial-shell noise of a run with this seed.
 
@@ -251,8 +264,7 @@ def simulate(spec, progress=None) -> SimulationResult:
             integ.dstate[D_T] = t
             if code != 0:
                 status = "unstable"
-                message = (f"unstable at t = {t:.6g}: {STEP_MESSAGES[code]}; dt = {dt:g} is too large for "
-                           f"this organoid (explicit Euler needs dt < 2/lambda_max): lower protocol.dt")
+                message = f"unstable at t = {t:.6g}: {STEP_MESSAGES[code]}; {unstable_hint(code, dt, p.integrator)}"
                 had_rosettes = integ.n_rosettes > 0
                 integ.resolve_rosettes()
                 if applied or had_rosettes:  # the stored final state is the last trace row

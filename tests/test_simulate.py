@@ -269,3 +269,20 @@ def test_initial_position_noise_is_seeded_gaussian_and_recorded():
     rules = model_rules(_spec(initial__position_noise=0.02), 0)["initial_shell"]
     assert "N(0, 0.02^2)" in rules
     assert "N(0" not in model_rules(_spec(), 0)["initial_shell"]
+
+
+def test_unstable_messages_name_the_guard():
+    """Each instability stop names its guard and a remedy that fits it: the T1 storm is not
+    blamed on dt alone, and the Euler hint points to the implicit lumen step."""
+    from organoid_cli.dynamics import STEP_MESSAGES
+    from organoid_cli.kernels import mechanics as mk
+    from organoid_cli.simulate import unstable_hint
+
+    storm = unstable_hint(mk.STEP_T1_STORM, 5e-4, "lumen_implicit")
+    assert "T1 guard" in storm and "2000 T1s per unit time" in storm and "T1 rules" in storm
+    assert "T1 storm" in STEP_MESSAGES[mk.STEP_T1_STORM]
+    for code in (mk.STEP_NONFINITE, mk.STEP_TOO_LARGE, mk.STEP_ENERGY_RISING):
+        euler = unstable_hint(code, 1e-3, "euler")
+        assert "dt = 0.001" in euler and "lumen_implicit" in euler
+        assert "lumen mode is implicit" in unstable_hint(code, 1e-3, "lumen_implicit")
+    assert "max_step" in STEP_MESSAGES[mk.STEP_TOO_LARGE] and "rising" in STEP_MESSAGES[mk.STEP_ENERGY_RISING]
