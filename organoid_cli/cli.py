@@ -1,6 +1,6 @@
 """The ``organoid`` command line (Typer).  Thin: parse, call library functions, print.
 
-Exit codes (DESIGN.md): 0 ok, 1 a run failed (the run file is still written and
+Exit codes (docs/DESIGN.md "CLI contract"): 0 ok, 1 a run failed (the run file is still written and
 records status and message), 2 bad input (one line ``organoid: error: ...`` on
 stderr, nothing written).  Typer's own usage errors also exit with 2.
 

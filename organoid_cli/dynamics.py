@@ -3,7 +3,7 @@
 :class:`Integrator` owns everything the compiled loop (``kernels.dynamics.run_steps``)
 reads and writes between calls -- the tissue, the rosette table, the previous junction
 lengths, the random stream, the clock and the T1 counters -- so that Python only calls
-``advance(n)`` for thousands of steps at a time (DESIGN.md "Hot path rules").
+``advance(n)`` for thousands of steps at a time (docs/DESIGN.md "Hot path rules").
 """
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
 """HDF5 run files: layout, atomic writes, reading back.
 
-One file per run (DESIGN.md, "HDF5 run file")::
+One file per run (docs/DESIGN.md "HDF5 run file")::
 
     /                 attrs: format, spec (resolved spec JSON), run_id, seed, version,
                              status, message, wall_s, steps, rules (JSON), created (ISO 8601)

@@ -1,6 +1,6 @@
 """Campaigns: the expanded runs of a sweep on a worker pool, resumable and crash-safe.
 
-Layout of a results directory (DESIGN.md)::
+Layout of a results directory (docs/DESIGN.md "Results directory")::
 
     results/NAME/sweep.json      manifest: the sweep spec as given and its full expansion
                                  (index, run_id, point, replica, seed of every run)
@@ -8,7 +8,7 @@ Layout of a results directory (DESIGN.md)::
     results/NAME/catalog.csv     one row per run, rebuilt from the run files
 
 Resume rule: a run whose file exists, is readable, carries its own run id and has
-status ``finished`` or ``unstable`` is done and skipped (an unstable run is a
+status ``finished``, ``converged`` or ``unstable`` is done and skipped (an unstable run is a
 deterministic result of its spec; ``retry_failed`` reruns it).  Anything else --
 no file, a damaged or foreign file, a failure record of status ``error`` -- is run
 again.  Files are written atomically (store.py), so a sweep killed at any moment

@@ -11,6 +11,7 @@ T1_REASONS = {
     kt.T1_FORBIDDEN_SIDES: "a cell that would lose a side has 3 sides",
     kt.T1_TOO_MANY_SIDES: "a cell that would gain a side is at the ring capacity",
     kt.T1_BAD_TOPOLOGY: "the junction's neighbourhood is not 3-fold",
+    kt.T1_IN_ROSETTE: "the junction or one of its four cells is in a rosette",
 }
 
 

@@ -16,11 +16,12 @@ volume identity worst 9e-16.  Poisson (k_T1 = 500, t = 1, seeds 0-3): 524, 472, 
 attempts (expectation 500, sigma 22.4).  simulate() run (k_T1 = 200 linear, t_max = 0.5):
 52 attempts (expectation 50), 328 passive T1s.
 
-Known failures (see the test docstrings): a fresh junction is flipped back in the very
-step its rosette resolves about half of the time (rounding of l against prev_len = split);
-the pre-relaxation step ending at t = 0 already runs at k_T1(0) = k0; the energy is not
-continuous through a rosette (the vertex-mean fan counts the coincident pair twice in the
-rings that list both vertices, once in the aliased rosette faces).
+Former failures, fixed and kept as regression tests: a fresh junction was flipped back
+in the very step its rosette resolved about half of the time (now resolve_rosette leaves
+it no "last step": prev_len = 0); the pre-relaxation step ending at t = 0 ran at
+k_T1(0) = k0 (now no active attempt before t = 0); the energy was not continuous through
+a rosette (now the collapsed pair is one aliased vertex in every ring, so the only jump
+left is the vertex mean's, tested below).
 """
 from __future__ import annotations
 
@@ -603,11 +604,11 @@ def test_no_passive_t1_on_a_junction_whose_length_increased(flip_histories):
     observed length before that step; in particular a fresh junction (0 while collapsed,
     0.0005 at the resolution step) must not be flipped back in the very step it is split.
 
-    Measured: 8 violations on 6 of the 8 junctions, all at a resolution step: the rule saw
-    l = 0.000499999999999898 etc. < prev_len[e] = split = 0.0005 (resolve_rosette sets
-    prev_len[e] = split, then the passive loop of the SAME step compares the freshly split
-    length with it; l equals split only up to rounding, so about half of all fresh
-    junctions flip straight back).  FAILS."""
+    Regression test: it once failed with 8 violations on 6 of the 8 junctions, all at a
+    resolution step (resolve_rosette set prev_len[e] = split and the passive loop of the
+    same step compared the freshly split length, equal to split only up to rounding, with
+    it); resolve_rosette now sets prev_len[e] = 0, so a fresh junction cannot flip in the
+    step it is split."""
     violations = []
     for e, steps in flip_histories:
         for s, st in enumerate(steps):
@@ -744,7 +745,7 @@ def test_t1_refused_when_a_cell_is_already_in_a_rosette(shell):
         before = _snapshot(integ)
         touching = e == e0 or bool(set(_four_cells(tis, e)) & ros)
         if touching:
-            assert _start(integ, e, refresh=False) != kt.T1_OK, e
+            assert _start(integ, e, refresh=False) == kt.T1_IN_ROSETTE, e  # the reason, not "3 sides"
             assert _same(_snapshot(integ), before), e
             refused += 1
         else:

@@ -88,27 +88,32 @@ def k_t1(t, profile, k0, t_max):
 
 
 @njit(cache=True)
-def t1_allowed(junctions, n_junctions, n_sides, cell_ros, e):
-    """True when junction e may flip: L, R have > 3 sides and none of L, R, C, D is in a rosette."""
+def t1_refusal(junctions, n_junctions, n_sides, cell_ros, in_rosette, e):
+    """Why junction e may not flip now (a kernels.topology T1 code; T1_OK when it may):
+    T1_IN_ROSETTE when e or one of L, R, C, D is in a rosette, T1_FORBIDDEN_SIDES when L
+    or R has 3 sides."""
     left = junctions[e, 2]
     right = junctions[e, 3]
-    if n_sides[left] <= 3 or n_sides[right] <= 3:
-        return False
-    if cell_ros[left] != 0 or cell_ros[right] != 0:
-        return False
+    if in_rosette[e] != 0 or cell_ros[left] != 0 or cell_ros[right] != 0:
+        return kt.T1_IN_ROSETTE
     c = kt._third_cell(junctions, n_junctions, junctions[e, 0], left, right)
     d = kt._third_cell(junctions, n_junctions, junctions[e, 1], left, right)
-    if c < 0 or d < 0 or cell_ros[c] != 0 or cell_ros[d] != 0:
-        return False
-    return True
+    if c < 0 or d < 0:
+        return kt.T1_BAD_TOPOLOGY
+    if cell_ros[c] != 0 or cell_ros[d] != 0:
+        return kt.T1_IN_ROSETTE
+    if n_sides[left] <= 3 or n_sides[right] <= 3:
+        return kt.T1_FORBIDDEN_SIDES
+    return kt.T1_OK
 
 
 @njit(cache=True)
 def start_rosette(pos, n_verts, rings, n_sides, junctions, n_junctions, alias, in_rosette, cell_ros,
                   ros_e, ros_cells, ros_t, counts, e, t_end):
     """T1 on junction e and collapse of its pairs into a rosette; returns a T1 status code."""
-    if in_rosette[e] != 0 or not t1_allowed(junctions, n_junctions, n_sides, cell_ros, e):
-        return kt.T1_FORBIDDEN_SIDES
+    refusal = t1_refusal(junctions, n_junctions, n_sides, cell_ros, in_rosette, e)
+    if refusal != kt.T1_OK:
+        return refusal
     j = junctions[e, 0]
     k = junctions[e, 1]
     r = counts[C_N_ROSETTES]

@@ -16,6 +16,7 @@ T1_OK = 0
 T1_FORBIDDEN_SIDES = 1  # L or R has 3 sides
 T1_TOO_MANY_SIDES = 2  # C or D would exceed the ring capacity
 T1_BAD_TOPOLOGY = 3  # the neighbourhood is not the 3-fold pattern above
+T1_IN_ROSETTE = 4  # the junction or one of its four cells is in a rosette (kernels.dynamics)
 
 
 @njit(cache=True)
