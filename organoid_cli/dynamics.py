@@ -44,6 +44,7 @@ class T1Rule:
     rosette_time: float = 2e-3
     split_length: float = 5e-4
     length: str = "mean"  # mean: (l_a + l_b)/2; midplane: |m_j - m_k|, m = (a + b)/2
+    resolution: str = "split"  # split: new junction; forces: the way the forces open, or hold
     profile: str = "none"  # none | constant | linear | step
     k0: float = 0.0  # k_T1^(0), already rescaled with N_c if asked [1/tau_0]
     t_max: float = 0.0  # length of the main phase, for the linear and step profiles
@@ -63,11 +64,16 @@ class T1Rule:
                    else "l = |m_j - m_k| (midplane vertices m = (a + b)/2)")
         passive = (f"passive T1 when {measure} < {self.dl:g} and l decreased over the last step"
                    if self.passive else "no passive T1s")
+        end = (f"then split by {self.split_length:g} along the L -> R face-centroid direction perpendicular "
+               f"to the apico-basal axis" if self.resolution == "split" else
+               f"then the forces decide: the pair is split by {self.split_length:g} in the new and in the old "
+               f"topology (trial), the way with the more negative opening rate dw/ds wins if it is negative "
+               f"(the old way reverts the T1), and the rosette is held for another {self.rosette_time:g} "
+               f"when both are closed")
         return (f"threshold scheme: {passive}; active T1s as a Poisson process of rate k_T1(t) "
                 f"(profile {self.profile}, k0 = {self.k0:g}, next-event sampling, uniform junction); "
                 f"refused if a cell losing a side has 3 sides or a cell is in a rosette; rosette "
-                f"(merged 4-fold vertex) for {self.rosette_time:g}, then split by {self.split_length:g} "
-                f"along the L -> R face-centroid direction perpendicular to the apico-basal axis")
+                f"(merged 4-fold vertex) for {self.rosette_time:g}, {end}")
 
 
 class Integrator:
@@ -92,6 +98,7 @@ class Integrator:
         self.ros_t = np.zeros(n_e)
         self.prev_len = junction_lengths(tissue, rule.length)
         self.work = np.zeros((4, 3))
+        self.trial = kd.new_rosette_trial(tissue.rings, tissue.n_sides, tissue.junctions)
         self.rng_state = rng.new_state(seed)
         self.fpar = np.zeros(kd.N_FPAR)
         self.fpar[[kd.F_ALPHA, kd.F_BETA, kd.F_K_CELL, kd.F_K_LUMEN, kd.F_V_LUMEN]] = (
@@ -100,7 +107,7 @@ class Integrator:
         self.fpar[[kd.F_DL, kd.F_ROSETTE_TIME, kd.F_SPLIT, kd.F_K0, kd.F_T_MAX]] = (
             rule.dl, rule.rosette_time, rule.split_length, rule.k0, rule.t_max)
         self.ipar = np.array([int(rule.passive), kd.PROFILES[rule.profile], kd.SCHEMES[scheme],
-                              kd.LENGTHS[rule.length]], dtype=np.int64)
+                              kd.LENGTHS[rule.length], kd.RESOLUTIONS[rule.resolution]], dtype=np.int64)
         self.dstate = np.zeros(kd.N_DSTATE)
         self.dstate[kd.D_T] = t0
         self.dstate[kd.D_ENERGY] = np.inf
@@ -123,7 +130,7 @@ class Integrator:
                             tis.alias, tis.in_rosette, self.cell_ros, self.ros_e, self.ros_cells, self.ros_t,
                             self.prev_len, b["fptr"], b["fidx"], b["fown"], self.fpar, self.ipar,
                             int(n_steps), self.rng_state, self.dstate, self.counts, b["grad"],
-                            b["cell_vol"], b["terms"], b["batches"], self.work)
+                            b["cell_vol"], b["terms"], b["batches"], self.work, self.trial)
         b["n_faces"] = int(self.counts[kd.C_N_FACES])
         return int(code), int(self.dstate[kd.D_STEPS])
 
@@ -158,4 +165,5 @@ class Integrator:
         c = self.counts
         return {"t1_passive": int(c[kd.C_PASSIVE]), "t1_active": int(c[kd.C_ACTIVE]),
                 "t1_refused": int(c[kd.C_REFUSED]), "t1_active_lost": int(c[kd.C_ACTIVE_LOST]),
-                "n_rosettes": int(c[kd.C_N_ROSETTES])}
+                "n_rosettes": int(c[kd.C_N_ROSETTES]), "t1_held": int(c[kd.C_HELD]),
+                "t1_reverted": int(c[kd.C_REVERTED])}

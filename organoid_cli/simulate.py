@@ -32,11 +32,12 @@ SIDE_CLASSES = tuple(range(3, 13))
 TRACE_COLUMNS = (
     "t", "phase", "energy", "force_max", "e_apical", "e_basal", "e_lateral", "e_cell_volume",
     "e_lumen_volume", "v_lumen", "cell_volume_mean", "cell_volume_std", "reduced_volume",
-    "k_t1", "t1_passive", "t1_active", "t1_refused", "t1_active_lost", "n_rosettes",
+    "k_t1", "t1_passive", "t1_active", "t1_refused", "t1_active_lost", "n_rosettes", "t1_held", "t1_reverted",
     *[f"cells_n{n}" for n in SIDE_CLASSES], "cells_n13plus",
 )
 PHASE_PRE, PHASE_MAIN = 0, 1
-INT_COLUMNS = ("phase", "t1_passive", "t1_active", "t1_refused", "t1_active_lost", "n_rosettes",
+INT_COLUMNS = ("phase", "t1_passive", "t1_active", "t1_refused", "t1_active_lost", "n_rosettes", "t1_held",
+               "t1_reverted",
                *[f"cells_n{n}" for n in SIDE_CLASSES], "cells_n13plus")
 
 
@@ -98,7 +99,8 @@ def t1_rule(spec):
 
     act = spec.activity
     return T1Rule(passive=spec.t1.passive, dl=spec.t1.dl, rosette_time=spec.t1.rosette_time,
-                  split_length=spec.t1.split_length, length=spec.t1.length, profile=act.profile,
+                  split_length=spec.t1.split_length, length=spec.t1.length,
+                  resolution=spec.t1.resolution, profile=act.profile,
                   k0=act.k_t1 * act.rate_scale(spec.model.n_cells), t_max=spec.protocol.t_max)
 
 
@@ -193,7 +195,7 @@ class _Recorder:
                           float(vols.mean()), float(vols.std()), reduced_volume(self.tissue),
                           k_t1(t, PROFILES[rule.profile], rule.k0, rule.t_max),
                           c["t1_passive"], c["t1_active"], c["t1_refused"], c["t1_active_lost"],
-                          c["n_rosettes"], *[int(sides[n]) for n in SIDE_CLASSES],
+                          c["n_rosettes"], c["t1_held"], c["t1_reverted"], *[int(sides[n]) for n in SIDE_CLASSES],
                           int(sides[SIDE_CLASSES[-1] + 1:].sum())))
         return w
 

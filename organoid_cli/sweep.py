@@ -652,11 +652,12 @@ def _run_plan(plan: Plan, jobs: int, backend: str, scheduler: str | None, events
 SPEC_COLUMNS = {"n_cells": "model.n_cells", "alpha": "model.alpha", "beta": "model.beta",
                 "v_lumen_target": "model.v_lumen", "k_t1": "activity.k_t1", "profile": "activity.profile",
                 "t_max": "protocol.t_max", "dt": "protocol.dt", "integrator": "protocol.integrator",
-                "t1_length": "t1.length", "position_noise": "initial.position_noise", "seed": "seed"}
+                "t1_length": "t1.length", "t1_resolution": "t1.resolution",
+                "position_noise": "initial.position_noise", "seed": "seed"}
 #: Catalog columns taken from the last row of the trace (the final state).
 TRACE_COLUMNS = ("t", "energy", "e_apical", "e_basal", "e_lateral", "e_cell_volume", "e_lumen_volume",
                  "v_lumen", "cell_volume_mean", "reduced_volume", "t1_passive", "t1_active", "t1_refused",
-                 "t1_active_lost", "cells_n4", "cells_n5", "cells_n6", "cells_n7", "cells_n8")
+                 "t1_active_lost", "t1_held", "t1_reverted", "cells_n4", "cells_n5", "cells_n6", "cells_n7", "cells_n8")
 
 
 #: /analysis sections whose scalar attributes become catalog columns (a name already

@@ -938,3 +938,92 @@ def test_lumen_volume_gradient_matches_central_differences(open_rosettes):
     assert np.all(a[nv:] == 0.0)
     for _, k in pairs:
         assert np.all(a[k] == 0.0)
+
+
+def _opening_rate_numpy(tis, j, k):
+    """dw/ds of the split pair (j, k) from the Python energy: sum over the layers of
+    (grad_j - grad_k) . u / 2, u the unit vector from k to j."""
+    _, _, g = tissue_energy(tis, ALPHA, BETA, K_CELL, K_LUMEN, V_LUMEN)
+    rate = 0.0
+    for off in (0, tis.n_verts):
+        u = tis.pos[j + off] - tis.pos[k + off]
+        rate += 0.5 * float((g[j + off] - g[k + off]) @ u) / float(np.linalg.norm(u))
+    return rate
+
+
+def _resolved_copy(integ, revert):
+    """The integrator's tissue with its one rosette resolved (after the reverse swap when
+    ``revert``), on copies; returns (tissue, j, k) of the split junction."""
+    tis = _clone(integ.tissue)
+    cell_ros, ros_e, ros_cells, ros_t = (integ.cell_ros.copy(), integ.ros_e.copy(), integ.ros_cells.copy(),
+                                         integ.ros_t.copy())
+    counts, prev = integ.counts.copy(), integ.prev_len.copy()
+    if revert:
+        assert kd.revert_rosette(tis.rings, tis.n_sides, tis.junctions, ros_e, ros_cells, 0,
+                                 np.zeros(4, dtype=np.int32)) == kt.T1_OK
+    e = int(ros_e[0])
+    kd.resolve_rosette(tis.pos, tis.n_verts, tis.rings, tis.n_sides, tis.junctions, tis.alias, tis.in_rosette,
+                       cell_ros, ros_e, ros_cells, ros_t, counts, 0, SPLIT, np.zeros((4, 3)), prev)
+    tis.topology_changed()
+    check_invariants(tis, check_volumes=False)
+    j, k = (int(x) for x in tis.junctions[e, :2])
+    return tis, j, k, frozenset(tis.junctions[e, 2:4].tolist())
+
+
+def test_force_decided_resolution_matches_the_opening_rates_and_restores_the_state(relaxed):
+    """t1.resolution = forces (kernels.dynamics.rosette_decision) on rosettes opened by
+    hand on 6 long and 6 short junctions of the relaxed shell: the decision is the one the
+    opening rates dw/ds of the two possible splits give when computed independently here
+    (resolve a copy in the new topology, or reverse the swap and resolve, then the Python
+    energy's gradient): split if the new way opens (rate < 0) at least as fast as the old,
+    revert if the old way opens, hold if neither does.  The call leaves positions,
+    topology, alias and rosette flags exactly as they were.  Both the new and the old
+    junction split here keep the topology valid, and the reverted one separates the
+    original two cells again."""
+    lengths = junction_lengths(relaxed)
+    order = np.argsort(lengths)
+    decisions = []
+    for e in [*order[:6], *order[-6:]]:
+        tis = _clone(relaxed)
+        integ = _integrator(tis)
+        cells_before = frozenset(tis.junctions[e, 2:4].tolist())
+        if _start(integ, int(e)) != kt.T1_OK:
+            continue
+        before = _snapshot(integ)
+        b = tis.buffers()
+        got = kd.rosette_decision(tis.pos, tis.n_verts, tis.rings, tis.n_sides, tis.junctions, tis.alias,
+                                  tis.in_rosette, tis.v0_cell, integ.ros_e, integ.ros_cells, 0, SPLIT,
+                                  integ.work, b["fptr"], b["fidx"], b["fown"], b["batches"], b["grad"],
+                                  b["cell_vol"], b["terms"], integ.fpar, integ.trial)
+        assert _same(_snapshot(integ), before)
+        new, jn, kn, _ = _resolved_copy(integ, revert=False)
+        old, jo, ko, cells_old = _resolved_copy(integ, revert=True)
+        assert cells_old == cells_before
+        rate_new, rate_old = _opening_rate_numpy(new, jn, kn), _opening_rate_numpy(old, jo, ko)
+        want = (kd.DECIDE_SPLIT if rate_new < 0 and rate_new <= rate_old else
+                kd.DECIDE_REVERT if rate_old < 0 else kd.DECIDE_HOLD)
+        assert got == want, (e, rate_new, rate_old)
+        decisions.append(got)
+    assert len(decisions) >= 10
+    assert kd.DECIDE_REVERT in decisions  # a long junction flipped by hand wants to come back
+
+
+def test_force_decided_resolution_in_an_active_run(shell):
+    """An active run (k_T1 = 200, t = 1) with t1.resolution = forces: T1s are reverted,
+    the topology is valid every 100 steps (rosettes open) and at the end; the counters and
+    the rule text are reported."""
+    tis = _clone(shell)
+    rule = T1Rule(passive=True, dl=0.15, split_length=SPLIT, profile="constant", k0=200.0, t_max=1.0,
+                  resolution="forces")
+    integ = Integrator(tis, MECH, rule, dt=DT, seed=3, t0=0.0)
+    for _ in range(100):  # invariants (rosettes open) every 100 steps
+        assert integ.advance(100) == (0, 100)
+        check_invariants(tis, check_volumes=False)
+        assert int(np.sum(6 - tis.n_sides.astype(np.int64))) == 12
+    c = integ.t1_counts()
+    resolved = c["t1_active"] + c["t1_passive"] - c["n_rosettes"]
+    assert c["t1_active"] > 100
+    assert 0 < c["t1_reverted"] < resolved  # both decisions happen: reverted and split
+    integ.resolve_rosettes()
+    check_invariants(tis)
+    assert "forces decide" in rule.describe()

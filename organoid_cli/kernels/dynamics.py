@@ -41,6 +41,8 @@ quad is dropped from the face list, so the four cells share one true 4-fold vert
 """
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
 
@@ -53,8 +55,11 @@ F_ALPHA, F_BETA, F_K_CELL, F_K_LUMEN, F_V_LUMEN, F_DT, F_MAX_STEP, F_RISE_WINDOW
 F_DL, F_ROSETTE_TIME, F_SPLIT, F_K0, F_T_MAX = 8, 9, 10, 11, 12
 N_FPAR = 13
 # integer parameters (ipar)
-I_PASSIVE, I_PROFILE, I_SCHEME, I_LENGTH = 0, 1, 2, 3
-N_IPAR = 4
+I_PASSIVE, I_PROFILE, I_SCHEME, I_LENGTH, I_RESOLUTION = 0, 1, 2, 3, 4
+N_IPAR = 5
+# how a rosette ends (ipar[I_RESOLUTION]): split in the new topology, or as the forces decide
+RESOLUTION_SPLIT, RESOLUTION_FORCES = 0, 1
+RESOLUTIONS = {"split": RESOLUTION_SPLIT, "forces": RESOLUTION_FORCES}
 # junction length of the passive threshold (ipar[I_LENGTH])
 LENGTH_MEAN, LENGTH_MIDPLANE = 0, 1
 LENGTHS = {"mean": LENGTH_MEAN, "midplane": LENGTH_MIDPLANE}
@@ -68,8 +73,8 @@ PROFILES = {"none": PROFILE_NONE, "constant": PROFILE_CONSTANT, "linear": PROFIL
 D_T, D_ENERGY, D_RISING, D_LAMBDA, D_TAU, D_STEPS, D_T1_RATE = 0, 1, 2, 3, 4, 5, 6
 N_DSTATE = 7
 # counters (counts, int64), kept between calls
-C_PASSIVE, C_ACTIVE, C_REFUSED, C_N_ROSETTES, C_N_FACES, C_ACTIVE_LOST = 0, 1, 2, 3, 4, 5
-N_COUNTS = 6
+C_PASSIVE, C_ACTIVE, C_REFUSED, C_N_ROSETTES, C_N_FACES, C_ACTIVE_LOST, C_HELD, C_REVERTED = 0, 1, 2, 3, 4, 5, 6, 7
+N_COUNTS = 8
 
 
 @njit(cache=True)
@@ -167,6 +172,132 @@ def resolve_rosette(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, 
     counts[C_N_ROSETTES] = last
 
 
+class RosetteTrial(NamedTuple):
+    """Scratch of the force-decided rosette resolution (``t1.resolution: forces``): copies
+    of the topology arrays and of the four vertex rows of the pair, restored after the
+    trials."""
+
+    rings: np.ndarray      # (Nc, MAX_SIDES) int32
+    n_sides: np.ndarray    # (Nc,) int32
+    junctions: np.ndarray  # (E, 4) int32
+    pos: np.ndarray        # (4, 3) a_j, a_k, b_j, b_k
+    cells: np.ndarray      # (4,) int32: (L, R, C, D) of the reverse swap
+
+
+def new_rosette_trial(rings: np.ndarray, n_sides: np.ndarray, junctions: np.ndarray) -> RosetteTrial:
+    return RosetteTrial(rings.copy(), n_sides.copy(), junctions.copy(), np.zeros((4, 3)),
+                        np.zeros(4, dtype=np.int32))
+
+
+@njit(cache=True)
+def opening_rate(pos, n_verts, j, k, grad):
+    """dw/ds of a freshly split junction (j, k): both pairs at their midpoints plus and
+    minus (s/2) u with u = (p_j - p_k)/|p_j - p_k| per layer, so dw/ds = sum over the two
+    layers of (grad_j - grad_k) . u / 2 [Gamma_l V_cell^(1/3)].  Negative: the forces open
+    the junction."""
+    rate = 0.0
+    for layer in range(2):
+        a = j + layer * n_verts
+        b = k + layer * n_verts
+        ux = pos[a, 0] - pos[b, 0]
+        uy = pos[a, 1] - pos[b, 1]
+        uz = pos[a, 2] - pos[b, 2]
+        un = np.sqrt(ux * ux + uy * uy + uz * uz)
+        if un > 0.0:
+            rate += 0.5 * ((grad[a, 0] - grad[b, 0]) * ux + (grad[a, 1] - grad[b, 1]) * uy
+                           + (grad[a, 2] - grad[b, 2]) * uz) / un
+    return rate
+
+
+@njit(cache=True)
+def _trial_opening(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, v0_cell, j, k, left, right,
+                   split, work, fptr, fidx, fown, batches, grad, cell_vol, terms, fpar):
+    """Split the un-aliased pair (j, k) with L = ``left`` keeping j, rebuild the faces,
+    and return the opening rate of the split junction (:func:`opening_rate`)."""
+    if kt.ring_position(rings, n_sides, left, j) < 0:
+        j, k = k, j
+    kt.split_pair(pos, n_verts, rings, n_sides, j, k, left, right, split, work)
+    n_faces = mk.build_faces(n_verts, rings, n_sides, junctions, junctions.shape[0], alias, in_rosette,
+                             fptr, fidx, fown)
+    mk.build_face_batches(n_sides.shape[0], n_faces, fptr, fidx, fown, batches)
+    mk.energy_gradient(pos, n_sides.shape[0], fpar[F_ALPHA], fpar[F_BETA], fpar[F_K_CELL], v0_cell,
+                       fpar[F_K_LUMEN], fpar[F_V_LUMEN], grad, cell_vol, terms, batches)
+    return opening_rate(pos, n_verts, j, k, grad)
+
+
+#: decisions of :func:`rosette_decision`
+DECIDE_SPLIT, DECIDE_REVERT, DECIDE_HOLD = 0, 1, 2
+
+
+@njit(cache=True)
+def rosette_decision(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, v0_cell, ros_e, ros_cells, r,
+                     split, work, fptr, fidx, fown, batches, grad, cell_vol, terms, fpar, trial):
+    """How the forces would end rosette r: DECIDE_SPLIT (the new junction opens),
+    DECIDE_REVERT (the old one does), DECIDE_HOLD (both are closed).
+
+    Each way is tried on the arrays and undone: the pair split by ``split`` in the new
+    topology (as resolve_rosette does) and, after the reverse swap, in the old one; the
+    opening rate dw/ds of each (:func:`opening_rate`, exact gradient) is compared and the
+    more negative wins if it is negative.  Everything is restored (topology, positions,
+    alias, rosette flag); the face list is left to be rebuilt by the caller.
+    """
+    e = ros_e[r]
+    j = junctions[e, 0]
+    k = junctions[e, 1]
+    if alias[k] != j:
+        j, k = k, j
+    trial.rings[:] = rings
+    trial.n_sides[:] = n_sides
+    trial.junctions[:] = junctions
+    for d in range(3):
+        trial.pos[0, d] = pos[j, d]
+        trial.pos[1, d] = pos[k, d]
+        trial.pos[2, d] = pos[j + n_verts, d]
+        trial.pos[3, d] = pos[k + n_verts, d]
+    alias[k] = k
+    in_rosette[e] = 0
+    rate_new = _trial_opening(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, v0_cell, j, k,
+                              ros_cells[r, 0], ros_cells[r, 1], split, work, fptr, fidx, fown, batches, grad,
+                              cell_vol, terms, fpar)
+    for d in range(3):
+        pos[j, d] = trial.pos[0, d]
+        pos[k, d] = trial.pos[1, d]
+        pos[j + n_verts, d] = trial.pos[2, d]
+        pos[k + n_verts, d] = trial.pos[3, d]
+    rate_old = np.inf
+    if kt.t1_swap(rings, n_sides, junctions, junctions.shape[0], e, trial.cells) == kt.T1_OK:
+        rate_old = _trial_opening(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, v0_cell, j, k,
+                                  trial.cells[0], trial.cells[1], split, work, fptr, fidx, fown, batches,
+                                  grad, cell_vol, terms, fpar)
+    rings[:] = trial.rings
+    n_sides[:] = trial.n_sides
+    junctions[:] = trial.junctions
+    for d in range(3):
+        pos[j, d] = trial.pos[0, d]
+        pos[k, d] = trial.pos[1, d]
+        pos[j + n_verts, d] = trial.pos[2, d]
+        pos[k + n_verts, d] = trial.pos[3, d]
+    alias[k] = j
+    in_rosette[e] = 1
+    if rate_new < 0.0 and rate_new <= rate_old:
+        return DECIDE_SPLIT
+    if rate_old < 0.0:
+        return DECIDE_REVERT
+    return DECIDE_HOLD
+
+
+@njit(cache=True)
+def revert_rosette(rings, n_sides, junctions, ros_e, ros_cells, r, cells):
+    """Undo the swap of rosette r (still collapsed): the old junction comes back, and the
+    cells that lose a side in this reverse swap become the rosette's (L, R) so that
+    resolve_rosette splits it between them.  Returns the T1 status of the reverse swap."""
+    status = kt.t1_swap(rings, n_sides, junctions, junctions.shape[0], ros_e[r], cells)
+    if status == kt.T1_OK:
+        for q in range(4):
+            ros_cells[r, q] = cells[q]
+    return status
+
+
 @njit(cache=True)
 def resolve_all(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, cell_ros,
                 ros_e, ros_cells, ros_t, counts, split, work, prev_len):
@@ -179,7 +310,7 @@ def resolve_all(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, cell
 @njit(cache=True, fastmath=mk.FASTMATH, error_model="numpy")
 def run_steps(pos, n_verts, rings, n_sides, junctions, v0_cell, alias, in_rosette, cell_ros,
               ros_e, ros_cells, ros_t, prev_len, fptr, fidx, fown, fpar, ipar, n_steps,
-              rng_state, dstate, counts, grad, cell_vol, terms, batches, work):
+              rng_state, dstate, counts, grad, cell_vol, terms, batches, work, trial):
     """Advance ``n_steps`` steps (see the module docstring); returns a mechanics.STEP_* code.
 
     ``dstate`` carries (t, last energy, leaky rise count, integrated active rate since the
@@ -210,6 +341,7 @@ def run_steps(pos, n_verts, rings, n_sides, junctions, v0_cell, alias, in_rosett
     profile = ipar[I_PROFILE]
     lumen_implicit = ipar[I_SCHEME] == SCHEME_LUMEN_IMPLICIT
     midplane = ipar[I_LENGTH] == LENGTH_MIDPLANE
+    by_forces = ipar[I_RESOLUTION] == RESOLUTION_FORCES
     dl2 = dl * dl
     c_lumen = 2.0 * k_lumen * dt
     k0 = fpar[F_K0]
@@ -265,9 +397,21 @@ def run_steps(pos, n_verts, rings, n_sides, junctions, v0_cell, alias, in_rosett
         r = 0
         while r < counts[C_N_ROSETTES]:
             if ros_t[r] <= t + 0.5 * dt:
+                changed = True
+                if by_forces:
+                    decision = rosette_decision(pos, n_verts, rings, n_sides, junctions, alias, in_rosette,
+                                                v0_cell, ros_e, ros_cells, r, split, work, fptr, fidx, fown,
+                                                batches, grad, cell_vol, terms, fpar, trial)
+                    if decision == DECIDE_HOLD:
+                        ros_t[r] = t + rosette_time
+                        counts[C_HELD] += 1
+                        r += 1
+                        continue
+                    if decision == DECIDE_REVERT:
+                        revert_rosette(rings, n_sides, junctions, ros_e, ros_cells, r, trial.cells)
+                        counts[C_REVERTED] += 1
                 resolve_rosette(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, cell_ros,
                                 ros_e, ros_cells, ros_t, counts, r, split, work, prev_len)
-                changed = True
             else:
                 r += 1
         if passive:
