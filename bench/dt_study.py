@@ -70,12 +70,13 @@ def comparison(arms: pd.DataFrame, reference=("euler", 1e-4)) -> pd.DataFrame:
             continue
         r = ref.iloc[0]
         for _, a in g.drop(ref.index).iterrows():
-            dv = _distance(a.v_mean, a.v_sd, r.v_mean, r.v_sd)
-            de = _distance(a.E_mean, a.E_sd, r.E_mean, r.E_sd)
-            same = a.majority == r.majority
-            out.append(dict(zip(KEYS, key), arm=f"{a.integrator} {a.dt:g}", replicas=f"{a.replicas} vs {r.replicas}",
-                            labels=f"{a.labels} | {r.labels}", d_v=dv, d_E=de,
-                            speedup=r.wall_s / a.wall_s if a.wall_s > 0 else math.nan,
+            dv = _distance(a["v_mean"], a["v_sd"], r["v_mean"], r["v_sd"])
+            de = _distance(a["E_mean"], a["E_sd"], r["E_mean"], r["E_sd"])
+            same = a["majority"] == r["majority"]
+            out.append(dict(zip(KEYS, key), arm=f"{a['integrator']} {a['dt']:g}",
+                            replicas=f"{a['replicas']} vs {r['replicas']}",
+                            labels=f"{a['labels']} | {r['labels']}", d_v=dv, d_E=de,
+                            speedup=r["wall_s"] / a["wall_s"] if a["wall_s"] > 0 else math.nan,
                             verdict="agree" if same and dv <= 1.0 and de <= 1.0 else "differ"))
     return pd.DataFrame(out)
 
