@@ -45,6 +45,7 @@ class T1Rule:
     split_length: float = 5e-4
     length: str = "mean"  # mean: (l_a + l_b)/2; midplane: |m_j - m_k|, m = (a + b)/2
     resolution: str = "split"  # split: new junction; forces: the way the forces open, or hold
+    flip_back: str = "decreased"  # decreased: l decreased over the last step; hysteresis: also exempt until once >= dl
     profile: str = "none"  # none | constant | linear | step
     k0: float = 0.0  # k_T1^(0), already rescaled with N_c if asked [1/tau_0]
     t_max: float = 0.0  # length of the main phase, for the linear and step profiles
@@ -62,7 +63,8 @@ class T1Rule:
     def describe(self) -> str:
         measure = ("l = (l_a + l_b)/2" if self.length == "mean"
                    else "l = |m_j - m_k| (midplane vertices m = (a + b)/2)")
-        passive = (f"passive T1 when {measure} < {self.dl:g} and l decreased over the last step"
+        exempt = (", a fresh junction exempt until it has once been >= dl" if self.flip_back == "hysteresis" else "")
+        passive = (f"passive T1 when {measure} < {self.dl:g} and l decreased over the last step{exempt}"
                    if self.passive else "no passive T1s")
         end = (f"then split by {self.split_length:g} along the L -> R face-centroid direction perpendicular "
                f"to the apico-basal axis" if self.resolution == "split" else
@@ -107,7 +109,8 @@ class Integrator:
         self.fpar[[kd.F_DL, kd.F_ROSETTE_TIME, kd.F_SPLIT, kd.F_K0, kd.F_T_MAX]] = (
             rule.dl, rule.rosette_time, rule.split_length, rule.k0, rule.t_max)
         self.ipar = np.array([int(rule.passive), kd.PROFILES[rule.profile], kd.SCHEMES[scheme],
-                              kd.LENGTHS[rule.length], kd.RESOLUTIONS[rule.resolution]], dtype=np.int64)
+                              kd.LENGTHS[rule.length], kd.RESOLUTIONS[rule.resolution],
+                              kd.FLIP_BACKS[rule.flip_back]], dtype=np.int64)
         self.dstate = np.zeros(kd.N_DSTATE)
         self.dstate[kd.D_T] = t0
         self.dstate[kd.D_ENERGY] = np.inf

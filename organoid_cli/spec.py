@@ -123,6 +123,10 @@ class T1Params(_Strict):
                             "midplane, the edge between the midplane vertices (a + b)/2")
     rosette_time: float = Field(2e-3, gt=0.0, description="time a rosette (merged 4-fold vertex) lasts")
     split_length: float = Field(5e-4, gt=0.0, description="length of the fresh junction when a rosette resolves")
+    flip_back: Literal["decreased", "hysteresis"] = Field(
+        "decreased", description="rule against flip-back of fresh junctions: decreased (a passive T1 needs l to "
+                                 "have decreased over the last step) or hysteresis (moreover a fresh junction is "
+                                 "exempt until it has once been longer than dl)")
     resolution: Literal["split", "forces"] = Field(
         "split", description="how a rosette ends after rosette_time: split (the new junction, the paper's) or "
                              "forces (split in the new or the old topology, whichever the forces open; held for "

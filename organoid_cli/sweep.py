@@ -653,6 +653,7 @@ SPEC_COLUMNS = {"n_cells": "model.n_cells", "alpha": "model.alpha", "beta": "mod
                 "v_lumen_target": "model.v_lumen", "k_t1": "activity.k_t1", "profile": "activity.profile",
                 "t_max": "protocol.t_max", "dt": "protocol.dt", "integrator": "protocol.integrator",
                 "t1_length": "t1.length", "t1_resolution": "t1.resolution",
+                "t1_flip_back": "t1.flip_back",
                 "position_noise": "initial.position_noise", "seed": "seed"}
 #: Catalog columns taken from the last row of the trace (the final state).
 TRACE_COLUMNS = ("t", "energy", "e_apical", "e_basal", "e_lateral", "e_cell_volume", "e_lumen_volume",

@@ -62,8 +62,10 @@ def _clone(t: Tissue) -> Tissue:
                   t.alias.copy(), t.in_rosette.copy())
 
 
-def _integrator(tissue, passive=True, k0=0.0, profile="constant", seed=0, t_max=1.0, split=SPLIT, length="mean"):
-    rule = T1Rule(passive=passive, dl=0.15, split_length=split, profile=profile, k0=k0, t_max=t_max, length=length)
+def _integrator(tissue, passive=True, k0=0.0, profile="constant", seed=0, t_max=1.0, split=SPLIT, length="mean",
+                flip_back="decreased"):
+    rule = T1Rule(passive=passive, dl=0.15, split_length=split, profile=profile, k0=k0, t_max=t_max, length=length,
+                  flip_back=flip_back)
     return Integrator(tissue, MECH, rule, dt=DT, seed=seed, t0=0.0)
 
 
@@ -1027,3 +1029,35 @@ def test_force_decided_resolution_in_an_active_run(shell):
     integ.resolve_rosettes()
     check_invariants(tis)
     assert "forces decide" in rule.describe()
+
+
+def test_hysteresis_exempts_a_fresh_junction_until_it_was_once_longer_than_dl(relaxed):
+    """t1.flip_back = hysteresis: the 8 longest junctions of the relaxed shell are flipped
+    by hand; under the default rule at least one fresh junction is closed by the forces
+    and flipped back within 1200 steps (as in the flip-history test).  Under hysteresis
+    no fresh junction flips while it has never been >= dl: its previous length stays the
+    EXEMPT mark until it reaches dl, and then the normal rule applies."""
+    lengths = junction_lengths(relaxed)
+    flipped_back = {"decreased": 0, "hysteresis": 0}
+    for rule in ("decreased", "hysteresis"):
+        for e in np.argsort(-lengths)[:FLIP_JUNCTIONS]:
+            e = int(e)
+            tis = _clone(relaxed)
+            integ = _integrator(tis, passive=True, k0=0.0, flip_back=rule)
+            assert _start(integ, e) == kt.T1_OK
+            pair = frozenset(tis.junctions[e, 2:4].tolist())
+            reached = False
+            for _ in range(FLIP_STEPS):
+                assert integ.advance(1) == (0, 1)
+                if tis.in_rosette[e]:
+                    continue
+                if frozenset(tis.junctions[e, 2:4].tolist()) != pair:
+                    flipped_back[rule] += 1
+                    assert rule == "decreased" or reached, (e, "flipped while exempt")
+                    break
+                now = junction_lengths(tis)[e]
+                reached = reached or now >= 0.15
+                if rule == "hysteresis" and not reached:
+                    assert integ.prev_len[e] == kd.EXEMPT
+    assert flipped_back["decreased"] >= 1
+    assert flipped_back["hysteresis"] < flipped_back["decreased"]

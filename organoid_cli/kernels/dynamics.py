@@ -24,7 +24,8 @@ One call advances ``n_steps`` steps without returning to Python.  Each step
 4. passive T1s: every junction not in a rosette with l = (l_a + l_b)/2 < dl (or, with
    the ``midplane`` length, l = |m_j - m_k| with m = (a + b)/2) whose length
    decreased over the last step (the rule against flip-flop: a fresh junction that the
-   forces open survives, one they close flips back); a junction with l_a or l_b >= 2 dl
+   forces open survives, one they close flips back; with the ``hysteresis`` rule a fresh
+   junction is moreover exempt until it has once been longer than dl); a junction with l_a or l_b >= 2 dl
    is skipped without square roots (its l >= dl) and remembered as infinitely long, which
    decides the next step's "decreased" test the same way;
 5. active T1s: a Poisson process of total rate k_T1(t) (per unit time) drawn by
@@ -55,8 +56,13 @@ F_ALPHA, F_BETA, F_K_CELL, F_K_LUMEN, F_V_LUMEN, F_DT, F_MAX_STEP, F_RISE_WINDOW
 F_DL, F_ROSETTE_TIME, F_SPLIT, F_K0, F_T_MAX = 8, 9, 10, 11, 12
 N_FPAR = 13
 # integer parameters (ipar)
-I_PASSIVE, I_PROFILE, I_SCHEME, I_LENGTH, I_RESOLUTION = 0, 1, 2, 3, 4
-N_IPAR = 5
+I_PASSIVE, I_PROFILE, I_SCHEME, I_LENGTH, I_RESOLUTION, I_FLIP_BACK = 0, 1, 2, 3, 4, 5
+N_IPAR = 6
+# rule against flip-back of fresh junctions (ipar[I_FLIP_BACK])
+FLIP_BACK_DECREASED, FLIP_BACK_HYSTERESIS = 0, 1
+FLIP_BACKS = {"decreased": FLIP_BACK_DECREASED, "hysteresis": FLIP_BACK_HYSTERESIS}
+#: prev_len of a fresh junction under the hysteresis rule: exempt until it has once been >= dl
+EXEMPT = -1.0
 # how a rosette ends (ipar[I_RESOLUTION]): split in the new topology, or as the forces decide
 RESOLUTION_SPLIT, RESOLUTION_FORCES = 0, 1
 RESOLUTIONS = {"split": RESOLUTION_SPLIT, "forces": RESOLUTION_FORCES}
@@ -145,8 +151,11 @@ def start_rosette(pos, n_verts, rings, n_sides, junctions, n_junctions, alias, i
 
 @njit(cache=True)
 def resolve_rosette(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, cell_ros,
-                    ros_e, ros_cells, ros_t, counts, r, split, work, prev_len):
-    """Split rosette r (table row) and remove it from the table (last row moves to r)."""
+                    ros_e, ros_cells, ros_t, counts, r, split, work, prev_len, fresh=0.0):
+    """Split rosette r (table row) and remove it from the table (last row moves to r).
+
+    The fresh junction's previous length becomes ``fresh``: 0 (it cannot flip in this
+    step) or EXEMPT (the hysteresis rule: no passive T1 until it has once been >= dl)."""
     e = ros_e[r]
     j = junctions[e, 0]
     k = junctions[e, 1]
@@ -162,7 +171,7 @@ def resolve_rosette(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, 
     kt.split_pair(pos, n_verts, rings, n_sides, j, k, left, right, split, work)
     for q in range(4):
         cell_ros[ros_cells[r, q]] -= 1
-    prev_len[e] = 0.0  # no "last step" for a fresh junction: it cannot flip in this step
+    prev_len[e] = fresh  # no "last step" for a fresh junction: it cannot flip in this step
     last = counts[C_N_ROSETTES] - 1
     if r != last:
         ros_e[r] = ros_e[last]
@@ -342,6 +351,8 @@ def run_steps(pos, n_verts, rings, n_sides, junctions, v0_cell, alias, in_rosett
     lumen_implicit = ipar[I_SCHEME] == SCHEME_LUMEN_IMPLICIT
     midplane = ipar[I_LENGTH] == LENGTH_MIDPLANE
     by_forces = ipar[I_RESOLUTION] == RESOLUTION_FORCES
+    hysteresis = ipar[I_FLIP_BACK] == FLIP_BACK_HYSTERESIS
+    fresh = EXEMPT if hysteresis else 0.0
     dl2 = dl * dl
     c_lumen = 2.0 * k_lumen * dt
     k0 = fpar[F_K0]
@@ -411,7 +422,7 @@ def run_steps(pos, n_verts, rings, n_sides, junctions, v0_cell, alias, in_rosett
                         revert_rosette(rings, n_sides, junctions, ros_e, ros_cells, r, trial.cells)
                         counts[C_REVERTED] += 1
                 resolve_rosette(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, cell_ros,
-                                ros_e, ros_cells, ros_t, counts, r, split, work, prev_len)
+                                ros_e, ros_cells, ros_t, counts, r, split, work, prev_len, fresh)
             else:
                 r += 1
         if passive:
@@ -432,6 +443,10 @@ def run_steps(pos, n_verts, rings, n_sides, junctions, v0_cell, alias, in_rosett
                         prev_len[e] = np.inf
                         continue
                     length = 0.5 * (np.sqrt(la2) + np.sqrt(lb2))
+                if prev_len[e] < 0.0:  # hysteresis: fresh and exempt until once >= dl
+                    if length >= dl:
+                        prev_len[e] = length
+                    continue
                 if length < dl and length < prev_len[e]:
                     if start_rosette(pos, n_verts, rings, n_sides, junctions, n_junctions, alias, in_rosette,
                                      cell_ros, ros_e, ros_cells, ros_t, counts, e,
