@@ -32,6 +32,8 @@ RUN_COUNTS = {
     "fig1e_refined": sum(1 for i in range(13) for j in range(13) if i + j <= 12),  # 0.1 + 0.2 i, level 0
     "dt_study_nc100": 4 * 2 * 5,  # Fig. 1d points x (Euler 1e-4, lumen-implicit 5e-4) x seeds 1-5
     "dt_study_nc300": 4 * 2 * 5,
+    "suppfig4b": 5 * 3,
+    "t1_rules": 14 * 4,
 }
 FIG1D_PAIRS = [(0.7, 0.5), (1.1, 0.5), (0.5, 1.1), (1.2, 1.2)]
 
@@ -266,3 +268,39 @@ def test_dt_study_arms_run_the_same_fig1d_points_and_seeds(name, n_cells):
         arms.setdefault((p.integrator, p.dt), set()).add((pair(run), run.spec.seed))
     want = {(ab, s) for ab in FIG1D_PAIRS for s in range(1, 6)}
     assert arms == {("euler", 1e-4): want, ("lumen_implicit", 5e-4): want}
+
+
+def test_suppfig4b_sweeps_dl_at_the_branched_point():
+    _, runs = expand("suppfig4b")
+    by_dl = {}
+    for r in runs:
+        s = r.spec
+        assert pair(r) == (0.7, 0.5) and (s.activity.profile, s.activity.k_t1, s.protocol.t_max) == ("linear", 200.0, 1000.0)
+        by_dl.setdefault(s.t1.dl, set()).add(s.seed)
+    assert sorted(by_dl) == [0.05, 0.1, 0.15, 0.2, 0.25]
+    seeds = next(iter(by_dl.values()))
+    assert len(seeds) == 3 and all(v == seeds for v in by_dl.values())  # the same replicas at every dl
+
+
+def test_t1_rules_points_and_variants():
+    """The issue-12 grid: 9 k_T1 = 0 domain points (t_max 2000), the 4 Fig. 1d points and
+    the storm corner (1.5, 0.3) at k_T1 = 200 (t_max 1000), each with the 4 rule variants."""
+    _, runs = expand("t1_rules")
+    k0 = {(0.5, 1.1), (0.7, 0.7), (0.7, 0.5), (1.5, 0.3), (1.3, 0.4), (1.1, 0.5), (1.2, 0.2), (1.2, 1.2), (0.9, 1.3)}
+    active = {*FIG1D_PAIRS, (1.5, 0.3)}
+    seen = {}
+    for r in runs:
+        s = r.spec
+        variant = (s.t1.flip_back, s.t1.resolution, s.initial.position_noise)
+        if s.activity.k_t1 == 0:
+            assert s.activity.profile == "none" and s.protocol.t_max == 2000.0
+            key = ("k0", pair(r))
+        else:
+            assert (s.activity.profile, s.activity.k_t1, s.protocol.t_max) == ("linear", 200.0, 1000.0)
+            key = ("k200", pair(r))
+        seen.setdefault(key, set()).add(variant)
+    assert {p for kind, p in seen if kind == "k0"} == k0
+    assert {p for kind, p in seen if kind == "k200"} == active
+    variants = {("decreased", "split", 0.0), ("decreased", "forces", 0.0), ("hysteresis", "split", 0.0),
+                ("decreased", "split", 0.02)}
+    assert all(v == variants for v in seen.values())
