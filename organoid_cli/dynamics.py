@@ -126,15 +126,18 @@ class Integrator:
     def n_rosettes(self) -> int:
         return int(self.counts[kd.C_N_ROSETTES])
 
+    def loop_state(self) -> kd.LoopState:
+        """The :class:`kernels.dynamics.LoopState` of this integrator (its arrays, not copies)."""
+        tis, b = self.tissue, self.buf
+        return kd.LoopState(tis.pos, tis.n_verts, tis.rings, tis.n_sides, tis.junctions, tis.v0_cell, tis.alias,
+                            tis.in_rosette, self.cell_ros, self.ros_e, self.ros_cells, self.ros_t, self.prev_len,
+                            b["fptr"], b["fidx"], b["fown"], b["batches"], self.fpar, self.ipar, self.rng_state,
+                            self.dstate, self.counts, b["grad"], b["cell_vol"], b["terms"], self.work, self.trial)
+
     def advance(self, n_steps: int) -> tuple[int, int]:
         """Run up to ``n_steps`` steps; returns (STEP_* code, steps applied)."""
-        tis, b = self.tissue, self.buf
-        code = kd.run_steps(tis.pos, tis.n_verts, tis.rings, tis.n_sides, tis.junctions, tis.v0_cell,
-                            tis.alias, tis.in_rosette, self.cell_ros, self.ros_e, self.ros_cells, self.ros_t,
-                            self.prev_len, b["fptr"], b["fidx"], b["fown"], self.fpar, self.ipar,
-                            int(n_steps), self.rng_state, self.dstate, self.counts, b["grad"],
-                            b["cell_vol"], b["terms"], b["batches"], self.work, self.trial)
-        b["n_faces"] = int(self.counts[kd.C_N_FACES])
+        code = kd.run_steps(self.loop_state(), int(n_steps))
+        self.buf["n_faces"] = int(self.counts[kd.C_N_FACES])
         return int(code), int(self.dstate[kd.D_STEPS])
 
     def resolved_csr(self):

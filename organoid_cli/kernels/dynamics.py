@@ -316,11 +316,50 @@ def resolve_all(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, cell
                         ros_e, ros_cells, ros_t, counts, counts[C_N_ROSETTES] - 1, split, work, prev_len)
 
 
+class LoopState(NamedTuple):
+    """Everything the compiled time loop reads and writes, in one record (built by
+    ``dynamics.Integrator``; arrays are shared, not copied).  Adding per-cell or
+    per-junction state to the loop is one field here."""
+
+    # tissue (organoid_cli.tissue)
+    pos: np.ndarray         # (2V, 3) float64: apical rows 0..V-1, basal rows V..2V-1
+    n_verts: int            # V
+    rings: np.ndarray       # (Nc, MAX_SIDES) int32
+    n_sides: np.ndarray     # (Nc,) int32
+    junctions: np.ndarray   # (E, 4) int32: (j, k, left, right)
+    v0_cell: np.ndarray     # (Nc,) float64 preferred cell volumes
+    alias: np.ndarray       # (V,) int32: representative vertex (collapsed partners of rosettes)
+    in_rosette: np.ndarray  # (E,) int8: 1 for a junction collapsed in a rosette
+    # rosette table and the T1 rule's memory
+    cell_ros: np.ndarray    # (Nc,) int32: open rosettes each cell is in
+    ros_e: np.ndarray       # (E,) int32: junction of rosette r
+    ros_cells: np.ndarray   # (E, 4) int32: (L, R, C, D) of rosette r
+    ros_t: np.ndarray       # (E,) float64: time rosette r is due
+    prev_len: np.ndarray    # (E,) float64: junction length at the previous step (passive rule)
+    # face list and its batches (kernels.mechanics)
+    fptr: np.ndarray
+    fidx: np.ndarray
+    fown: np.ndarray
+    batches: mk.FaceBatches
+    # parameters (F_* and I_* index tables above)
+    fpar: np.ndarray        # (N_FPAR,) float64
+    ipar: np.ndarray        # (N_IPAR,) int64
+    # clock, counters and the random stream, kept between calls
+    rng_state: np.ndarray   # xoshiro256** state (kernels.rng)
+    dstate: np.ndarray      # (N_DSTATE,) float64: D_* table
+    counts: np.ndarray      # (N_COUNTS,) int64: C_* table
+    # scratch
+    grad: np.ndarray        # (2V, 3) float64
+    cell_vol: np.ndarray    # (Nc,) float64
+    terms: np.ndarray       # (mechanics.N_TERMS,) float64
+    work: np.ndarray        # (4, 3) float64
+    trial: RosetteTrial     # scratch of t1.resolution forces
+
+
 @njit(cache=True, fastmath=mk.FASTMATH, error_model="numpy")
-def run_steps(pos, n_verts, rings, n_sides, junctions, v0_cell, alias, in_rosette, cell_ros,
-              ros_e, ros_cells, ros_t, prev_len, fptr, fidx, fown, fpar, ipar, n_steps,
-              rng_state, dstate, counts, grad, cell_vol, terms, batches, work, trial):
-    """Advance ``n_steps`` steps (see the module docstring); returns a mechanics.STEP_* code.
+def run_steps(st, n_steps):
+    """Advance the :class:`LoopState` ``st`` by ``n_steps`` steps (see the module
+    docstring); returns a mechanics.STEP_* code.
 
     ``dstate`` carries (t, last energy, leaky rise count, integrated active rate since the
     last event, next Exp(1) threshold, steps applied in this call, leaky T1 count);
@@ -330,6 +369,12 @@ def run_steps(pos, n_verts, rings, n_sides, junctions, v0_cell, alias, in_rosett
     mode (a paper run at k_T1 = 200 makes about 0.1 per step) -- stops the run with
     STEP_T1_STORM after the step that crossed the limit.
     """
+    pos, n_verts, rings, n_sides, junctions = st.pos, st.n_verts, st.rings, st.n_sides, st.junctions
+    v0_cell, alias, in_rosette = st.v0_cell, st.alias, st.in_rosette
+    cell_ros, ros_e, ros_cells, ros_t, prev_len = st.cell_ros, st.ros_e, st.ros_cells, st.ros_t, st.prev_len
+    fptr, fidx, fown, batches = st.fptr, st.fidx, st.fown, st.batches
+    fpar, ipar, rng_state, dstate, counts = st.fpar, st.ipar, st.rng_state, st.dstate, st.counts
+    grad, cell_vol, terms, work, trial = st.grad, st.cell_vol, st.terms, st.work, st.trial
     n_cells = n_sides.shape[0]
     n_junctions = junctions.shape[0]
     n_rows = pos.shape[0]
