@@ -69,9 +69,9 @@ class T1Rule:
         end = (f"then split by {self.split_length:g} along the L -> R face-centroid direction perpendicular "
                f"to the apico-basal axis" if self.resolution == "split" else
                f"then the forces decide: the pair is split by {self.split_length:g} in the new and in the old "
-               f"topology (trial), the way with the more negative opening rate dw/ds wins if it is negative "
-               f"(the old way reverts the T1), and the rosette is held for another {self.rosette_time:g} "
-               f"when both are closed")
+               f"topology (trial); the new way is taken if its opening rate dw/ds is negative, else the old "
+               f"way (reverting the T1) if its rate is, else the rosette is held for another "
+               f"{self.rosette_time:g}")
         return (f"threshold scheme: {passive}; active T1s as a Poisson process of rate k_T1(t) "
                 f"(profile {self.profile}, k0 = {self.k0:g}, next-event sampling, uniform junction); "
                 f"refused if a cell losing a side has 3 sides or a cell is in a rosette; rosette "

@@ -977,8 +977,8 @@ def test_force_decided_resolution_matches_the_opening_rates_and_restores_the_sta
     hand on 6 long and 6 short junctions of the relaxed shell: the decision is the one the
     opening rates dw/ds of the two possible splits give when computed independently here
     (resolve a copy in the new topology, or reverse the swap and resolve, then the Python
-    energy's gradient): split if the new way opens (rate < 0) at least as fast as the old,
-    revert if the old way opens, hold if neither does.  The call leaves positions,
+    energy's gradient): split if the new way opens (rate < 0), else revert if the old way
+    opens, else hold.  The call leaves positions,
     topology, alias and rosette flags exactly as they were.  Both the new and the old
     junction split here keep the topology valid, and the reverted one separates the
     original two cells again."""
@@ -1002,8 +1002,7 @@ def test_force_decided_resolution_matches_the_opening_rates_and_restores_the_sta
         old, jo, ko, cells_old = _resolved_copy(integ, revert=True)
         assert cells_old == cells_before
         rate_new, rate_old = _opening_rate_numpy(new, jn, kn), _opening_rate_numpy(old, jo, ko)
-        want = (kd.DECIDE_SPLIT if rate_new < 0 and rate_new <= rate_old else
-                kd.DECIDE_REVERT if rate_old < 0 else kd.DECIDE_HOLD)
+        want = (kd.DECIDE_SPLIT if rate_new < 0 else kd.DECIDE_REVERT if rate_old < 0 else kd.DECIDE_HOLD)
         assert got == want, (e, rate_new, rate_old)
         decisions.append(got)
     assert len(decisions) >= 10

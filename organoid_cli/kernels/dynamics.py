@@ -242,12 +242,16 @@ DECIDE_SPLIT, DECIDE_REVERT, DECIDE_HOLD = 0, 1, 2
 def rosette_decision(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, v0_cell, ros_e, ros_cells, r,
                      split, work, fptr, fidx, fown, batches, grad, cell_vol, terms, fpar, trial):
     """How the forces would end rosette r: DECIDE_SPLIT (the new junction opens),
-    DECIDE_REVERT (the old one does), DECIDE_HOLD (both are closed).
+    DECIDE_REVERT (it does not, the old one does), DECIDE_HOLD (both are closed).
 
     Each way is tried on the arrays and undone: the pair split by ``split`` in the new
-    topology (as resolve_rosette does) and, after the reverse swap, in the old one; the
-    opening rate dw/ds of each (:func:`opening_rate`, exact gradient) is compared and the
-    more negative wins if it is negative.  Everything is restored (topology, positions,
+    topology (as resolve_rosette does) and, after the reverse swap, in the old one, and
+    the opening rate dw/ds of each is taken (:func:`opening_rate`, exact gradient).  The
+    new way wins whenever it opens -- what the split rule keeps too, since a fresh
+    junction that opens is never flipped back -- the old way when only it opens (the
+    split rule would split, see it close and flip it back passively), and the rosette
+    is held when neither opens (the split rule would flip back and forth: the storm).
+    Everything is restored (topology, positions,
     alias, rosette flag); the face list is left to be rebuilt by the caller.
     """
     e = ros_e[r]
@@ -288,7 +292,7 @@ def rosette_decision(pos, n_verts, rings, n_sides, junctions, alias, in_rosette,
         pos[k + n_verts, d] = trial.pos[3, d]
     alias[k] = j
     in_rosette[e] = 1
-    if rate_new < 0.0 and rate_new <= rate_old:
+    if rate_new < 0.0:
         return DECIDE_SPLIT
     if rate_old < 0.0:
         return DECIDE_REVERT
