@@ -44,7 +44,7 @@ class T1Rule:
     rosette_time: float = 2e-3
     split_length: float = 5e-4
     length: str = "mean"  # mean: (l_a + l_b)/2; midplane: |m_j - m_k|, m = (a + b)/2
-    resolution: str = "split"  # split: new junction; forces: the way the forces open, or hold
+    resolution: str = "split"  # split: new junction; forces / forces_fastest: the way the forces open, or hold
     flip_back: str = "decreased"  # decreased: l decreased over the last step; hysteresis: also exempt until once >= dl
     profile: str = "none"  # none | constant | linear | step
     k0: float = 0.0  # k_T1^(0), already rescaled with N_c if asked [1/tau_0]
@@ -66,12 +66,16 @@ class T1Rule:
         exempt = (", a fresh junction exempt until it has once been >= dl" if self.flip_back == "hysteresis" else "")
         passive = (f"passive T1 when {measure} < {self.dl:g} and l decreased over the last step{exempt}"
                    if self.passive else "no passive T1s")
-        end = (f"then split by {self.split_length:g} along the L -> R face-centroid direction perpendicular "
-               f"to the apico-basal axis" if self.resolution == "split" else
-               f"then the forces decide: the pair is split by {self.split_length:g} in the new and in the old "
-               f"topology (trial); the new way is taken if its opening rate dw/ds is negative, else the old "
-               f"way (reverting the T1) if its rate is, else the rosette is held for another "
-               f"{self.rosette_time:g}")
+        if self.resolution == "split":
+            end = (f"then split by {self.split_length:g} along the L -> R face-centroid direction perpendicular "
+                   f"to the apico-basal axis")
+        else:
+            choice = ("the way with the more negative opening rate dw/ds is taken if that rate is negative"
+                      if self.resolution == "forces_fastest" else
+                      "the new way is taken if its opening rate dw/ds is negative, else the old way (reverting "
+                      "the T1) if its rate is")
+            end = (f"then the forces decide: the pair is split by {self.split_length:g} in the new and in the old "
+                   f"topology (trial); {choice}; else the rosette is held for another {self.rosette_time:g}")
         return (f"threshold scheme: {passive}; active T1s as a Poisson process of rate k_T1(t) "
                 f"(profile {self.profile}, k0 = {self.k0:g}, next-event sampling, uniform junction); "
                 f"refused if a cell losing a side has 3 sides or a cell is in a rosette; rosette "

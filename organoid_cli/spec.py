@@ -127,10 +127,11 @@ class T1Params(_Strict):
         "decreased", description="rule against flip-back of fresh junctions: decreased (a passive T1 needs l to "
                                  "have decreased over the last step) or hysteresis (moreover a fresh junction is "
                                  "exempt until it has once been longer than dl)")
-    resolution: Literal["split", "forces"] = Field(
-        "split", description="how a rosette ends after rosette_time: split (the new junction, the paper's) or "
-                             "forces (split in the new or the old topology, whichever the forces open; held for "
-                             "another rosette_time when they close both)")
+    resolution: Literal["split", "forces", "forces_fastest"] = Field(
+        "split", description="how a rosette ends after rosette_time: split (the new junction, the paper's); forces "
+                             "(the new junction if the forces open it, else the old one if they open that, else "
+                             "held for another rosette_time); forces_fastest (whichever of the two opens faster, "
+                             "else held)")
 
 
 class ActivityParams(_Strict):

@@ -978,7 +978,7 @@ def test_force_decided_resolution_matches_the_opening_rates_and_restores_the_sta
     opening rates dw/ds of the two possible splits give when computed independently here
     (resolve a copy in the new topology, or reverse the swap and resolve, then the Python
     energy's gradient): split if the new way opens (rate < 0), else revert if the old way
-    opens, else hold.  The call leaves positions,
+    opens, else hold; with ``fastest`` (forces_fastest) the faster-opening way wins.  The call leaves positions,
     topology, alias and rosette flags exactly as they were.  Both the new and the old
     junction split here keep the topology valid, and the reverted one separates the
     original two cells again."""
@@ -993,17 +993,19 @@ def test_force_decided_resolution_matches_the_opening_rates_and_restores_the_sta
             continue
         before = _snapshot(integ)
         b = tis.buffers()
-        got = kd.rosette_decision(tis.pos, tis.n_verts, tis.rings, tis.n_sides, tis.junctions, tis.alias,
-                                  tis.in_rosette, tis.v0_cell, integ.ros_e, integ.ros_cells, 0, SPLIT,
-                                  integ.work, b["fptr"], b["fidx"], b["fown"], b["batches"], b["grad"],
-                                  b["cell_vol"], b["terms"], integ.fpar, integ.trial)
+        got, got_fastest = (kd.rosette_decision(
+            tis.pos, tis.n_verts, tis.rings, tis.n_sides, tis.junctions, tis.alias, tis.in_rosette, tis.v0_cell,
+            integ.ros_e, integ.ros_cells, 0, SPLIT, integ.work, b["fptr"], b["fidx"], b["fown"], b["batches"],
+            b["grad"], b["cell_vol"], b["terms"], integ.fpar, integ.trial, fastest) for fastest in (False, True))
         assert _same(_snapshot(integ), before)
         new, jn, kn, _ = _resolved_copy(integ, revert=False)
         old, jo, ko, cells_old = _resolved_copy(integ, revert=True)
         assert cells_old == cells_before
         rate_new, rate_old = _opening_rate_numpy(new, jn, kn), _opening_rate_numpy(old, jo, ko)
         want = (kd.DECIDE_SPLIT if rate_new < 0 else kd.DECIDE_REVERT if rate_old < 0 else kd.DECIDE_HOLD)
-        assert got == want, (e, rate_new, rate_old)
+        want_fastest = (kd.DECIDE_SPLIT if rate_new < 0 and rate_new <= rate_old else
+                        kd.DECIDE_REVERT if rate_old < 0 else kd.DECIDE_HOLD)
+        assert (got, got_fastest) == (want, want_fastest), (e, rate_new, rate_old)
         decisions.append(got)
     assert len(decisions) >= 10
     assert kd.DECIDE_REVERT in decisions  # a long junction flipped by hand wants to come back

@@ -64,8 +64,8 @@ FLIP_BACKS = {"decreased": FLIP_BACK_DECREASED, "hysteresis": FLIP_BACK_HYSTERES
 #: prev_len of a fresh junction under the hysteresis rule: exempt until it has once been >= dl
 EXEMPT = -1.0
 # how a rosette ends (ipar[I_RESOLUTION]): split in the new topology, or as the forces decide
-RESOLUTION_SPLIT, RESOLUTION_FORCES = 0, 1
-RESOLUTIONS = {"split": RESOLUTION_SPLIT, "forces": RESOLUTION_FORCES}
+RESOLUTION_SPLIT, RESOLUTION_FORCES, RESOLUTION_FORCES_FASTEST = 0, 1, 2
+RESOLUTIONS = {"split": RESOLUTION_SPLIT, "forces": RESOLUTION_FORCES, "forces_fastest": RESOLUTION_FORCES_FASTEST}
 # junction length of the passive threshold (ipar[I_LENGTH])
 LENGTH_MEAN, LENGTH_MIDPLANE = 0, 1
 LENGTHS = {"mean": LENGTH_MEAN, "midplane": LENGTH_MIDPLANE}
@@ -240,7 +240,7 @@ DECIDE_SPLIT, DECIDE_REVERT, DECIDE_HOLD = 0, 1, 2
 
 @njit(cache=True)
 def rosette_decision(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, v0_cell, ros_e, ros_cells, r,
-                     split, work, fptr, fidx, fown, batches, grad, cell_vol, terms, fpar, trial):
+                     split, work, fptr, fidx, fown, batches, grad, cell_vol, terms, fpar, trial, fastest=False):
     """How the forces would end rosette r: DECIDE_SPLIT (the new junction opens),
     DECIDE_REVERT (it does not, the old one does), DECIDE_HOLD (both are closed).
 
@@ -251,6 +251,7 @@ def rosette_decision(pos, n_verts, rings, n_sides, junctions, alias, in_rosette,
     junction that opens is never flipped back -- the old way when only it opens (the
     split rule would split, see it close and flip it back passively), and the rosette
     is held when neither opens (the split rule would flip back and forth: the storm).
+    With ``fastest`` the way that opens faster (the more negative rate) wins instead.
     Everything is restored (topology, positions,
     alias, rosette flag); the face list is left to be rebuilt by the caller.
     """
@@ -292,7 +293,7 @@ def rosette_decision(pos, n_verts, rings, n_sides, junctions, alias, in_rosette,
         pos[k + n_verts, d] = trial.pos[3, d]
     alias[k] = j
     in_rosette[e] = 1
-    if rate_new < 0.0:
+    if rate_new < 0.0 and (not fastest or rate_new <= rate_old):
         return DECIDE_SPLIT
     if rate_old < 0.0:
         return DECIDE_REVERT
@@ -399,7 +400,8 @@ def run_steps(st, n_steps):
     profile = ipar[I_PROFILE]
     lumen_implicit = ipar[I_SCHEME] == SCHEME_LUMEN_IMPLICIT
     midplane = ipar[I_LENGTH] == LENGTH_MIDPLANE
-    by_forces = ipar[I_RESOLUTION] == RESOLUTION_FORCES
+    by_forces = ipar[I_RESOLUTION] != RESOLUTION_SPLIT
+    fastest = ipar[I_RESOLUTION] == RESOLUTION_FORCES_FASTEST
     hysteresis = ipar[I_FLIP_BACK] == FLIP_BACK_HYSTERESIS
     fresh = EXEMPT if hysteresis else 0.0
     dl2 = dl * dl
@@ -461,7 +463,7 @@ def run_steps(st, n_steps):
                 if by_forces:
                     decision = rosette_decision(pos, n_verts, rings, n_sides, junctions, alias, in_rosette,
                                                 v0_cell, ros_e, ros_cells, r, split, work, fptr, fidx, fown,
-                                                batches, grad, cell_vol, terms, fpar, trial)
+                                                batches, grad, cell_vol, terms, fpar, trial, fastest)
                     if decision == DECIDE_HOLD:
                         ros_t[r] = t + rosette_time
                         counts[C_HELD] += 1
