@@ -20,7 +20,7 @@ STEP_MESSAGES = {
     mk.STEP_NONFINITE: "the energy or the gradient became non-finite",
     mk.STEP_TOO_LARGE: "a vertex would move more than max_step in one step",
     mk.STEP_ENERGY_RISING: "the energy kept rising (over a quarter of the rise window)",
-    mk.STEP_T1_STORM: "a T1 storm (more than 1e4 T1s per unit time over the rise window)",
+    mk.STEP_T1_STORM: "a T1 storm (more than one T1 per step over the rise window)",
 }
 
 

@@ -55,10 +55,8 @@ def unstable_hint(code: int, dt: float, integrator: str) -> str:
     from .kernels import mechanics as mk
 
     if code == mk.STEP_T1_STORM:
-        from .kernels.dynamics import T1_STORM_RATE
-
-        return (f"the T1 guard fired (more than {T1_STORM_RATE:g} T1s per unit time: flip-flops or a mode "
-                f"shaking the shell): see the T1 rules (t1.resolution), or lower protocol.dt")
+        return (f"the T1 guard fired (flip-flops or a mode shaking the shell; at dt = {dt:g} the limit is "
+                f"{1.0 / dt:g} T1s per unit time): see the T1 rules, or lower protocol.dt")
     limit = ("explicit Euler needs dt < 2/lambda_max; protocol.integrator lumen_implicit lifts the lumen "
              "mode's limit" if integrator == "euler" else
              "the lumen mode is implicit, the cell-volume and tension modes are not")
@@ -133,7 +131,7 @@ def model_rules(spec, flips: int) -> dict[str, str]:
                         if spec.protocol.stop_when_converged else "off (run to t_max)"),
         "instability": (f"stop when energy/gradient non-finite, dt*|grad| > {spec.protocol.max_step}, "
                         f"energy rising in over 1/4 of a {spec.protocol.rise_window}-step window, or a T1 storm "
-                        f"(more than 1e4 T1s per unit time averaged over that window)"),
+                        f"(more than one T1 per step averaged over that window)"),
     }
 
 

@@ -234,9 +234,6 @@ def _trial_opening(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, v
     return opening_rate(pos, n_verts, j, k, grad)
 
 
-#: T1s per unit time (window-averaged) above which a run stops as a T1 storm: one per step at dt = 1e-4
-T1_STORM_RATE = 1.0e4
-
 #: decisions of :func:`rosette_decision`
 DECIDE_SPLIT, DECIDE_REVERT, DECIDE_HOLD = 0, 1, 2
 
@@ -372,10 +369,9 @@ def run_steps(st, n_steps):
     ``dstate`` carries (t, last energy, leaky rise count, integrated active rate since the
     last event, next Exp(1) threshold, steps applied in this call, leaky T1 count);
     ``counts`` the T1 counters, the number of open rosettes and of faces.  A refused step
-    is not applied.  Besides the mechanical checks, a T1 storm -- more than T1_STORM_RATE
-    (10^4) T1s per unit time averaged over the rise window, one per step of the paper's
-    dt = 1e-4, the signature of an organoid shaken by an unstable mode or by flip-flops (a
-    paper run at k_T1 = 200 makes about 300 per unit time) -- stops the run with
+    is not applied.  Besides the mechanical checks, a T1 storm -- more than one T1 per step
+    averaged over the rise window, the signature of an organoid shaken by an unstable
+    mode (a paper run at k_T1 = 200 makes about 0.1 per step) -- stops the run with
     STEP_T1_STORM after the step that crossed the limit.
     """
     pos, n_verts, rings, n_sides, junctions = st.pos, st.n_verts, st.rings, st.n_sides, st.junctions
@@ -396,7 +392,6 @@ def run_steps(st, n_steps):
     lim = (fpar[F_MAX_STEP] / dt) ** 2
     leak = 1.0 - 1.0 / fpar[F_RISE_WINDOW]
     rise_limit = 0.25 * fpar[F_RISE_WINDOW]
-    storm_limit = fpar[F_RISE_WINDOW] * T1_STORM_RATE * dt  # leaky sum over the window, in T1s
     dl = fpar[F_DL]
     dl2x4 = 4.0 * dl * dl
     rosette_time = fpar[F_ROSETTE_TIME]
@@ -535,7 +530,7 @@ def run_steps(st, n_steps):
             # the rise test skips the next comparison (a T1 may raise the energy); an
             # organoid that flips on most steps is caught by the T1-storm test below
             w_prev = np.inf
-        if t1_rate > storm_limit:  # more than T1_STORM_RATE per unit time, window-averaged
+        if t1_rate > fpar[F_RISE_WINDOW]:  # more than one T1 per step, window-averaged
             status = mk.STEP_T1_STORM
             break
     dstate[D_T] = t
