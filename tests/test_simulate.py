@@ -286,3 +286,22 @@ def test_unstable_messages_name_the_guard():
         assert "dt = 0.001" in euler and "lumen_implicit" in euler
         assert "lumen mode is implicit" in unstable_hint(code, 1e-3, "lumen_implicit")
     assert "max_step" in STEP_MESSAGES[mk.STEP_TOO_LARGE] and "rising" in STEP_MESSAGES[mk.STEP_ENERGY_RISING]
+
+
+@pytest.mark.parametrize("dt, k_t1, storm", [(1e-4, 5e4, True), (1e-4, 2e3, False), (5e-4, 5e3, True)])
+def test_t1_storm_guard_counts_per_step(dt, k_t1, storm):
+    """The T1-storm guard: more than one T1 per step, averaged over the rise window, stops
+    the run with the T1-storm message.  Constant active rates with rosettes of one step (so
+    that few T1s are refused): 5e4 per unit time at dt = 1e-4 (5 per step) stops within
+    t = 0.2; 2e3 (0.2 per step) does not; 5e3 at dt = 5e-4 (measured: 1.8 successful T1s
+    per step) stops too -- per step, not per unit time, on purpose (MODEL.md "Time-step
+    stability": counted per unit time, the guard let an oscillating dt = 5e-3 run finish)."""
+    r = simulate(_spec(protocol__t_pre=0.0, protocol__t_max=0.2, protocol__dt=dt, output__trace_dt=0.1,
+                       activity__profile="constant", activity__k_t1=k_t1, t1__passive=False,
+                       t1__rosette_time=dt))
+    if storm:
+        assert r.status == "unstable" and "T1 storm" in r.message and "T1 guard" in r.message
+        assert r.trace["t"][-1] < 0.2
+    else:
+        assert r.status == "finished", r.message
+        assert r.trace["t1_active"][-1] > 0.5 * k_t1 * 0.2
