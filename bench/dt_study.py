@@ -55,7 +55,12 @@ def arm_table(cat: pd.DataFrame) -> pd.DataFrame:
 
 
 def _distance(m1, s1, m2, s2) -> float:
-    pooled = math.sqrt((s1 ** 2 + s2 ** 2) / 2.0)
+    """|m1 - m2| over the pooled standard deviation sqrt(mean of the variances that exist);
+    NaN when neither arm has two replicas."""
+    variances = [s * s for s in (s1, s2) if s == s]  # s == s: not NaN
+    if not variances:
+        return math.nan
+    pooled = math.sqrt(sum(variances) / len(variances))
     if not (pooled > 0):
         return 0.0 if m1 == m2 else math.inf
     return abs(m1 - m2) / pooled
@@ -77,7 +82,8 @@ def comparison(arms: pd.DataFrame, reference=("euler", 1e-4)) -> pd.DataFrame:
                             replicas=f"{a['replicas']} vs {r['replicas']}",
                             labels=f"{a['labels']} | {r['labels']}", d_v=dv, d_E=de,
                             speedup=r["wall_s"] / a["wall_s"] if a["wall_s"] > 0 else math.nan,
-                            verdict="agree" if same and dv <= 1.0 and de <= 1.0 else "differ"))
+                            verdict=("too few replicas" if dv != dv or de != de else
+                                     "agree" if same and dv <= 1.0 and de <= 1.0 else "differ")))
     return pd.DataFrame(out)
 
 

@@ -49,3 +49,6 @@ def test_comparison_verdicts_and_distance():
     b = comp[comp.alpha == 1.1].iloc[0]
     assert b.verdict == "differ"
     assert dt_study._distance(1.0, 0.0, 1.0, 0.0) == 0.0 and math.isinf(dt_study._distance(1.0, 0.0, 2.0, 0.0))
+    # one arm with a single replica: the other arm's spread; neither: NaN
+    assert dt_study._distance(1.0, math.nan, 1.2, 0.1) == pytest.approx(2.0)
+    assert math.isnan(dt_study._distance(1.0, math.nan, 1.2, math.nan))
