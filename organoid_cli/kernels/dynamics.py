@@ -234,6 +234,18 @@ def _trial_opening(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, v
     return opening_rate(pos, n_verts, j, k, grad)
 
 
+@njit(cache=True)
+def _pair_rows(pos, n_verts, j, k, saved, restore):
+    """Copy the rows a_j, a_k, b_j, b_k of ``pos`` into ``saved`` (4, 3), or back when ``restore``."""
+    for q in range(4):
+        row = (j if q % 2 == 0 else k) + (q // 2) * n_verts
+        for d in range(3):
+            if restore:
+                pos[row, d] = saved[q, d]
+            else:
+                saved[q, d] = pos[row, d]
+
+
 #: decisions of :func:`rosette_decision`
 DECIDE_SPLIT, DECIDE_REVERT, DECIDE_HOLD = 0, 1, 2
 
@@ -263,21 +275,13 @@ def rosette_decision(pos, n_verts, rings, n_sides, junctions, alias, in_rosette,
     trial.rings[:] = rings
     trial.n_sides[:] = n_sides
     trial.junctions[:] = junctions
-    for d in range(3):
-        trial.pos[0, d] = pos[j, d]
-        trial.pos[1, d] = pos[k, d]
-        trial.pos[2, d] = pos[j + n_verts, d]
-        trial.pos[3, d] = pos[k + n_verts, d]
+    _pair_rows(pos, n_verts, j, k, trial.pos, False)
     alias[k] = k
     in_rosette[e] = 0
     rate_new = _trial_opening(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, v0_cell, j, k,
                               ros_cells[r, 0], ros_cells[r, 1], split, work, fptr, fidx, fown, batches, grad,
                               cell_vol, terms, fpar)
-    for d in range(3):
-        pos[j, d] = trial.pos[0, d]
-        pos[k, d] = trial.pos[1, d]
-        pos[j + n_verts, d] = trial.pos[2, d]
-        pos[k + n_verts, d] = trial.pos[3, d]
+    _pair_rows(pos, n_verts, j, k, trial.pos, True)
     rate_old = np.inf
     if kt.t1_swap(rings, n_sides, junctions, junctions.shape[0], e, trial.cells) == kt.T1_OK:
         rate_old = _trial_opening(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, v0_cell, j, k,
@@ -286,11 +290,7 @@ def rosette_decision(pos, n_verts, rings, n_sides, junctions, alias, in_rosette,
     rings[:] = trial.rings
     n_sides[:] = trial.n_sides
     junctions[:] = trial.junctions
-    for d in range(3):
-        pos[j, d] = trial.pos[0, d]
-        pos[k, d] = trial.pos[1, d]
-        pos[j + n_verts, d] = trial.pos[2, d]
-        pos[k + n_verts, d] = trial.pos[3, d]
+    _pair_rows(pos, n_verts, j, k, trial.pos, True)
     alias[k] = j
     in_rosette[e] = 1
     if rate_new < 0.0 and (not fastest or rate_new <= rate_old):
