@@ -19,7 +19,7 @@ from typing import Annotated, Any, Optional
 import typer
 
 from . import __version__
-from .simulate import SHAPE_STATUSES
+from .store import SHAPE_STATUSES
 
 app = typer.Typer(
     name="organoid",

@@ -6,16 +6,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 
-#: statuses of a run whose final shape is a result: it ran to t_max, or stopped early
-#: because nothing was left to happen (protocol.stop_when_converged)
-SHAPE_STATUSES = ("finished", "converged")
-
-
 @dataclass
 class SimulationResult:
     """Everything one run produced.  Positions in V_cell^(1/3), time in tau_0."""
 
-    status: str  # "finished" | "converged" | "unstable"
+    status: str  # "finished" | "converged" | "unstable" (store.SHAPE_STATUSES: those with a result shape)
     message: str
     apical: np.ndarray  # (V, 3) final apical vertices
     basal: np.ndarray  # (V, 3) final basal vertices

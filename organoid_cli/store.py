@@ -34,6 +34,12 @@ from . import __version__
 FORMAT = "organoid-run"
 FORMAT_VERSION = 1
 
+#: Statuses of a run whose final shape is a result: it ran to t_max, or stopped early
+#: because nothing was left to happen (protocol.stop_when_converged).  The other
+#: statuses: "unstable" (a guard stopped it; the last shape is kept), "error" (the run
+#: raised; no /final, see write_failure).
+SHAPE_STATUSES = ("finished", "converged")
+
 #: The four topology/position arrays of /final and of every snapshot.
 SHAPE_KEYS = ("apical", "basal", "cell_ptr", "cell_verts")
 

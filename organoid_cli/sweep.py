@@ -32,7 +32,7 @@ from pathlib import Path
 from typing import Any, Callable, Iterable, Iterator
 
 from .spec import SpecError, SweepRun, SweepSpec, expand_sweep, shard
-from .simulate import SHAPE_STATUSES
+from .store import SHAPE_STATUSES
 
 RUNS_DIR = "runs"
 MANIFEST = "sweep.json"

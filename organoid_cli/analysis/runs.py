@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from ..simulate import SHAPE_STATUSES
+from ..store import SHAPE_STATUSES
 
 #: Version of the analysis layout and definitions, stored with every section.
 ANALYSIS_VERSION = 1

@@ -107,8 +107,8 @@ def t1_refusal(junctions, n_junctions, n_sides, cell_ros, in_rosette, e):
     right = junctions[e, 3]
     if in_rosette[e] != 0 or cell_ros[left] != 0 or cell_ros[right] != 0:
         return kt.T1_IN_ROSETTE
-    c = kt._third_cell(junctions, n_junctions, junctions[e, 0], left, right)
-    d = kt._third_cell(junctions, n_junctions, junctions[e, 1], left, right)
+    c = kt.third_cell(junctions, n_junctions, junctions[e, 0], left, right)
+    d = kt.third_cell(junctions, n_junctions, junctions[e, 1], left, right)
     if c < 0 or d < 0:
         return kt.T1_BAD_TOPOLOGY
     if cell_ros[c] != 0 or cell_ros[d] != 0:

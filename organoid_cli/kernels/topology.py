@@ -56,7 +56,7 @@ def _insert_before(rings, n_sides, c, i, v):
 
 
 @njit(cache=True)
-def _third_cell(junctions, n_junctions, v, not_a, not_b):
+def third_cell(junctions, n_junctions, v, not_a, not_b):
     """The cell at 3-fold vertex v that is neither not_a nor not_b (-1 if none)."""
     for e in range(n_junctions):
         if junctions[e, 0] == v or junctions[e, 1] == v:
@@ -100,8 +100,8 @@ def t1_swap(rings, n_sides, junctions, n_junctions, e, cells_out):
     cells_out[1] = R
     if n_sides[L] <= 3 or n_sides[R] <= 3:
         return T1_FORBIDDEN_SIDES
-    C = _third_cell(junctions, n_junctions, j, L, R)
-    D = _third_cell(junctions, n_junctions, k, L, R)
+    C = third_cell(junctions, n_junctions, j, L, R)
+    D = third_cell(junctions, n_junctions, k, L, R)
     cells_out[2] = C
     cells_out[3] = D
     if C < 0 or D < 0 or C == D:

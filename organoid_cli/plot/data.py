@@ -8,7 +8,7 @@ from typing import Any, Iterable
 
 import pandas as pd
 
-from ..simulate import SHAPE_STATUSES
+from ..store import SHAPE_STATUSES
 
 #: Words accepted for on/off options of the figures (compared lower-case).
 TRUE_WORDS = ("on", "true", "yes", "1")

@@ -27,7 +27,7 @@ from typing import Any, Callable, Iterable
 
 import numpy as np
 
-from ..simulate import SHAPE_STATUSES
+from ..store import SHAPE_STATUSES
 from .data import PlotError, load_catalog, require, switch_value
 from .style import MORPHOLOGY_COLORS, OKABE_ITO, SYMBOLS, check_output, new_figure, save
 
