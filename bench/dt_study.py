@@ -22,7 +22,7 @@ from collections import Counter
 
 import pandas as pd
 
-from organoid_cli.sweep import build_catalog
+from organoid_cli.catalog import build_results_catalog
 
 KEYS = ["n_cells", "alpha", "beta"]
 ARM = ["integrator", "dt"]
@@ -92,7 +92,7 @@ def main(argv=None) -> None:
     ap.add_argument("results", nargs="+", help="analysed and classified results directories")
     ap.add_argument("-o", "--output", help="write the per-arm table as CSV (and the comparison beside it)")
     args = ap.parse_args(argv)
-    cat = pd.concat([build_catalog(d) for d in args.results], ignore_index=True)
+    cat = pd.concat([build_results_catalog(d) for d in args.results], ignore_index=True)
     arms = arm_table(cat)
     comp = comparison(arms)
     with pd.option_context("display.width", 250, "display.max_columns", 30, "display.max_colwidth", 60):

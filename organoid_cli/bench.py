@@ -29,7 +29,7 @@ BENCH_DT = 1e-4
 def bench_tissue(n_cells: int, seed: int = 0) -> tuple[Tissue, float]:
     """Initial shell of ``n_cells`` (v_lumen = 100, rescaled below 100 cells); returns (tissue, v_lumen)."""
     from .initial import spherical_shell
-    from .topology import resolve_short_junctions
+    from .rearrange import resolve_short_junctions
 
     v_lumen = 100.0 if n_cells >= 100 else rescaled_lumen_volume(n_cells)
     tissue = Tissue.from_csr(*spherical_shell(n_cells, v_lumen=v_lumen, seed=seed))

@@ -10,9 +10,7 @@ from __future__ import annotations
 
 import importlib
 import json
-import math
 import os
-import sys
 from pathlib import Path
 from typing import Annotated, Any, Optional
 
@@ -72,56 +70,6 @@ def _check_output(out: Path) -> None:
         raise _fail(f"{out}: directory {parent} is not writable")
 
 
-class _Progress:
-    """Progress display for ``simulate(progress=...)``: a rich bar on a terminal,
-    otherwise a plain line on stderr every 10 % (suits logs of cluster jobs)."""
-
-    def __init__(self, label: str, total: float, enabled: bool = True):
-        self.label = label
-        self.total = float(total)
-        self.enabled = enabled
-        self._bar = None
-        self._task = None
-        self._last_decile = -1
-
-    def __enter__(self) -> "_Progress":
-        if not self.enabled:
-            return self
-        try:
-            if not sys.stderr.isatty():
-                raise ImportError
-            from rich.console import Console
-            from rich.progress import (BarColumn, Progress, TaskProgressColumn, TextColumn,
-                                       TimeElapsedColumn, TimeRemainingColumn)
-        except ImportError:
-            return self
-        self._bar = Progress(
-            TextColumn("{task.description}"), BarColumn(), TaskProgressColumn(),
-            TextColumn("t = {task.completed:.1f}/{task.total:.1f}"),
-            TimeElapsedColumn(), TimeRemainingColumn(),
-            console=Console(stderr=True), transient=True,
-        )
-        self._bar.start()
-        self._task = self._bar.add_task(self.label, total=self.total)
-        return self
-
-    def __call__(self, t_done: float, t_total: float) -> None:
-        if not self.enabled:
-            return
-        if self._bar is not None:
-            self._bar.update(self._task, completed=t_done, total=t_total)
-            return
-        frac = t_done / t_total if t_total > 0 else 1.0
-        decile = int(math.floor(10 * min(max(frac, 0.0), 1.0)))
-        if decile > self._last_decile:
-            self._last_decile = decile
-            typer.echo(f"{self.label}: t = {t_done:.4g} / {t_total:.4g} ({100 * frac:.0f}%)", err=True)
-
-    def __exit__(self, *exc: Any) -> None:
-        if self._bar is not None:
-            self._bar.stop()
-
-
 def _summary(result) -> str:
     """One line: status, final energy and reduced volume (from the trace), wall time, speed."""
     trace = result.trace or {}
@@ -147,6 +95,7 @@ def run(
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress display.")] = False,
 ) -> None:
     """Run one simulation and write its final shape, traces and snapshots to OUT.h5."""
+    from .progress import RunProgress
     from .spec import SpecError, load_spec, run_id
 
     _check_output(output)
@@ -166,7 +115,7 @@ def run(
                    f"t = {run_spec.protocol.t_pre:g} + {run_spec.protocol.t_max:g}, dt = {run_spec.protocol.dt:g}",
                    err=True)
     try:
-        with _Progress(run_spec.name, run_spec.protocol.t_pre + run_spec.protocol.t_max, enabled=not quiet) as progress:
+        with RunProgress(run_spec.name, run_spec.protocol.t_pre + run_spec.protocol.t_max, enabled=not quiet) as progress:
             result = simulate_mod.simulate(run_spec, progress=progress)
     except KeyboardInterrupt:
         raise _fail("interrupted; nothing written", 130) from None
@@ -229,80 +178,6 @@ def bench(
 # ----------------------------------------------------------------------------- sweep
 
 
-class _SweepProgress:
-    """Progress events of run_sweep (start, done, stop): a rich bar (done, failed, remaining, ETA) on a terminal,
-    otherwise one line per finished run on stderr (suits logs of cluster jobs).
-    The ETA scales the elapsed time by the estimated cost still to run."""
-
-    def __init__(self, enabled: bool = True):
-        self.enabled = enabled
-        self._bar = None
-        self._task = None
-
-    def start(self, plan, todo) -> None:
-        import time
-
-        self.t0 = time.perf_counter()
-        self.total = len(todo)
-        self.cost_left = sum(p.estimate_s for p in todo)
-        self.cost_done = 0.0
-        self.n_done = self.n_failed = 0
-        if not self.enabled or not todo:
-            return
-        if sys.stderr.isatty():
-            from rich.console import Console
-            from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
-
-            self._bar = Progress(TextColumn("sweep"), BarColumn(), TextColumn("{task.fields[text]}"),
-                                 TimeElapsedColumn(), console=Console(stderr=True), transient=False)
-            self._bar.start()
-            self._task = self._bar.add_task("sweep", total=self.total, text=self._text())
-
-    def _eta(self) -> str:
-        import time
-
-        from .sweep import format_duration
-
-        if self.cost_done <= 0:
-            return "?"
-        elapsed = time.perf_counter() - self.t0
-        return format_duration(elapsed * self.cost_left / self.cost_done)
-
-    def _text(self) -> str:
-        left = self.total - self.n_done - self.n_failed
-        return f"done {self.n_done}, failed {self.n_failed}, remaining {left}, ETA {self._eta()}"
-
-    def done(self, outcome) -> None:
-        from .sweep import FAILED
-
-        if outcome.status in FAILED:
-            self.n_failed += 1
-        else:
-            self.n_done += 1
-        self.cost_done += outcome.planned.estimate_s
-        self.cost_left -= outcome.planned.estimate_s
-        if not self.enabled:
-            return
-        if self._bar is not None:
-            self._bar.update(self._task, completed=self.n_done + self.n_failed, text=self._text())
-        else:
-            r = outcome.planned.run
-            point = ", ".join(f"{k.rsplit('.', 1)[-1]} = {v:g}" if isinstance(v, float) else
-                              f"{k.rsplit('.', 1)[-1]} = {v}" for k, v in r.point.items())
-            extra = f" replica {r.replica}" if r.replica else ""
-            typer.echo(f"[{self.n_done + self.n_failed}/{self.total}] {r.run_id} ({point}{extra}): {outcome.status} "
-                       f"in {outcome.wall_s:.1f} s; {self._text()}", err=True)
-
-    def stop(self) -> None:
-        if self._bar is not None:
-            self._bar.stop()
-            self._bar = None
-
-    def refined(self, refinement) -> None:
-        if self.enabled:
-            typer.echo(f"organoid: {refinement.describe()}", err=True)
-
-
 def _check_results_target(out: Path) -> None:
     """Refuse a results directory path before any work is done (exit 2, nothing written)."""
     if out.exists() and not out.is_dir():
@@ -333,20 +208,24 @@ def sweep(
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress display.")] = False,
 ) -> None:
     """Run a sweep: expand the grid, skip finished runs, dispatch the rest, rebuild the catalog."""
-    from .spec import SpecError, load_sweep, parse_shard
     from . import sweep as sw
+    from .progress import SweepProgress
+    from .spec import SpecError
+    from .sweep_execute import check_backend, default_jobs
+    from .sweep_plan import dry_run_table, format_duration
+    from .sweepspec import load_sweep, parse_shard
 
     try:
         shard_of = parse_shard(shard_text) if shard_text else None
-        sw.check_backend(backend, scheduler)
+        check_backend(backend, scheduler)
         spec, where = load_sweep(sweep_file)
         _check_results_target(output)
         plan = sw.plan_sweep(spec, where, output, shard_of, retry_failed)
     except SpecError as err:
         raise _fail(str(err)) from None
-    n_jobs = jobs or sw.default_jobs()
+    n_jobs = jobs or default_jobs()
     if dry_run:
-        typer.echo(sw.dry_run_table(plan, n_jobs))
+        typer.echo(dry_run_table(plan, n_jobs))
         return
     todo = plan.todo
     if not quiet:
@@ -357,7 +236,7 @@ def sweep(
         if plan.refinement is not None:
             typer.echo(f"organoid: {plan.refinement.describe()}", err=True)
     try:
-        report = sw.run_sweep(plan, n_jobs, backend, scheduler, events=_SweepProgress(not quiet),
+        report = sw.run_sweep(plan, n_jobs, backend, scheduler, events=SweepProgress(not quiet),
                               source=str(sweep_file))
     except KeyboardInterrupt:
         raise _fail(f"interrupted; finished runs are kept in {output}; rerun the same command to resume",
@@ -366,7 +245,7 @@ def sweep(
     summary = ", ".join(f"{n} {status}" for status, n in sorted(counts.items()))
     ran = sum(o.ran for o in report.outcomes)
     typer.echo(f"sweep {spec.name}: {summary} ({ran} run now, {len(plan.done)} skipped) in "
-               f"{sw.format_duration(report.wall_s)}; catalog {report.catalog}")
+               f"{format_duration(report.wall_s)}; catalog {report.catalog}")
     if report.aborted:
         raise _fail(f"sweep aborted: {report.aborted}; {len(report.not_run)} runs not run; rerun to resume",
                     EXIT_FAILED)
@@ -383,18 +262,19 @@ def catalog(
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Only write the catalog; print its path.")] = False,
 ) -> None:
     """Rebuild results/NAME/catalog.csv from the run files and print it."""
+    from .catalog import catalog_preview, write_catalog
+    from .results_dir import check_results_dir
     from .spec import SpecError
-    from . import sweep as sw
 
     try:
-        sw.check_results_dir(results)
+        check_results_dir(results)
     except SpecError as err:
         raise _fail(str(err)) from None
-    path = sw.write_catalog(results)
+    path = write_catalog(results)
     if not quiet:
         import pandas as pd
 
-        typer.echo(sw.catalog_preview(pd.read_csv(path)))
+        typer.echo(catalog_preview(pd.read_csv(path)))
     typer.echo(f"wrote {path}")
 
 
@@ -404,14 +284,15 @@ def status(
     slowest: Annotated[int, typer.Option("--slowest", min=0, help="How many of the slowest runs to list.")] = 5,
 ) -> None:
     """Counts by status, time spent, the slowest runs and the failures of a results directory."""
+    from .progress import status_report
+    from .results_dir import check_results_dir
     from .spec import SpecError
-    from . import sweep as sw
 
     try:
-        sw.check_results_dir(results)
+        check_results_dir(results)
     except SpecError as err:
         raise _fail(str(err)) from None
-    typer.echo(sw.status_report(results, slowest))
+    typer.echo(status_report(results, slowest))
 
 
 # -------------------------------------------------------------------- analyze, classify
@@ -440,7 +321,7 @@ def _for_each_file(path: Path, work, jobs: Optional[int], label: str, quiet: boo
     else:
         from joblib import Parallel, delayed
 
-        from .sweep import default_jobs
+        from .sweep_execute import default_jobs
 
         pairs = Parallel(n_jobs=min(jobs or default_jobs(), len(files)), backend="loky")(
             delayed(safe)(f) for f in files)
@@ -455,10 +336,11 @@ def _for_each_file(path: Path, work, jobs: Optional[int], label: str, quiet: boo
 
 
 def _refresh_catalog(path: Path) -> None:
-    from . import sweep as sw
+    from .catalog import write_catalog
+    from .results_dir import RUNS_DIR
 
-    if path.is_dir() and (path / sw.RUNS_DIR).is_dir():
-        typer.echo(f"catalog {sw.write_catalog(path)}")
+    if path.is_dir() and (path / RUNS_DIR).is_dir():
+        typer.echo(f"catalog {write_catalog(path)}")
 
 
 def _finish(failures: list) -> None:
@@ -595,8 +477,8 @@ def export(
                               "(exact volumes and areas in ParaView; polygons otherwise).")] = False,
 ) -> None:
     """Write a run's shape as a VTK mesh with cell data (sides, height, curvature)."""
+    from .export import export_vtk
     from .plot import PlotError
-    from .plot.vtk import export_vtk
 
     try:
         written = export_vtk(run_file, vtk_out, snapshot=snapshot, triangulate=triangulate)

@@ -14,7 +14,7 @@ import numpy as np
 from .kernels import dynamics as kd
 from .kernels import mechanics as mk
 from .kernels import rng
-from .topology import junction_lengths
+from .rearrange import junction_lengths
 
 STEP_MESSAGES = {
     mk.STEP_NONFINITE: "the energy or the gradient became non-finite",

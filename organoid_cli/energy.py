@@ -7,12 +7,40 @@ Units: energy in Gamma_l V_cell^(2/3), gradient in Gamma_l V_cell^(1/3).
 """
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from .kernels import mechanics as mk
 from .tissue import Tissue
 
-TERM_NAMES = ("apical", "basal", "lateral", "cell_volume", "lumen_volume")
+
+
+class EnergyTerm(NamedTuple):
+    """One term of w (MODEL.md "Energy"): its key in the ``terms`` dicts, its trace and
+    catalog column, the kernel's slot in ``terms``, the formula and its units."""
+
+    name: str
+    column: str
+    slot: int
+    formula: str
+    units: str
+
+
+#: The energy terms, in the kernel's order; every energy unit is Gamma_l V_cell^(2/3).
+#: The energy, the run trace (columns e_*), the catalog, the analysis and the tests read
+#: the terms from this table.
+ENERGY_TERMS = (
+    EnergyTerm("apical", "e_apical", mk.T_APICAL, "alpha sum_c A_apical,c", "Gamma_l V_cell^(2/3)"),
+    EnergyTerm("basal", "e_basal", mk.T_BASAL, "beta sum_c A_basal,c", "Gamma_l V_cell^(2/3)"),
+    EnergyTerm("lateral", "e_lateral", mk.T_LATERAL, "sum_junctions A_lateral", "Gamma_l V_cell^(2/3)"),
+    EnergyTerm("cell_volume", "e_cell_volume", mk.T_CELL_VOLUME, "K_cell sum_c (V_c - V0_c)^2",
+               "Gamma_l V_cell^(2/3)"),
+    EnergyTerm("lumen_volume", "e_lumen_volume", mk.T_LUMEN_VOLUME, "K_lumen (V_lumen - v_lumen)^2",
+               "Gamma_l V_cell^(2/3)"),
+)
+#: trace / catalog columns of the terms, e_apical .. e_lumen_volume
+ENERGY_COLUMNS = tuple(term.column for term in ENERGY_TERMS)
 
 
 def tissue_energy(tissue: Tissue, alpha: float, beta: float, k_cell: float = 100.0,
@@ -23,7 +51,7 @@ def tissue_energy(tissue: Tissue, alpha: float, beta: float, k_cell: float = 100
                            tissue.v0_cell, float(k_lumen), float(v_lumen), b["grad"], b["cell_vol"],
                            b["terms"], b["batches"])
     t = b["terms"]
-    terms = {name: float(t[i]) for i, name in enumerate(TERM_NAMES)}
+    terms = {term.name: float(t[term.slot]) for term in ENERGY_TERMS}
     terms["v_lumen"] = float(t[mk.T_V_LUMEN])
     terms["force_max"] = float(np.sqrt(t[mk.T_FORCE2]))  # largest vertex force max_i |grad_i w|
     terms["cell_volumes"] = b["cell_vol"].copy()
@@ -39,7 +67,7 @@ def energy_and_gradient(apical, basal, cell_ptr, cell_verts, alpha, beta, k_cell
     [Gamma_l V_cell^(-4/3)], preferred lumen volume v_lumen [V_cell]; V0 = 1.
 
     Returns (w, terms, grad_apical (V,3), grad_basal (V,3)); ``terms`` holds the energies
-    "apical", "basal", "lateral", "cell_volume", "lumen_volume", the lumen volume
+    of ENERGY_TERMS by name ("apical", ..., "lumen_volume"), the lumen volume
     "v_lumen" and the cell volumes "cell_volumes" (Nc,).
     """
     tissue = Tissue.from_csr(apical, basal, cell_ptr, cell_verts)

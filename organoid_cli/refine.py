@@ -9,7 +9,7 @@ when the labels of its corners that exist (constraints may leave points out; poi
 without a decisive result are ignored) are not all equal: its four children, of half
 the size, enter the next level, and their corners not yet in the grid are new points.
 Refinement stops at level L (spacing sa / 2^L, sb / 2^L).  Everything here is plain
-integer geometry; :mod:`organoid_cli.sweep` turns points into runs and reads labels.
+integer geometry; :mod:`organoid_cli.sweep_plan` turns points into runs and reads labels.
 """
 from __future__ import annotations
 

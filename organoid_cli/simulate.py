@@ -5,6 +5,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .energy import ENERGY_COLUMNS, ENERGY_TERMS, tissue_energy
+from .geometry import SIDE_CLASSES, polygon_counts, reduced_volume, tissue_midplane_area_volume
+
 
 @dataclass
 class SimulationResult:
@@ -23,10 +26,8 @@ class SimulationResult:
     rules: dict[str, str] = field(default_factory=dict)
 
 
-SIDE_CLASSES = tuple(range(3, 13))
 TRACE_COLUMNS = (
-    "t", "phase", "energy", "force_max", "e_apical", "e_basal", "e_lateral", "e_cell_volume",
-    "e_lumen_volume", "v_lumen", "cell_volume_mean", "cell_volume_std", "reduced_volume",
+    "t", "phase", "energy", "force_max", *ENERGY_COLUMNS, "v_lumen", "cell_volume_mean", "cell_volume_std", "reduced_volume",
     "k_t1", "t1_passive", "t1_active", "t1_refused", "t1_active_lost", "n_rosettes", "t1_held", "t1_reverted",
     *[f"cells_n{n}" for n in SIDE_CLASSES], "cells_n13plus",
 )
@@ -34,15 +35,6 @@ PHASE_PRE, PHASE_MAIN = 0, 1
 INT_COLUMNS = ("phase", "t1_passive", "t1_active", "t1_refused", "t1_active_lost", "n_rosettes", "t1_held",
                "t1_reverted",
                *[f"cells_n{n}" for n in SIDE_CLASSES], "cells_n13plus")
-
-
-def reduced_volume(tissue) -> float:
-    """Reduced volume of the midplane, v = 6 sqrt(pi) V / A^(3/2) (MODEL.md "Observables")."""
-    from .kernels import mechanics as mk
-
-    b = tissue.buffers()
-    area, vol = mk.midplane_area_volume(tissue.pos, tissue.n_verts, tissue.n_cells, b["fptr"], b["fidx"])
-    return float(6.0 * np.sqrt(np.pi) * vol / area ** 1.5)
 
 
 def unstable_hint(code: int, dt: float, integrator: str) -> str:
@@ -74,7 +66,7 @@ def initial_tissue(spec):
     """
     from .initial import spherical_shell
     from .tissue import Tissue, check_invariants
-    from .topology import resolve_short_junctions
+    from .rearrange import resolve_short_junctions
 
     m = spec.model
     apical, basal, cell_ptr, cell_verts = spherical_shell(
@@ -174,7 +166,6 @@ class _Recorder:
         self.snapshots: list[dict] = []
 
     def trace(self, t: float, phase: int, integrator, replace_last: bool = False) -> float:
-        from .energy import tissue_energy
         from .kernels.dynamics import PROFILES, k_t1
 
         m = self.spec.model
@@ -184,14 +175,13 @@ class _Recorder:
         c = integrator.t1_counts()
         if replace_last and self.rows:
             self.rows.pop()
-        sides = np.bincount(self.tissue.n_sides, minlength=SIDE_CLASSES[-1] + 2)
-        self.rows.append((t, phase, w, terms["force_max"], terms["apical"], terms["basal"], terms["lateral"],
-                          terms["cell_volume"], terms["lumen_volume"], terms["v_lumen"],
-                          float(vols.mean()), float(vols.std()), reduced_volume(self.tissue),
+        census = polygon_counts(self.tissue.n_sides)
+        self.rows.append((t, phase, w, terms["force_max"], *[terms[term.name] for term in ENERGY_TERMS],
+                          terms["v_lumen"],
+                          float(vols.mean()), float(vols.std()), reduced_volume(*tissue_midplane_area_volume(self.tissue)),
                           k_t1(t, PROFILES[rule.profile], rule.k0, rule.t_max),
                           c["t1_passive"], c["t1_active"], c["t1_refused"], c["t1_active_lost"],
-                          c["n_rosettes"], c["t1_held"], c["t1_reverted"], *[int(sides[n]) for n in SIDE_CLASSES],
-                          int(sides[SIDE_CLASSES[-1] + 1:].sum())))
+                          c["n_rosettes"], c["t1_held"], c["t1_reverted"], *census.values()))
         return w
 
     def snapshot(self, t: float, integrator) -> None:

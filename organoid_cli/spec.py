@@ -3,13 +3,12 @@
 A run spec holds every model and protocol parameter of the paper (Rozman, Krajnc &
 Ziherl, Methods) with the paper's values as defaults.  Units follow MODEL.md: lengths
 in V_cell^(1/3), energies in Gamma_l V_cell^(2/3), time in tau_0 = 1/(Gamma_l mu).
+Sweep specs (a base run spec plus axes) are :mod:`organoid_cli.sweepspec`.
 """
 from __future__ import annotations
 
 import json
-import math
 import re
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal, Optional
 
@@ -28,11 +27,13 @@ def check_multiple(value: float, dt: float, name: str) -> None:
         raise ValueError(f"{name}: {value:g} is not a whole number of time steps dt = {dt:g}")
 
 
-class _Strict(BaseModel):
+class StrictModel(BaseModel):
+    """Base of every spec model: unknown keys refused, assignments validated."""
+
     model_config = ConfigDict(extra="forbid", validate_assignment=True)
 
 
-class ModelParams(_Strict):
+class ModelParams(StrictModel):
     """Mechanical parameters (dimensionless, MODEL.md "Energy")."""
 
     n_cells: int = Field(300, ge=12, description="number of cells N_c")
@@ -63,7 +64,7 @@ class ModelParams(_Strict):
         return float(self.v_lumen)
 
 
-class ProtocolParams(_Strict):
+class ProtocolParams(StrictModel):
     """Time integration and protocol (MODEL.md "Dynamics")."""
 
     dt: float = Field(1e-4, gt=0.0, description="Euler time step in tau_0")
@@ -99,7 +100,7 @@ class ProtocolParams(_Strict):
         return self
 
 
-class InitialParams(_Strict):
+class InitialParams(StrictModel):
     """Initial spherical shell (MODEL.md "Initial shell")."""
 
     shell_seed: int = Field(0, ge=0, description="seed of the Thomson multi-starts")
@@ -113,7 +114,7 @@ class InitialParams(_Strict):
                                          "run's seed (0: the exact dual shell)")
 
 
-class T1Params(_Strict):
+class T1Params(StrictModel):
     """Threshold T1 scheme (MODEL.md "T1 transitions")."""
 
     passive: bool = Field(True, description="passive T1s: l < dl and l decreased over the last step")
@@ -134,7 +135,7 @@ class T1Params(_Strict):
                              "else held)")
 
 
-class ActivityParams(_Strict):
+class ActivityParams(StrictModel):
     """Active T1 rate k_T1(t) of the main phase (Results, Methods)."""
 
     profile: Literal["none", "constant", "linear", "step"] = Field(
@@ -156,14 +157,14 @@ class ActivityParams(_Strict):
         return junction_rate_scale(n_cells) if self.rescale_with_n_cells else 1.0
 
 
-class OutputParams(_Strict):
+class OutputParams(StrictModel):
     """What is recorded."""
 
     trace_dt: float = Field(1.0, gt=0.0, description="time between trace rows")
     snapshot_dt: Optional[float] = Field(None, gt=0.0, description="time between stored snapshots (null: none)")
 
 
-class RunSpec(_Strict):
+class RunSpec(StrictModel):
     """One simulation: model + protocol + initial shell + output."""
 
     name: str = Field("run", description="free label")
@@ -192,7 +193,8 @@ class RunSpec(_Strict):
         return json.dumps(self.resolved(), sort_keys=True)
 
 
-def _first_error_line(err: ValidationError) -> str:
+def first_error_line(err: ValidationError) -> str:
+    """The first error of a pydantic validation as one line naming the dotted field."""
     e = err.errors()[0]
     loc = ".".join(str(p) for p in e["loc"]) or "spec"
     msg = e["msg"]
@@ -246,7 +248,7 @@ def spec_from_dict(data: Any, overrides: list[str] | None = None) -> RunSpec:
     try:
         spec = RunSpec.model_validate(data)
     except ValidationError as err:
-        raise SpecError(_first_error_line(err)) from None
+        raise SpecError(first_error_line(err)) from None
     try:
         spec.model.resolved_v_lumen()
     except ValueError as err:
@@ -276,245 +278,3 @@ def run_id(spec: RunSpec) -> str:
     import hashlib
 
     return hashlib.sha256(spec.to_json().encode()).hexdigest()[:16]
-
-
-# ----------------------------------------------------------------------------- sweeps
-
-
-class Range(_Strict):
-    """An axis given as start, stop (inclusive, to 1e-9 of a step) and step."""
-
-    start: float
-    stop: float
-    step: float = Field(gt=0.0)
-
-    def values(self) -> list[float]:
-        n = int(math.floor((self.stop - self.start) / self.step + 1e-9)) + 1
-        if n < 1:
-            raise ValueError(f"empty range {self.start:g}..{self.stop:g}")
-        return [round(self.start + i * self.step, 10) for i in range(n)]
-
-
-class Override(_Strict):
-    """Conditional override: ``set`` applies to every run whose resolved spec satisfies ``when``."""
-
-    when: str
-    set: dict[str, Any]
-
-
-class Refine(_Strict):
-    """Boundary refinement (organoid_cli.refine): bisect the grid of two range axes where
-    the morphology labels of neighbouring points differ, down to ``resolution``."""
-
-    axes: tuple[str, str] = Field(("model.alpha", "model.beta"),
-                                  description="the two refined axes: range axes of the sweep")
-    resolution: float | dict[str, float] = Field(
-        description="finest spacing, one for both axes or one per axis; each axis step must be a power of "
-                    "two times it, the same power for both")
-    thresholds: dict[str, float] = Field(default_factory=dict,
-                                         description="classification threshold overrides for the labels")
-
-
-class SweepSpec(_Strict):
-    """A campaign: a base run spec, axes over any run-spec field, replicas, constraints."""
-
-    name: str = Field("sweep", description="free label")
-    base: str | dict = Field(default_factory=dict, description="run spec: a path (relative to the sweep file) or a mapping")
-    set: dict[str, Any] = Field(default_factory=dict, description="dotted overrides applied to the base")
-    axes: dict[str, list[Any] | Range] = Field(default_factory=dict, description="dotted field (or \"f1, f2\" zipped) -> values")
-    replicas: int = Field(1, ge=1, description="runs per grid point, each with its own seed")
-    sweep_seed: int = Field(0, ge=0, description="seed from which the replica seeds are derived")
-    constraints: list[str] = Field(default_factory=list, description="expressions every run must satisfy")
-    overrides: list[Override] = Field(default_factory=list, description="conditional overrides, in order")
-    refine: Optional[Refine] = Field(None, description="add points between neighbours whose labels differ")
-
-    @model_validator(mode="after")
-    def _refine_axes(self) -> "SweepSpec":
-        if self.refine is None:
-            return self
-        a, b = self.refine.axes
-        if a == b:
-            raise ValueError("refine.axes: two different axes")
-        levels = []
-        for name in (a, b):
-            axis = self.axes.get(name)
-            if not isinstance(axis, Range):
-                raise ValueError(f"refine.axes: {name} must be an axis given as {{start, stop, step}}")
-            res = self.refine.resolution
-            res = res.get(name) if isinstance(res, dict) else res
-            if res is None or res <= 0:
-                raise ValueError(f"refine.resolution: no positive resolution for {name}")
-            from .refine import levels_for
-
-            levels.append(levels_for(axis.step, res, name))
-        if levels[0] != levels[1]:
-            raise ValueError(f"refine.resolution: {a} needs {levels[0]} halvings, {b} {levels[1]}; "
-                             f"make them equal")
-        return self
-
-    def refine_grid(self):
-        """The :class:`organoid_cli.refine.RefineGrid` of ``refine`` (None without it)."""
-        if self.refine is None:
-            return None
-        from .refine import RefineGrid, levels_for
-
-        a, b = self.refine.axes
-        ra, rb = self.axes[a], self.axes[b]
-        res = self.refine.resolution
-        res_a = res[a] if isinstance(res, dict) else res
-        return RefineGrid(fields=(a, b), start=(ra.start, rb.start), step=(ra.step, rb.step),
-                          n=(len(ra.values()), len(rb.values())), levels=levels_for(ra.step, res_a, a))
-
-
-@dataclass(frozen=True)
-class SweepRun:
-    """One expanded run of a sweep."""
-
-    index: int  # position in the deterministic expansion order
-    run_id: str
-    point: dict  # axis -> value
-    replica: int
-    seed: int
-    spec: "RunSpec"
-
-
-def _deep_merge(under: dict, over: dict) -> dict:
-    """``over`` on top of ``under``, recursively (new dict; inputs untouched)."""
-    out = dict(under)
-    for key, value in over.items():
-        out[key] = _deep_merge(out[key], value) if isinstance(value, dict) and isinstance(out.get(key), dict) else value
-    return out
-
-
-def replica_seed(sweep_seed: int, replica: int) -> int:
-    """Seed of replica r: the first 8 bytes of sha256("sweep_seed:r"), below 2^63."""
-    import hashlib
-
-    digest = hashlib.sha256(f"{sweep_seed}:{replica}".encode()).digest()
-    return int.from_bytes(digest[:8], "big") >> 1
-
-
-def load_sweep(path: str | Path) -> tuple[SweepSpec, Path]:
-    """Read a YAML sweep spec; returns (spec, directory it lives in).  SpecError on bad input."""
-    path = Path(path)
-    data = read_yaml(path, "sweep")
-    if not isinstance(data, dict):
-        raise SpecError(f"{path}: expected a mapping at the top level")
-    try:
-        return SweepSpec.model_validate(data), path.parent
-    except ValidationError as err:
-        raise SpecError(_first_error_line(err)) from None
-
-
-def _axis(key: str, vals: list[Any] | Range) -> tuple[tuple[str, ...], list[tuple]]:
-    """One axis as (fields, list of value tuples).  ``"a.x, a.y": [[1, 2], [3, 4]]`` is a
-    zipped axis: its fields vary together, one tuple per grid value."""
-    fields = tuple(f.strip() for f in key.split(","))
-    if not all(fields):
-        raise SpecError(f"axes.{key}: empty field name")
-    try:
-        values = vals.values() if isinstance(vals, Range) else list(vals)
-    except ValueError as err:
-        raise SpecError(f"axes.{key}: {err}") from None
-    if not values:
-        raise SpecError(f"axes.{key}: no values")
-    if len(fields) == 1:
-        return fields, [(v,) for v in values]
-    if isinstance(vals, Range):
-        raise SpecError(f"axes.{key}: a zipped axis needs a list of {len(fields)}-value lists, not a range")
-    for v in values:
-        if not isinstance(v, (list, tuple)) or len(v) != len(fields):
-            raise SpecError(f"axes.{key}: every value must be a list of {len(fields)} values, got {v!r}")
-    return fields, [tuple(v) for v in values]
-
-
-def expand_sweep(sweep: SweepSpec, base_dir: str | Path = ".") -> list[SweepRun]:
-    """All runs of a sweep, in a deterministic order (axes in the order given, the last
-    varying fastest; replicas innermost).  Every run's seed is
-    ``replica_seed(sweep_seed, replica)`` (unless an axis sets ``seed``), so adding
-    replicas keeps the existing ones.  Conditional overrides apply in order to the
-    spec with defaults filled in; then the spec is validated.  Runs failing a constraint
-    are left out (constraints see the resolved spec and ``replica``).  Each
-    run's id is the hash of its resolved spec, so a rerun finds its file.  Raises
-    SpecError (one line naming the axis or field) when a run's spec is invalid."""
-    import itertools
-
-    axes = [(fields, values) for fields, values in (_axis(k, v) for k, v in sweep.axes.items())]
-    combos = itertools.product(*[v for _, v in axes]) if axes else [()]
-    points = [{f: v for (fields, _), values in zip(axes, combo) for f, v in zip(fields, values)} for combo in combos]
-    return expand_points(sweep, base_dir, points)
-
-
-def expand_points(sweep: SweepSpec, base_dir: str | Path, points: list[dict], first_index: int = 0,
-                  known_ids: frozenset[str] = frozenset()) -> list[SweepRun]:
-    """The runs of the given grid points (field -> value), replicas innermost, indexed
-    from ``first_index``; the rules of :func:`expand_sweep`.  ``known_ids``: run ids that
-    already exist elsewhere in the sweep (a repeat is an error)."""
-    import copy
-
-    from .expressions import Expression, ExpressionError
-
-    if isinstance(sweep.base, str):
-        base_path = Path(base_dir) / sweep.base
-        try:
-            base = read_yaml(base_path, "run spec") or {}
-        except SpecError as err:
-            raise SpecError(f"base: {err}") from None
-    else:
-        base = copy.deepcopy(sweep.base)
-    base = apply_overrides(base, [f"{k}={json.dumps(v)}" for k, v in sweep.set.items()])
-    try:
-        constraints = [Expression(c) for c in sweep.constraints]
-    except ExpressionError as err:
-        raise SpecError(f"constraints: {err}") from None
-    try:
-        whens = [(Expression(o.when), o.set) for o in sweep.overrides]
-    except ExpressionError as err:
-        raise SpecError(f"overrides: {err}") from None
-    defaults = RunSpec().model_dump(mode="json")
-    runs: list[SweepRun] = []
-    for point in points:
-        where = ", ".join(f"{k}={v}" for k, v in point.items()) or "base"
-        for r in range(sweep.replicas):
-            data = apply_overrides(copy.deepcopy(base), [f"{k}={json.dumps(v)}" for k, v in point.items()])
-            if "seed" not in point:
-                data["seed"] = replica_seed(sweep.sweep_seed, r)
-            for when, changes in whens:  # conditions see the spec with defaults filled in
-                try:
-                    hit = when.evaluate(_deep_merge(defaults, data))
-                except ExpressionError as err:
-                    raise SpecError(f"overrides: {err}") from None
-                if hit:
-                    data = apply_overrides(data, [f"{k}={json.dumps(v)}" for k, v in changes.items()])
-            try:
-                spec = spec_from_dict(data)
-            except SpecError as err:
-                raise SpecError(f"axes ({where}): {err}") from None
-            try:
-                if not all(c.evaluate({**spec.resolved(), "replica": r}) for c in constraints):
-                    continue
-            except ExpressionError as err:
-                raise SpecError(f"constraints: {err}") from None
-            runs.append(SweepRun(index=first_index + len(runs), run_id=run_id(spec), point=point, replica=r,
-                                 seed=spec.seed, spec=spec))
-    ids = [run.run_id for run in runs]
-    if len(set(ids)) != len(ids) or known_ids.intersection(ids):
-        raise SpecError("axes: two runs of the sweep resolve to the same spec (repeated axis values?)")
-    return runs
-
-
-def parse_shard(text: str) -> tuple[int, int]:
-    """'I/N' with 1 <= I <= N -> (I, N); SpecError otherwise."""
-    try:
-        i, n = (int(x) for x in text.split("/"))
-    except ValueError:
-        raise SpecError(f"--shard {text!r}: expected I/N, e.g. 3/8") from None
-    if not 1 <= i <= n:
-        raise SpecError(f"--shard {text!r}: need 1 <= I <= N")
-    return i, n
-
-
-def shard(runs: list[SweepRun], i: int, n: int) -> list[SweepRun]:
-    """The I-th of N disjoint parts (round-robin over the expansion order, so each part
-    samples the whole grid and costs about the same)."""
-    return [run for run in runs if run.index % n == i - 1]

@@ -147,7 +147,7 @@ def _prepare(result) -> tuple[dict, dict, list]:
     return final, trace, snapshots
 
 
-def _fsync(path: Path) -> None:
+def fsync_path(path: Path) -> None:
     """Best-effort durability: flush a file (or a directory entry) to the disk."""
     try:
         fd = os.open(path, os.O_RDONLY)
@@ -233,7 +233,7 @@ def _write_atomically(path: Path, fill) -> Path:
         with h5py.File(tmp, "w", track_order=True) as f:
             fill(f)
             f.flush()
-        _fsync(tmp)
+        fsync_path(tmp)
         os.replace(tmp, path)
     except BaseException as err:
         try:
@@ -243,7 +243,7 @@ def _write_atomically(path: Path, fill) -> Path:
         if isinstance(err, OSError):
             raise StoreError(f"{path}: cannot write ({err.strerror or err})") from err
         raise
-    _fsync(path.parent)
+    fsync_path(path.parent)
     return path
 
 
@@ -290,14 +290,14 @@ def write_analysis(path: str | Path, sections: dict[str, dict[str, Any]]) -> Pat
                     del group[name]
                 _write_tree(group.create_group(name, track_order=True), tree)
             f.flush()
-        _fsync(tmp)
+        fsync_path(tmp)
         os.replace(tmp, path)
     except BaseException as err:
         tmp.unlink(missing_ok=True)
         if isinstance(err, OSError):
             raise StoreError(f"{path}: cannot update ({err.strerror or err})") from err
         raise
-    _fsync(path.parent)
+    fsync_path(path.parent)
     return path
 
 

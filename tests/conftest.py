@@ -1,4 +1,5 @@
-"""Shared helpers of test_energy.py, test_tissue.py and test_simulate.py.
+"""Shared fixtures: the independent geometry of test_energy.py, test_tissue.py and
+test_simulate.py, the plot fixture results, and the session's own Thomson cache.
 
 The helpers are exposed as fixtures (session scope) so that the test modules do not
 import this file.  Geometry here is written independently of ``organoid_cli.kernels``:
@@ -8,6 +9,8 @@ each face's vertex mean (MODEL.md "Mesh").
 """
 from __future__ import annotations
 
+import os
+import shutil
 from types import SimpleNamespace
 
 import numpy as np
@@ -88,6 +91,21 @@ def sides_balance(n_sides):
     return int(np.sum(6 - np.asarray(n_sides, dtype=np.int64)))
 
 
+@pytest.fixture(scope="session", autouse=True)
+def isolated_thomson_cache(tmp_path_factory):
+    """Every test (and every ``organoid`` subprocess it starts, which inherits the
+    environment) reads and writes the Thomson cache in a directory of this session, never
+    the user's ~/.cache/organoid: a stale or foreign cache file cannot change a result,
+    and the tests leave nothing behind."""
+    old = os.environ.get("ORGANOID_CACHE")
+    os.environ["ORGANOID_CACHE"] = str(tmp_path_factory.mktemp("organoid_cache"))
+    yield os.environ["ORGANOID_CACHE"]
+    if old is None:
+        os.environ.pop("ORGANOID_CACHE", None)
+    else:
+        os.environ["ORGANOID_CACHE"] = old
+
+
 @pytest.fixture(scope="session")
 def geom():
     """Namespace of independent geometry helpers (see module docstring)."""
@@ -102,16 +120,19 @@ def geom():
 
 
 @pytest.fixture(scope="session")
-def plot_results(tmp_path_factory):
-    """A small analysed and classified results directory (tests/plot_fixtures.py)."""
+def plot_results_raw(tmp_path_factory):
+    """A small results directory of finished runs, not analysed (tests/plot_fixtures.py;
+    for the 'analysis missing' errors).  Tests must not change it."""
     from plot_fixtures import build_results
 
-    return build_results(tmp_path_factory.mktemp("plot_results") / "res")
+    return build_results(tmp_path_factory.mktemp("plot_results_raw") / "res")
 
 
 @pytest.fixture(scope="session")
-def plot_results_raw(tmp_path_factory):
-    """The same runs, not analysed (for the 'analysis missing' errors)."""
-    from plot_fixtures import build_results
+def plot_results(tmp_path_factory, plot_results_raw):
+    """The same runs copied, then analysed and classified (tests/plot_fixtures.py)."""
+    from plot_fixtures import analyse_results
 
-    return build_results(tmp_path_factory.mktemp("plot_results_raw") / "res", analyse=False)
+    out = tmp_path_factory.mktemp("plot_results") / "res"
+    shutil.copytree(plot_results_raw, out)
+    return analyse_results(out)

@@ -17,7 +17,7 @@ import pytest
 from scipy.optimize import minimize_scalar
 
 import organoid_cli
-from organoid_cli import energy_and_gradient
+from organoid_cli import energy_and_gradient, geometry
 from organoid_cli.analysis import shape, theory
 from organoid_cli.protocol import shell_radii
 
@@ -203,10 +203,10 @@ def test_perfect_shell_reduced_volume(geom, shell300):
     rings = geom.rings_from_csr(ptr, verts)
     area_ref = sum(geom.fan_area(mid, r) for r in rings)
     vol_ref = geom.enclosed_volume(mid, rings)
-    area, vol = shape.midplane_area_volume(a, b, ptr, verts)
+    area, vol = geometry.midplane_area_volume(a, b, ptr, verts)
     assert area == pytest.approx(area_ref, rel=EXACT)
     assert vol == pytest.approx(vol_ref, rel=EXACT)
-    v = shape.reduced_volume(a, b, ptr, verts)
+    v = geometry.reduced_volume(area, vol)
     assert v == pytest.approx(6.0 * math.sqrt(math.pi) * vol_ref / area_ref ** 1.5, rel=EXACT)
     assert 0.99 < v < 1.0
 
@@ -221,7 +221,7 @@ def test_reduced_volume_of_a_flattened_shell(geom, shell300):
     mid = (a + b) / 2
     area = sum(geom.fan_area(mid, r) for r in rings)
     vol = geom.enclosed_volume(mid, rings)
-    v = shape.reduced_volume(a, b, ptr, verts)
+    v = geometry.reduced_volume(*geometry.midplane_area_volume(a, b, ptr, verts))
     assert v == pytest.approx(6.0 * math.sqrt(math.pi) * vol / area ** 1.5, rel=EXACT)
     assert v < 0.9
 

@@ -14,7 +14,7 @@ from organoid_cli import sweep as sw
 from organoid_cli.analysis.classify import LABELS
 from organoid_cli.analysis.runs import analyze_file, classify_file, physical_only, AnalysisError
 from organoid_cli.analysis.shape import observe
-from organoid_cli.spec import SweepSpec
+from organoid_cli.sweepspec import SweepSpec
 from organoid_cli.store import read_run, write_analysis
 
 ROOT = Path(__file__).resolve().parents[1]

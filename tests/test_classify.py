@@ -7,7 +7,7 @@ import pytest
 from organoid_cli import spherical_shell
 from organoid_cli.analysis.classify import THRESHOLDS, Thresholds, classify_shape, invaginations, protrusions
 from organoid_cli.analysis.shape import midplane, observe
-from organoid_cli.analysis.topology import cell_adjacency
+from organoid_cli.analysis.neighbours import cell_adjacency
 from organoid_cli.analysis.runs import load_thresholds
 from organoid_cli.spec import SpecError
 

@@ -15,7 +15,7 @@ from organoid_cli.dynamics import T1Rule
 from organoid_cli.simulate import PHASE_MAIN, PHASE_PRE, converged, simulate
 from organoid_cli.store import SHAPE_STATUSES
 from organoid_cli.spec import spec_from_dict
-from organoid_cli.sweep import needs_run
+from organoid_cli.results_dir import needs_run
 
 
 def _trace(n=11, **over):

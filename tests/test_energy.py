@@ -15,6 +15,7 @@ import pytest
 
 import organoid_cli
 from organoid_cli import Tissue, check_invariants, energy_and_gradient
+from organoid_cli.energy import ENERGY_TERMS
 from organoid_cli.protocol import rescaled_lumen_volume, shell_radii
 from conftest import TERM_PARAMS
 
@@ -275,7 +276,7 @@ def test_energy_invariant_under_rigid_motion(geom):
     w0, t0, ga0, gb0 = energy_and_gradient(a, b, ptr, verts, *args)
     w1, t1, ga1, gb1 = energy_and_gradient(a @ q.T + shift, b @ q.T + shift, ptr, verts, *args)
     assert w1 == pytest.approx(w0, rel=1e-12)
-    for k in ("apical", "basal", "lateral", "cell_volume", "lumen_volume", "v_lumen"):
+    for k in (*[term.name for term in ENERGY_TERMS], "v_lumen"):
         assert t1[k] == pytest.approx(t0[k], rel=1e-11, abs=1e-12)
     g0 = np.vstack([ga0, gb0]) @ q.T
     assert np.abs(np.vstack([ga1, gb1]) - g0).max() <= 1e-10 * np.abs(g0).max()

@@ -9,7 +9,6 @@ start 2 does for N = 100 and start 1 for N = 132).  Shells use the defaults
 from __future__ import annotations
 
 import math
-import os
 import time
 
 import numpy as np
@@ -34,20 +33,6 @@ KNOWN_MINIMA = {
 }
 STARTS_NEEDED = {12: 1, 32: 1, 72: 1, 100: 4, 132: 4}
 SHELL_SIZES = [12, 32, 100, 300]
-
-
-@pytest.fixture(autouse=True, scope="module")
-def _isolated_cache(tmp_path_factory):
-    """Keep the whole module off ~/.cache: one shared throw-away cache directory."""
-    old = os.environ.get("ORGANOID_CACHE")
-    os.environ["ORGANOID_CACHE"] = str(tmp_path_factory.mktemp("organoid_cache"))
-    initial.clear_thomson_memory_cache()
-    yield
-    initial.clear_thomson_memory_cache()
-    if old is None:
-        os.environ.pop("ORGANOID_CACHE", None)
-    else:
-        os.environ["ORGANOID_CACHE"] = old
 
 
 def _ring(cell_ptr, cell_verts, i):

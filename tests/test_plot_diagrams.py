@@ -1,15 +1,24 @@
-"""Figures of plot/diagrams.py on the small analysed results of tests/plot_fixtures.py
-(N_c = 100; (alpha, beta) in {0.7, 1.2} x {0.5, 1.2}; k_T1^(0) = 0 once and 100 twice)."""
+"""The diagram kinds (plot/phase.py, reduced_volume.py, energy_activity.py,
+correlations.py, thickness.py, vesicle.py) on the small analysed results of
+tests/plot_fixtures.py (N_c = 100; (alpha, beta) in {0.7, 1.2} x {0.5, 1.2}; k_T1^(0) = 0
+once and 100 twice)."""
 from __future__ import annotations
 
 import shutil
+from importlib import import_module
 
 import numpy as np
 import pytest
 
-from organoid_cli.plot import PlotError
-from organoid_cli.plot import diagrams as D
-from organoid_cli.plot.style import MORPHOLOGY_COLORS
+from organoid_cli.plot import FIGURE_MODULES, PlotError, kinds
+from organoid_cli.plot.data import load_catalog
+from organoid_cli.plot.plane import square_centers
+from organoid_cli.plot.selection import mode_label
+from organoid_cli.plot.style import MORPHOLOGY_COLORS, UNSTABLE
+
+KINDS = kinds()
+DIAGRAM_KINDS = {"phase-diagram", "reduced-volume", "energy-activity", "defect-correlations", "thickness",
+                 "vesicle-plane"}
 
 # (kind, options) of every kind and mode, with the command the raw results lack
 CASES = [
@@ -42,29 +51,33 @@ def check_png(path, min_side=250):
 
 @pytest.fixture
 def figures(monkeypatch):
-    """The figures the kinds draw (captured at save)."""
+    """The figures the kinds draw (captured at save, in every figure module)."""
+    from organoid_cli.plot import style
+
     captured = []
-    real_save = D.save
+    real_save = style.save
 
     def save(fig, out, *a, **kw):
         captured.append(fig)
         return real_save(fig, out, *a, **kw)
 
-    monkeypatch.setattr(D, "save", save)
+    for name in FIGURE_MODULES:
+        module = import_module(f"organoid_cli.plot.{name}")
+        if getattr(module, "save", None) is real_save:
+            monkeypatch.setattr(module, "save", save)
     return captured
 
 
 def test_kinds_registered():
-    assert set(D.KINDS) == {"phase-diagram", "reduced-volume", "energy-activity", "defect-correlations",
-                            "thickness", "vesicle-plane"}
-    for fn in D.KINDS.values():
+    assert set(KINDS) == DIAGRAM_KINDS | {"shape", "gallery", "movie"}
+    for fn in KINDS.values():
         assert fn.__doc__ and fn.__doc__.strip().splitlines()[0]
 
 
 @pytest.mark.parametrize("kind,options,_cmd", CASES, ids=IDS)
 def test_renders_png(plot_results, tmp_path, figures, kind, options, _cmd):
     out = tmp_path / "fig.png"
-    assert D.KINDS[kind](plot_results, out, dict(options)) == out
+    assert KINDS[kind](plot_results, out, dict(options)) == out
     check_png(out)
     check = CHECKS.get(f"{kind}-{options.get('mode', 'default')}")
     if check is not None:
@@ -75,14 +88,14 @@ def test_renders_png(plot_results, tmp_path, figures, kind, options, _cmd):
 def test_raw_results_name_the_command(plot_results_raw, tmp_path, kind, options, cmd):
     out = tmp_path / "fig.png"
     with pytest.raises(PlotError, match=cmd):
-        D.KINDS[kind](plot_results_raw, out, dict(options))
+        KINDS[kind](plot_results_raw, out, dict(options))
     assert not out.exists() and not list(tmp_path.iterdir())
 
 
 def test_energy_without_analysis_when_nonphysical_kept(plot_results_raw, tmp_path):
     """Final energies come from the trace: only the non-physical filter needs the analysis."""
-    out = D.KINDS["energy-activity"](plot_results_raw, tmp_path / "e.png",
-                                     {"alpha": 1.2, "beta": 1.2, "include_nonphysical": "true"})
+    out = KINDS["energy-activity"](plot_results_raw, tmp_path / "e.png",
+                                   {"alpha": 1.2, "beta": 1.2, "include_nonphysical": "true"})
     check_png(out)
 
 
@@ -114,13 +127,13 @@ def test_energy_without_analysis_when_nonphysical_kept(plot_results_raw, tmp_pat
 def test_option_errors(plot_results, tmp_path, kind, options, message):
     out = tmp_path / "fig.png"
     with pytest.raises(PlotError, match=message):
-        D.KINDS[kind](plot_results, out, options)
+        KINDS[kind](plot_results, out, options)
     assert not out.exists()
 
 
 def test_bad_output_suffix(plot_results, tmp_path):
     with pytest.raises(PlotError, match="output must end in"):
-        D.KINDS["phase-diagram"](plot_results, tmp_path / "fig.jpg", {"k_t1": 0})
+        KINDS["phase-diagram"](plot_results, tmp_path / "fig.jpg", {"k_t1": 0})
 
 
 # ------------------------------------------------------------------------ phase diagram
@@ -158,7 +171,7 @@ def _phase_collections(fig):
 def test_phase_colours_match_labels(relabelled, tmp_path, figures):
     from matplotlib.colors import to_rgba
 
-    D.KINDS["phase-diagram"](relabelled, tmp_path / "p.png", {"k_t1": 100})
+    KINDS["phase-diagram"](relabelled, tmp_path / "p.png", {"k_t1": 100})
     colls = _phase_collections(figures[-1])
     expected = {"budded": [(0.7, 0.5)], "non-physical": [(1.2, 0.5)], "stomatocyte": [(0.7, 1.2)],
                 "branched": [(1.2, 1.2)]}
@@ -167,7 +180,7 @@ def test_phase_colours_match_labels(relabelled, tmp_path, figures):
         coll = colls[label]
         face = coll.get_facecolors()
         assert np.allclose(face, to_rgba(MORPHOLOGY_COLORS[label])), label
-        assert np.allclose(np.sort(D._square_centers(coll), axis=0), np.sort(np.array(points), axis=0))
+        assert np.allclose(np.sort(square_centers(coll), axis=0), np.sort(np.array(points), axis=0))
     legend = figures[-1].axes[0].get_legend()
     text = " ".join(t.get_text() for t in legend.get_texts()) + legend.get_title().get_text()
     assert "most frequent label" in text and "non-physical (1)" in text
@@ -175,7 +188,7 @@ def test_phase_colours_match_labels(relabelled, tmp_path, figures):
 
 
 def test_phase_diagram_without_nonphysical(relabelled, tmp_path, figures):
-    D.KINDS["phase-diagram"](relabelled, tmp_path / "p.png", {"k_t1": 100, "include_nonphysical": False})
+    KINDS["phase-diagram"](relabelled, tmp_path / "p.png", {"k_t1": 100, "include_nonphysical": False})
     colls = _phase_collections(figures[-1])
     assert "non-physical" not in colls and set(colls) == {"budded", "stomatocyte", "branched"}
 
@@ -183,8 +196,8 @@ def test_phase_diagram_without_nonphysical(relabelled, tmp_path, figures):
 def test_phase_diagram_hatch_and_thumbnails(plot_results, tmp_path, figures):
     from matplotlib.patches import Polygon
 
-    D.KINDS["phase-diagram"](plot_results, tmp_path / "a.png", {"k_t1": 0, "hatch_above": 2.0,
-                                                                 "thumbnails": "0.7,0.5;1.2,1.2"})
+    KINDS["phase-diagram"](plot_results, tmp_path / "a.png", {"k_t1": 0, "hatch_above": 2.0,
+                                                              "thumbnails": "0.7,0.5;1.2,1.2"})
     fig = figures[-1]
     hatched = [p for p in fig.axes[0].patches if isinstance(p, Polygon) and p.get_hatch()]
     assert len(hatched) == 1 and np.allclose(hatched[0].get_xy()[[0, 2]].sum(axis=1), 2.0)
@@ -192,8 +205,8 @@ def test_phase_diagram_hatch_and_thumbnails(plot_results, tmp_path, figures):
     assert [t.get_text() for t in fig.axes[0].texts] == ["1", "2"]  # their numbers on it
     check_png(tmp_path / "a.png")
     whole = [len(inset.collections[0].get_paths()) for inset in fig.axes[1].child_axes]
-    D.KINDS["phase-diagram"](plot_results, tmp_path / "b.png", {"k_t1": 0, "thumbnails": "0.7,0.5;1.2,1.2",
-                                                                 "thumbnail_cut": "auto"})
+    KINDS["phase-diagram"](plot_results, tmp_path / "b.png", {"k_t1": 0, "thumbnails": "0.7,0.5;1.2,1.2",
+                                                              "thumbnail_cut": "auto"})
     cut = [len(inset.collections[0].get_paths()) for inset in figures[-1].axes[1].child_axes]
     import matplotlib.pyplot as plt
 
@@ -202,33 +215,33 @@ def test_phase_diagram_hatch_and_thumbnails(plot_results, tmp_path, figures):
     expected = []
     for cut_mode in ("none", "auto"):  # the same run, drawn alone
         f, a = plt.subplots()
-        pick = D.load_catalog(plot_results)
+        pick = load_catalog(plot_results)
         pick = pick[np.isclose(pick["alpha"], 0.7) & np.isclose(pick["beta"], 0.5) & (pick["k_t1"] == 0)]
         draw_shape_thumbnail(a, pick["path"].iloc[0], cut=cut_mode)
         expected.append(len(a.collections[0].get_paths()))
         plt.close(f)
     assert (whole[0], cut[0]) == tuple(expected) and expected[0] != expected[1]
     with pytest.raises(PlotError, match="thumbnail_cut='w'; choose one of none, x, y, z, auto"):
-        D.KINDS["phase-diagram"](plot_results, tmp_path / "c.png", {"k_t1": 0, "thumbnails": "0.7,0.5",
-                                                                     "thumbnail_cut": "w"})
+        KINDS["phase-diagram"](plot_results, tmp_path / "c.png", {"k_t1": 0, "thumbnails": "0.7,0.5",
+                                                                  "thumbnail_cut": "w"})
 
 
 def test_portrait_from_run_file_and_id(plot_results, tmp_path):
     from organoid_cli.plot.data import load_catalog
 
     row = load_catalog(plot_results).iloc[0]
-    pdf = D.KINDS["thickness"](row["path"], tmp_path / "a.pdf", {})
+    pdf = KINDS["thickness"](row["path"], tmp_path / "a.pdf", {})
     assert pdf.read_bytes()[:4] == b"%PDF"
-    check_png(D.KINDS["thickness"](plot_results, tmp_path / "b.png", {"mode": "portrait", "run": row["run_id"][:8]}))
+    check_png(KINDS["thickness"](plot_results, tmp_path / "b.png", {"mode": "portrait", "run": row["run_id"][:8]}))
     with pytest.raises(PlotError, match="PATH is a run file"):
-        D.KINDS["thickness"](row["path"], tmp_path / "c.png", {"run": "x"})
+        KINDS["thickness"](row["path"], tmp_path / "c.png", {"run": "x"})
 
 
 def test_mode_label_ties():
-    assert D._mode_label(["budded", "spherical", "budded"]) == "budded"
-    assert D._mode_label(["non-physical", "branched"]) == "branched"
-    assert D._mode_label(["hybrid", "stomatocyte"]) == "stomatocyte"
-    assert D._mode_label([None, float("nan")]) is None
+    assert mode_label(["budded", "spherical", "budded"]) == "budded"
+    assert mode_label(["non-physical", "branched"]) == "branched"
+    assert mode_label(["hybrid", "stomatocyte"]) == "stomatocyte"
+    assert mode_label([None, float("nan")]) is None
 
 
 # ------------------------------------------------------------------------ numbers drawn
@@ -258,7 +271,7 @@ def check_mean_map(results, fig):
     df = _catalog(results)
     mean = df[df["k_t1"] == 100].groupby(["alpha", "beta"])["shape_reduced_volume"].mean()
     coll = next(c for c in fig.axes[0].collections if c.get_array() is not None)
-    got = {(round(a, 6), round(b, 6)): v for (a, b), v in zip(D._square_centers(coll), coll.get_array())}
+    got = {(round(a, 6), round(b, 6)): v for (a, b), v in zip(square_centers(coll), coll.get_array())}
     assert got == pytest.approx({(round(a, 6), round(b, 6)): v for (a, b), v in mean.items()})
 
 
@@ -310,9 +323,8 @@ def with_unstable(tmp_path_factory):
     """Two points at k_T1 = 0: (0.7, 0.5) finished and analysed, (1.2, 0.5) stopped as
     unstable by a time step far too large for it."""
     from organoid_cli import sweep as sw
-    from organoid_cli.analysis.runs import analyze_file, classify_file, run_files
-    from organoid_cli.spec import SweepSpec
-    from plot_fixtures import ROOT, SWEEP
+    from organoid_cli.sweepspec import SweepSpec
+    from plot_fixtures import ROOT, SWEEP, analyse_results
 
     spec = {**SWEEP, "name": "unstable", "axes": {"model.alpha": [0.7, 1.2], "model.beta": [0.5]},
             "replicas": 1, "constraints": [],
@@ -321,11 +333,7 @@ def with_unstable(tmp_path_factory):
     out = tmp_path_factory.mktemp("unstable") / "res"
     report = sw.run_sweep(sw.plan_sweep(SweepSpec.model_validate(spec), ROOT, out), jobs=1)
     assert [o.planned.run.point["model.alpha"] for o in report.failures] == [1.2]
-    for f in run_files(out):
-        analyze_file(f)
-        classify_file(f)
-    sw.write_catalog(out)
-    return out
+    return analyse_results(out)
 
 
 def test_phase_diagram_shows_unstable_runs(with_unstable, tmp_path, figures):
@@ -333,15 +341,15 @@ def test_phase_diagram_shows_unstable_runs(with_unstable, tmp_path, figures):
 
     cat = pd.read_csv(with_unstable / "catalog.csv")
     assert sorted(cat["status"]) == ["finished", "unstable"]
-    D.KINDS["phase-diagram"](with_unstable, tmp_path / "p.png", {})
+    KINDS["phase-diagram"](with_unstable, tmp_path / "p.png", {})
     colls = _phase_collections(figures[-1])
-    assert set(colls) == {D.UNSTABLE, cat.loc[cat["status"] == "finished", "label"].item()}
-    assert np.allclose(D._square_centers(colls[D.UNSTABLE]), [[1.2, 0.5]])
-    assert colls[D.UNSTABLE].get_hatch() == "xxx"
+    assert set(colls) == {UNSTABLE, cat.loc[cat["status"] == "finished", "label"].item()}
+    assert np.allclose(square_centers(colls[UNSTABLE]), [[1.2, 0.5]])
+    assert colls[UNSTABLE].get_hatch() == "xxx"
     legend = [t.get_text() for t in figures[-1].axes[0].get_legend().get_texts()]
     assert "unstable run (no shape) (1)" in legend
-    D.KINDS["phase-diagram"](with_unstable, tmp_path / "q.png", {"unstable": False})
+    KINDS["phase-diagram"](with_unstable, tmp_path / "q.png", {"unstable": False})
     assert set(_phase_collections(figures[-1])) == {cat.loc[cat["status"] == "finished", "label"].item()}
     with pytest.raises(PlotError, match=r"thumbnail \(1.2, 0.5\): the runs at this point stopped as unstable"):
-        D.KINDS["phase-diagram"](with_unstable, tmp_path / "r.png", {"thumbnails": "1.2,0.5"})
+        KINDS["phase-diagram"](with_unstable, tmp_path / "r.png", {"thumbnails": "1.2,0.5"})
     assert not (tmp_path / "r.png").exists()

@@ -1,6 +1,7 @@
-"""3D renders (plot/render.py: shape, gallery, movie, thumbnails) and the VTK export
-(plot/vtk.py), on the session fixtures of tests/plot_fixtures.py (12 short N_c = 100
-runs with snapshots at t = -0.2, 0, 0.5, 1; analysed and classified, or raw)."""
+"""3D renders (plot/render.py: shape, gallery, thumbnails; plot/movie.py; plot/mesh3d.py)
+and the VTK export (organoid_cli/export.py), on the session fixtures of
+tests/plot_fixtures.py (12 short N_c = 100 runs with snapshots at t = -0.2, 0, 0.5, 1;
+analysed and classified, or raw)."""
 from __future__ import annotations
 
 import shutil
@@ -9,10 +10,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from organoid_cli.export import export_vtk
+from organoid_cli.plot import kinds
 from organoid_cli.plot.data import PlotError
-from organoid_cli.plot.render import KINDS, draw_shape_thumbnail
-from organoid_cli.plot.vtk import export_vtk
+from organoid_cli.plot.render import draw_shape_thumbnail
 from organoid_cli.store import read_run
+
+KINDS = kinds()
 
 
 def _runs(results: Path) -> list[Path]:
@@ -43,7 +47,7 @@ def run_file(plot_results):
 
 
 def test_kinds_are_registered():
-    assert set(KINDS) == {"shape", "gallery", "movie"}
+    assert {"shape", "gallery", "movie"} <= set(KINDS)
 
 
 @pytest.mark.parametrize("color", ["sides", "height"])
@@ -187,9 +191,9 @@ def test_movie_refusals(run_file, tmp_path, monkeypatch):
         del f["snapshots"]
     with pytest.raises(PlotError, match="no snapshots: set output.snapshot_dt"):
         KINDS["movie"](bare, tmp_path / "m.gif", {})
-    import organoid_cli.plot.render as render
+    import organoid_cli.plot.movie as movie
 
-    monkeypatch.setattr(render, "find_ffmpeg", lambda: None)
+    monkeypatch.setattr(movie, "find_ffmpeg", lambda: None)
     with pytest.raises(PlotError, match="MP4 needs ffmpeg .*; write .gif"):
         KINDS["movie"](run_file, tmp_path / "m.mp4", {})
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bare.h5"]
@@ -278,7 +282,8 @@ def test_auto_cut_uses_the_principal_frame_of_the_shape():
     """The frame is a proper rotation ordering the cell-centre variances; on a shell
     stretched along a tilted axis, the first column is that axis."""
     from organoid_cli import spherical_shell
-    from organoid_cli.plot.render import build_faces, cell_centers, principal_frame
+    from organoid_cli.analysis.shape import cell_centers
+    from organoid_cli.plot.mesh3d import drawn_faces, principal_frame
 
     apical, basal, ptr, verts = spherical_shell(100, v_lumen=8.534, seed=0)
     u = np.array([1.0, 2.0, 2.0]) / 3.0
@@ -287,16 +292,16 @@ def test_auto_cut_uses_the_principal_frame_of_the_shape():
     frame = principal_frame(shape)
     assert np.allclose(frame.T @ frame, np.eye(3), atol=1e-12) and np.linalg.det(frame) == pytest.approx(1.0)
     assert abs(frame[:, 0] @ u) > 0.999
-    var = np.var((cell_centers(shape) - cell_centers(shape).mean(0)) @ frame, axis=0)
+    var = np.var((cell_centers(**shape) - cell_centers(**shape).mean(0)) @ frame, axis=0)
     assert var[0] > var[1] >= var[2]
-    auto, plain = build_faces(shape, "auto"), build_faces(shape, "none")
+    auto, plain = drawn_faces(shape, "auto"), drawn_faces(shape, "none")
     assert 0 < len(auto.polys) and len(auto.cell) != len(plain.cell)
     assert set(auto.kind) == {0, 1, 2} and set(plain.kind) == {0}
 
 
 def test_movie_writes_an_mp4_with_one_frame_per_snapshot(plot_results, tmp_path):
     """With ffmpeg (on PATH or from imageio-ffmpeg, which the test extra installs)."""
-    from organoid_cli.plot.render import find_ffmpeg
+    from organoid_cli.plot.movie import find_ffmpeg
 
     imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg", reason="the test extra installs imageio-ffmpeg")
     assert find_ffmpeg() is not None

@@ -1,4 +1,4 @@
-"""Boundary refinement of sweeps (``refine:``; organoid_cli.refine and sweep.refine_sweep).
+"""Boundary refinement of sweeps (``refine:``; organoid_cli.refine and sweep_plan.refine_sweep).
 
 The quadtree geometry is checked on known label maps; the sweep driver on tiny real
 runs (N_c = 100, 0.02 time units each) whose labels come from a fixed map of the
@@ -14,7 +14,10 @@ import pytest
 
 from organoid_cli import refine as rf
 from organoid_cli import sweep as sw
-from organoid_cli.spec import SpecError, SweepSpec, load_sweep
+from organoid_cli import sweep_plan
+from organoid_cli.progress import status_report
+from organoid_cli.results_dir import run_state
+from organoid_cli.sweepspec import SweepSpec, load_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -100,14 +103,14 @@ def fake_labels(monkeypatch):
     calls = []
 
     def label(path, rid, thresholds=None, classify=True):
-        state, _ = sw.run_state(path, rid)
+        state, _ = run_state(path, rid)
         if state not in ("finished", "converged"):
             return None
         spec = json.loads(__import__("h5py").File(path, "r").attrs["spec"])
         calls.append(rid)
         return line_label({"model.alpha": spec["model"]["alpha"], "model.beta": spec["model"]["beta"]})
 
-    monkeypatch.setattr(sw, "point_label", label)
+    monkeypatch.setattr(sweep_plan, "point_label", label)
     return calls
 
 
@@ -139,7 +142,7 @@ def test_refined_sweep_runs_the_levels_a_known_map_predicts(tmp_path, fake_label
                    for lev in expected for p in lev}
     manifest = json.loads((out / "sweep.json").read_text())
     assert manifest["refinement"]["complete"] and {r["level"] for r in manifest["runs"]} == {0, 1, 2}
-    status = sw.status_report(out)
+    status = status_report(out)
     assert "refinement to level 2" in status and "complete" in status and "level 2:" in status
     # resume: nothing left to run, the same plan
     again = sw.plan_sweep(spec, where, out)

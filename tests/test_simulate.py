@@ -12,6 +12,9 @@ import numpy as np
 import pytest
 
 from organoid_cli import energy_and_gradient
+from organoid_cli.dynamics import STEP_MESSAGES
+from organoid_cli.energy import ENERGY_COLUMNS
+from organoid_cli.kernels import mechanics as mk
 from organoid_cli.protocol import rescaled_lumen_volume
 from organoid_cli.simulate import TRACE_COLUMNS, simulate
 from organoid_cli.spec import spec_from_dict
@@ -71,7 +74,7 @@ def test_trace_grid_and_phases(relaxed_run):
     n_pre = int(round(T_PRE / TRACE_DT)) + 1  # -t_pre ... 0 inclusive
     assert np.array_equal(tr["phase"], np.r_[np.zeros(n_pre), np.ones(n - n_pre)].astype(np.int8))
     assert relaxed_run.steps == int(round((T_PRE + T_MAX) / DT))
-    terms = tr["e_apical"] + tr["e_basal"] + tr["e_lateral"] + tr["e_cell_volume"] + tr["e_lumen_volume"]
+    terms = sum(tr[column] for column in ENERGY_COLUMNS)
     np.testing.assert_allclose(tr["energy"], terms, rtol=1e-12)
 
 
@@ -96,14 +99,16 @@ def test_same_spec_is_bit_identical(relaxed_run):
 
 def test_unstable_run_is_reported():
     """Nc = 32 at the unrescaled v_lumen = 100 with dt = 1e-3 (MODEL.md: at v_lumen = 100
-    even dt = 1e-4 is unstable below Nc ~ 50)."""
+    even dt = 1e-4 is unstable below Nc ~ 50): the very first step would move a vertex
+    more than max_step, and the message names that guard and the dt hint."""
     r = simulate(spec_from_dict({
         "model": {"n_cells": 32, "v_lumen": 100.0},
         "protocol": {"t_pre": 0.5, "t_max": 1.0, "dt": 1e-3},
         "output": {"trace_dt": 0.1},
     }))
     assert r.status == "unstable"
-    assert "dt" in r.message
+    assert STEP_MESSAGES[mk.STEP_TOO_LARGE] in r.message
+    assert "dt = 0.001 is likely too large" in r.message and "lower protocol.dt" in r.message
     assert np.all(np.isfinite(r.apical)) and np.all(np.isfinite(r.basal))
     assert r.steps < int(round(1.5 / 1e-3))
     assert np.all(np.isfinite(r.trace["energy"]))
@@ -111,11 +116,13 @@ def test_unstable_run_is_reported():
 
 def test_growing_instability_is_caught_before_positions_blow_up():
     """Nc = 100 rescaled at dt = 5e-3 (MODEL.md: limit about 5e-3): a few steps are taken,
-    then an oscillation grows and the guard stops the run; the returned state is the last
-    one before the refused update (finite, and it is the state of the last trace row)."""
+    then an oscillation grows; it shakes junctions through the T1 threshold back and forth,
+    and the T1-storm guard is the one that stops the run (after 31 steps, measured), well
+    before any vertex moves too far; the returned state is the last one before the
+    refused update (finite, and it is the state of the last trace row)."""
     r = simulate(_spec(protocol__dt=5e-3, protocol__t_max=2.0, output__trace_dt=0.1))
     assert r.status == "unstable"
-    assert "dt" in r.message
+    assert STEP_MESSAGES[mk.STEP_T1_STORM] in r.message and "the T1 guard fired" in r.message
     assert 0 < r.steps < int(round(2.5 / 5e-3))
     assert np.all(np.isfinite(r.apical)) and np.all(np.isfinite(r.basal))
     assert r.trace["t"][-1] == pytest.approx(-0.5 + r.steps * 5e-3, abs=1e-12)

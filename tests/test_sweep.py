@@ -16,7 +16,10 @@ import pandas as pd
 import pytest
 
 from organoid_cli import sweep as sw
-from organoid_cli.spec import SweepSpec, expand_sweep, load_sweep
+from organoid_cli import sweep_plan
+from organoid_cli.catalog import build_results_catalog, write_catalog
+from organoid_cli.progress import status_report
+from organoid_cli.sweepspec import SweepSpec, expand_sweep, load_sweep
 from organoid_cli.store import read_run, read_summary, stale_temp_files, temp_path_for
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -188,7 +191,7 @@ def test_shards_partition_the_sweep_and_fill_one_directory(tmp_path):
     ids = [p.run.run_id for part in parts for p in part.planned]
     assert sorted(ids) == sorted(p.run.run_id for p in full.planned) and len(set(ids)) == len(ids) == 8
     sw.run_sweep(parts[1], jobs=1)
-    cat = sw.build_catalog(out)
+    cat = build_results_catalog(out)
     assert (cat["status"] == "finished").sum() == len(parts[1].planned)
     assert (cat["status"] == "pending").sum() == 8 - len(parts[1].planned)  # from the manifest
     for part in (parts[0], parts[2]):
@@ -205,7 +208,7 @@ def test_catalog_is_rebuilt_from_the_run_files(tmp_path):
     written = pd.read_csv(out / "catalog.csv")
     (out / "catalog.csv").unlink()
     (out / "sweep.json").unlink()  # even without the manifest, the files carry everything
-    rebuilt = pd.read_csv(sw.write_catalog(out))
+    rebuilt = pd.read_csv(write_catalog(out))
     assert len(rebuilt) == 4 and list(rebuilt["run_id"]) == sorted(written["run_id"])
     for _, row in written.iterrows():
         run = read_run(out / row["file"])
@@ -215,7 +218,7 @@ def test_catalog_is_rebuilt_from_the_run_files(tmp_path):
         assert row["reduced_volume"] == pytest.approx(run["trace"]["reduced_volume"][-1], rel=1e-9)
         assert row["t1_active"] == run["trace"]["t1_active"][-1] and row["wall_s"] == pytest.approx(run["wall_s"])
     assert written["t1_passive"].gt(0).all()
-    text = sw.status_report(out)
+    text = status_report(out)
     assert "finished       4" in text and "slowest runs:" in text
 
 
@@ -236,10 +239,11 @@ def test_dry_run_lists_runs_and_cost_and_writes_nothing(tmp_path):
 def test_cost_model_calibrates_on_finished_runs(tmp_path):
     runs = expand_sweep(SweepSpec.model_validate({**TINY, "axes": {"model.alpha": [0.7]}}))
     spec = runs[0].spec
-    assert sw.estimate_seconds(spec) == pytest.approx(sw.COST_OVERHEAD_S + sw.COST_S_PER_CELL_STEP * 8000 * 100)
-    assert sw.estimate_seconds(spec, 1e-6) == pytest.approx(sw.COST_OVERHEAD_S + 0.8)
-    assert sw._makespan([4, 3, 3, 2], 2) == 6 and sw._makespan([], 4) == 0
-    assert sw.calibrate(tmp_path) is None
+    assert sweep_plan.estimate_seconds(spec) == pytest.approx(
+        sweep_plan.COST_OVERHEAD_S + sweep_plan.COST_S_PER_CELL_STEP * 8000 * 100)
+    assert sweep_plan.estimate_seconds(spec, 1e-6) == pytest.approx(sweep_plan.COST_OVERHEAD_S + 0.8)
+    assert sweep_plan.makespan([4, 3, 3, 2], 2) == 6 and sweep_plan.makespan([], 4) == 0
+    assert sweep_plan.calibrate(tmp_path) is None
 
 
 @pytest.mark.parametrize("args, message", [

@@ -2,8 +2,8 @@
 import pytest
 
 from organoid_cli.expressions import Expression, ExpressionError
-from organoid_cli.spec import (SpecError, SweepSpec, expand_sweep, load_sweep, parse_shard, replica_seed,
-                               run_id, shard)
+from organoid_cli.spec import SpecError, run_id
+from organoid_cli.sweepspec import SweepSpec, expand_sweep, load_sweep, parse_shard, replica_seed, shard
 
 BASE = {"model": {"n_cells": 100, "lumen_rescaling": True, "v_lumen": None},
         "protocol": {"t_pre": 1.0, "t_max": 10.0}}

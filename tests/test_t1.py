@@ -35,12 +35,13 @@ from organoid_cli.dynamics import Integrator, Mechanics, T1Rule
 from organoid_cli.energy import tissue_energy
 from organoid_cli.initial import spherical_shell
 from organoid_cli.kernels import dynamics as kd
-from organoid_cli.kernels import topology as kt
+from organoid_cli.kernels import t1 as kt
 from organoid_cli.protocol import rescaled_lumen_volume
-from organoid_cli.simulate import SIDE_CLASSES, simulate, t1_rule
+from organoid_cli.geometry import SIDE_CLASSES
+from organoid_cli.simulate import simulate, t1_rule
 from organoid_cli.spec import SpecError, spec_from_dict
 from organoid_cli.tissue import MAX_SIDES, cell_volumes
-from organoid_cli.topology import junction_lengths, t1
+from organoid_cli.rearrange import junction_lengths, t1
 from conftest import TERM_PARAMS
 
 NC = 100

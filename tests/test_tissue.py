@@ -1,4 +1,4 @@
-"""Tests of organoid_cli.tissue (Tissue, check_invariants) and organoid_cli.topology
+"""Tests of organoid_cli.tissue (Tissue, check_invariants) and organoid_cli.rearrange
 (T1 swaps, short-junction resolution).  MODEL.md "Mesh", "T1 transitions".
 
 Shells: spherical_shell(n) with the default v_lumen = 100 for the invariant checks and
@@ -11,10 +11,10 @@ import pytest
 
 import organoid_cli
 from organoid_cli import Tissue, TissueInvariantError, check_invariants
-from organoid_cli.kernels import topology as kt
+from organoid_cli.kernels import t1 as kt
 from organoid_cli.protocol import rescaled_lumen_volume
 from organoid_cli.tissue import build_junctions, cell_volumes
-from organoid_cli.topology import junction_lengths, resolve_short_junctions, t1
+from organoid_cli.rearrange import junction_lengths, resolve_short_junctions, t1
 
 V_LUMEN_100 = rescaled_lumen_volume(100)
 

@@ -68,7 +68,7 @@ def _read_finished(path: Path) -> tuple[dict, dict | None]:
 
 def analyze_run(run: dict) -> dict[str, dict[str, Any]]:
     """The ``shape`` and ``overlap`` sections of one run (read_run dict), not written."""
-    from ..energy import tissue_energy
+    from ..energy import ENERGY_TERMS, tissue_energy
     from ..tissue import Tissue
     from .overlap import check_shape
     from .shape import observe
@@ -78,8 +78,7 @@ def analyze_run(run: dict) -> dict[str, dict[str, Any]]:
     m = run["spec"]["model"]
     tissue = Tissue.from_csr(apical, basal, cell_ptr, cell_verts, v0_cell=m["v0_cell"])
     w, terms, _ = tissue_energy(tissue, m["alpha"], m["beta"], m["k_cell"], m["k_lumen"], m["v_lumen"])
-    energy = {"energy": float(w), **{f"e_{k}": float(terms[k]) for k in
-                                     ("apical", "basal", "lateral", "cell_volume", "lumen_volume")},
+    energy = {"energy": float(w), **{term.column: float(terms[term.name]) for term in ENERGY_TERMS},
               "v_lumen": float(terms["v_lumen"])}
     shape = {**obs["scalars"], **energy, "analysis_version": ANALYSIS_VERSION,
              "cells": obs["cells"], "correlations": obs["correlations"]}
@@ -107,7 +106,7 @@ def classify_run(run: dict, thresholds=None) -> dict[str, Any]:
     """The ``classification`` section of one analysed run (read_run dict), not written."""
     from .classify import THRESHOLDS, classify_shape
     from .shape import midplane
-    from .topology import cell_adjacency
+    from .neighbours import cell_adjacency
 
     analysis = run.get("analysis") or {}
     if "shape" not in analysis or "overlap" not in analysis:
@@ -148,7 +147,7 @@ def load_thresholds(path: str | Path | None = None, overrides: list[str] | None 
     ``key=value`` overrides; SpecError (one line) on bad input."""
     from pydantic import ValidationError
 
-    from ..spec import SpecError, _first_error_line, parse_value, read_yaml
+    from ..spec import SpecError, first_error_line, parse_value, read_yaml
     from .classify import Thresholds
 
     data: dict[str, Any] = {}
@@ -165,7 +164,7 @@ def load_thresholds(path: str | Path | None = None, overrides: list[str] | None 
     try:
         return Thresholds.model_validate(data)
     except ValidationError as err:
-        raise SpecError("thresholds: " + _first_error_line(err)) from None
+        raise SpecError("thresholds: " + first_error_line(err)) from None
 
 
 def physical_only(df, include_nonphysical: bool = False):

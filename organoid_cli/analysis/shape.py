@@ -14,13 +14,14 @@ the area-weighted centroid of the fan.
 
 Everything is vectorised over the corners of all rings (no Python loop over vertices
 or cells); a 632-cell shape takes a few milliseconds plus the all-pairs topological
-distances of :mod:`organoid_cli.analysis.topology`.
+distances of :mod:`organoid_cli.analysis.neighbours`.
 """
 from __future__ import annotations
 
 import numpy as np
 
-from . import topology as topo
+from ..geometry import midplane_area_volume, polygon_counts, reduced_volume
+from . import neighbours
 
 #: percentiles of the thickness modulation delta (MODEL.md "Observables")
 DELTA_PERCENTILES = (2.5, 97.5)
@@ -83,44 +84,13 @@ def face_centroids_areas(points, cell_ptr, cell_verts):
 
 
 # --------------------------------------------------------------------------------------
-# midplane and reduced volume
+# midplane
 # --------------------------------------------------------------------------------------
 
 
 def midplane(apical, basal):
     """Midplane vertices (a_j + b_j) / 2, same rings (MODEL.md "Observables") -> (V, 3)."""
     return 0.5 * (np.asarray(apical, dtype=np.float64) + np.asarray(basal, dtype=np.float64))
-
-
-def midplane_area_volume(apical, basal, cell_ptr, cell_verts):
-    """(A, V) of the midplane surface: area [V_cell^(2/3)] and enclosed volume [V_cell].
-
-    The compiled kernel ``kernels.mechanics.midplane_area_volume`` on the rings as given
-    (fan triangles around each midplane face's vertex mean; V = sum over the fan
-    triangles of det(m, p_i, p_{i+1}) / 6).  V is the enclosed volume only for a closed
-    shell (rings CCW seen from outside).
-    """
-    from ..kernels import mechanics as mk
-
-    apical = np.asarray(apical, dtype=np.float64)
-    pos = np.ascontiguousarray(np.vstack([apical, np.asarray(basal, dtype=np.float64)]))
-    cell_ptr = np.asarray(cell_ptr, dtype=np.int64)
-    area, vol = mk.midplane_area_volume(pos, int(apical.shape[0]), int(cell_ptr.size - 1),
-                                        cell_ptr.astype(np.uint64),
-                                        np.asarray(cell_verts, dtype=np.int64).astype(np.uint64))
-    return float(area), float(vol)
-
-
-def reduced_volume(apical, basal, cell_ptr, cell_verts):
-    """Reduced volume of the midplane, v = 6 sqrt(pi) V / A^(3/2) (paper Eq. 2); 1 for a sphere.
-
-    ``organoid_cli.simulate.reduced_volume`` on the shape (a closed shell: the rings
-    must pass ``Tissue.from_csr``), i.e. the same number the run trace records.
-    """
-    from ..simulate import reduced_volume as _reduced_volume
-    from ..tissue import Tissue
-
-    return float(_reduced_volume(Tissue.from_csr(apical, basal, cell_ptr, cell_verts)))
 
 
 # --------------------------------------------------------------------------------------
@@ -296,22 +266,22 @@ def observe(apical, basal, cell_ptr, cell_verts, d_max: int = D_MAX) -> dict:
     n_sides = np.diff(cell_ptr)
     area, vol = midplane_area_volume(apical, basal, cell_ptr, cell_verts)
     fit_n, fit_k = fit_h_of_c(h, c)
-    dist = topo.topological_distances(topo.cell_adjacency(cell_ptr, cell_verts))
-    charge = topo.topological_charge(n_sides)
+    dist = neighbours.topological_distances(neighbours.cell_adjacency(cell_ptr, cell_verts))
+    charge = neighbours.topological_charge(n_sides)
 
     scalars = {
         "n_cells": int(n_sides.size),
         "midplane_area": area,
         "midplane_volume": vol,
-        "reduced_volume": reduced_volume(apical, basal, cell_ptr, cell_verts),
+        "reduced_volume": reduced_volume(area, vol),
         "mean_height": float(h.mean()),
         "delta": thickness_modulation(h, c),
         "corr_ch": curvature_height_correlation(h, c),
         "fit_n": fit_n,
         "fit_k": fit_k,
-        **topo.polygon_counts(n_sides),
+        **polygon_counts(n_sides),
         "topological_charge": charge,
-        "charge_ok": int(charge == topo.CLOSED_SHELL_CHARGE),
+        "charge_ok": int(charge == neighbours.CLOSED_SHELL_CHARGE),
         "diameter": int(dist.max()),
     }
     cells = {
@@ -328,5 +298,5 @@ def observe(apical, basal, cell_ptr, cell_verts, d_max: int = D_MAX) -> dict:
     }
     correlations = {"d": np.arange(d_max + 1, dtype=np.int64)}
     for gamma in CORRELATION_CLASSES:
-        correlations[f"g{gamma}"] = topo.pair_correlation(dist, n_sides, gamma, d_max)
+        correlations[f"g{gamma}"] = neighbours.pair_correlation(dist, n_sides, gamma, d_max)
     return {"scalars": scalars, "cells": cells, "correlations": correlations}

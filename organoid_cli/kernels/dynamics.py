@@ -49,7 +49,7 @@ from numba import njit
 
 from . import mechanics as mk
 from . import rng
-from . import topology as kt
+from . import t1 as kt
 
 # float parameters (fpar)
 F_ALPHA, F_BETA, F_K_CELL, F_K_LUMEN, F_V_LUMEN, F_DT, F_MAX_STEP, F_RISE_WINDOW = 0, 1, 2, 3, 4, 5, 6, 7
@@ -100,7 +100,7 @@ def k_t1(t, profile, k0, t_max):
 
 @njit(cache=True)
 def t1_refusal(junctions, n_junctions, n_sides, cell_ros, in_rosette, e):
-    """Why junction e may not flip now (a kernels.topology T1 code; T1_OK when it may):
+    """Why junction e may not flip now (a kernels.t1 status code; T1_OK when it may):
     T1_IN_ROSETTE when e or one of L, R, C, D is in a rosette, T1_FORBIDDEN_SIDES when L
     or R has 3 sides."""
     left = junctions[e, 2]

@@ -34,13 +34,14 @@ def load_catalog(path: str | Path, include_nonphysical: bool = False,
     or of one run file) whose status is in ``statuses`` (finished runs only by default),
     by default without self-overlapping and non-physical shapes
     (analysis.runs.physical_only).  Column ``path`` is each run file's absolute path."""
-    from .. import sweep as sw
     from ..analysis.runs import physical_only
+    from ..catalog import build_results_catalog
+    from ..results_dir import RUNS_DIR
 
     path = Path(path)
     files = run_files_of(path)
-    if path.is_dir() and (path / sw.RUNS_DIR).is_dir():
-        df = sw.build_catalog(path)
+    if path.is_dir() and (path / RUNS_DIR).is_dir():
+        df = build_results_catalog(path)
         df["path"] = [str((path / f).resolve()) if isinstance(f, str) else None for f in df["file"]]
     else:
         df = catalog_of_files(files)
@@ -77,21 +78,12 @@ def read_final_run(path: str | Path) -> dict[str, Any]:
 
 
 def catalog_of_files(files: Iterable[Path]) -> pd.DataFrame:
-    """Catalog rows for loose run files (same columns as a results directory's)."""
-    import tempfile
+    """Catalog rows for loose run files (same columns as a results directory's); ``file``
+    and ``path`` are each file's absolute path."""
+    from ..catalog import build_catalog
 
-    from .. import sweep as sw
-
-    with tempfile.TemporaryDirectory() as tmp:
-        runs = Path(tmp) / sw.RUNS_DIR
-        runs.mkdir()
-        names = {}
-        for f in files:
-            link = runs / Path(f).name
-            link.symlink_to(Path(f).resolve())
-            names[link.name] = str(Path(f).resolve())
-        df = sw.build_catalog(tmp)
-    df["path"] = [names.get(Path(f).name) if isinstance(f, str) else None for f in df["file"]]
+    df = build_catalog([Path(f).resolve() for f in files])
+    df["path"] = list(df["file"])
     return df
 
 

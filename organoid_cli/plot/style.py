@@ -1,9 +1,11 @@
 """Shared look of the figures: a colour-blind-safe palette (Okabe & Ito), the paper's
-symbols on the axes, the paper's polygon colours, and atomic saving."""
+symbols and units on the axes, the paper's polygon colours, the morphology legends and
+panel grids of the diagrams, number formatting, and atomic saving."""
 from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import Any, Iterable
 
 from .data import PlotError
 
@@ -29,7 +31,83 @@ SYMBOLS = {"alpha": r"apical tension $\alpha$", "beta": r"basal tension $\beta$"
            "d": r"topological distance $d$", "delta": r"thickness modulation $\delta$",
            "c0": r"spontaneous curvature $c_0$"}
 
+#: units appended to the axis labels (lengths in V_cell^(1/3), energies in Gamma_l V_cell^(2/3))
+L_UNIT = r"[$V_{\rm cell}^{1/3}$]"
+C_UNIT = r"[$V_{\rm cell}^{-1/3}$]"
+K_UNIT = r"[$V_{\rm cell}^{2/3}$]"
+E_UNIT = r"[$\Gamma_l\,V_{\rm cell}^{2/3}$]"
+RATE_UNIT = r"[$\tau_0^{-1}$]"
+KT1 = r"$k_{\rm T1}^{(0)}$"
+NC = r"$N_c$"
+
+#: the labels of MORPHOLOGY_COLORS in legend order; two of them are not morphologies
+LABEL_ORDER = list(MORPHOLOGY_COLORS)
+NONPHYSICAL = "non-physical"
+UNSTABLE = "unstable"  # phase diagram only: runs stopped as unstable (no final shape)
+UNKNOWN_COLOR = OKABE_ITO["black"]
+
+#: most panels of a figure of several points (reduced-volume histograms, correlations)
+MAX_PANELS = 16
+
 SAVE_FORMATS = (".png", ".pdf", ".svg")
+
+
+def fmt(x: Any, spec: str = "g") -> str:
+    """A number as text in format ``spec`` (anything else as str)."""
+    try:
+        return format(float(x), spec)
+    except (TypeError, ValueError):
+        return str(x)
+
+
+def label_color(label: str) -> str:
+    """Colour of a morphology label (UNKNOWN_COLOR for one not in MORPHOLOGY_COLORS)."""
+    return MORPHOLOGY_COLORS.get(label, UNKNOWN_COLOR)
+
+
+def label_key(label: str) -> tuple:
+    """Sort key of labels: LABEL_ORDER first, then any others by name."""
+    return (LABEL_ORDER.index(label) if label in LABEL_ORDER else len(LABEL_ORDER), str(label))
+
+
+def label_handles(labels: Iterable[str], counts: dict | None = None):
+    """Legend patches of the labels (with their counts when given), in LABEL_ORDER."""
+    from matplotlib.patches import Patch
+
+    out = []
+    for lab in sorted(set(labels), key=label_key):
+        text = lab if counts is None else f"{lab} ({counts[lab]})"
+        if lab == UNSTABLE:
+            out.append(Patch(facecolor=label_color(lab), edgecolor="#8A8A8A", hatch="xxx",
+                             label=text.replace(UNSTABLE, "unstable run (no shape)", 1)))
+        else:
+            out.append(Patch(facecolor=label_color(lab), edgecolor="none", label=text))
+    return out
+
+
+def outside_legend(ax, handles, title: str | None = None, **kw):
+    """A legend to the right of the axes (None without handles)."""
+    if not handles:
+        return None
+    return ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0,
+                     frameon=False, title=title, **kw)
+
+
+def n_runs(lo: int, hi: int) -> str:
+    """'1 run', '3 runs', '2-100 runs'."""
+    return f"{lo} run" + ("" if hi == lo == 1 else "s") if lo == hi else f"{lo}-{hi} runs"
+
+
+def panel_grid(n: int, max_cols: int = 3) -> tuple[int, int]:
+    """(ncols, nrows) of a grid of n panels: 2 x 2 for four, else rows of max_cols."""
+    ncols = 2 if n == 4 else min(max_cols, n)
+    return ncols, -(-n // ncols)
+
+
+def hide_unused(axes, n: int) -> None:
+    """Hide the panels after the first n of a grid."""
+    for ax in list(axes.flat)[n:]:
+        ax.set_visible(False)
 
 
 def check_output(out: str | Path, formats: tuple[str, ...] = SAVE_FORMATS, what: str = "output") -> Path:

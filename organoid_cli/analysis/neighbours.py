@@ -87,18 +87,6 @@ def pair_correlation(dist, n_sides, gamma: int, d_max: int, include_self: bool =
     return out / idx.size
 
 
-def polygon_counts(n_sides) -> dict[str, int]:
-    """Cells per polygon class: {"n3": ..., ..., "n12": ..., "n13plus": ...} (the classes
-    of the run trace, ``simulate.SIDE_CLASSES``)."""
-    from ..simulate import SIDE_CLASSES
-
-    n_sides = np.asarray(n_sides, dtype=np.int64)
-    counts = np.bincount(n_sides, minlength=SIDE_CLASSES[-1] + 2)
-    out = {f"n{n}": int(counts[n]) for n in SIDE_CLASSES}
-    out["n13plus"] = int(counts[SIDE_CLASSES[-1] + 1:].sum())
-    return out
-
-
 def topological_charge(n_sides) -> int:
     """sum_c (6 - n_c) = 3 n3 + 2 n4 + n5 - n7 - 2 n8 - ...; 12 on a closed shell whose
     vertices are all 3-fold (Euler's formula with 3V = 2E = sum_c n_c)."""

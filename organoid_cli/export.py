@@ -51,7 +51,9 @@ Integer arrays are 64-bit: of meshio's legacy type names VTK's reader (ParaView'
 (an 8-bit ``vtktypeint8`` lost every array after it).  The tests read both
 formats back with VTK's own readers (the ``vtk`` package of the test extra).
 
-The file is written to a temporary name in the same directory and renamed.
+The file is written to a temporary name in the same directory and renamed.  Errors are
+the figures' :class:`organoid_cli.plot.PlotError` (one line; ``organoid export`` exits 2
+on them), and the output path is checked as a figure's (plot.style.check_output).
 """
 from __future__ import annotations
 
@@ -60,7 +62,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .data import PlotError
+from .plot.data import PlotError, read_final_run
+from .plot.style import check_output
 
 VTK_FORMATS = (".vtu", ".vtk")
 
@@ -83,7 +86,7 @@ def _shape_and_time(run: dict, snapshot: int | None) -> tuple[dict, float, bool]
 
 def cell_values(run: dict, shape: dict, is_final: bool) -> dict[str, np.ndarray]:
     """Per-cell arrays of the export: cell_id, sides, height, curvature, volume (+ classification flags)."""
-    from ..analysis.shape import face_centroids_areas, height_from_centroids, truncated_cone_curvature
+    from .analysis.shape import face_centroids_areas, height_from_centroids, truncated_cone_curvature
 
     ptr, verts = np.asarray(shape["cell_ptr"], dtype=np.int64), np.asarray(shape["cell_verts"], dtype=np.int64)
     nc = ptr.size - 1
@@ -98,7 +101,7 @@ def cell_values(run: dict, shape: dict, is_final: bool) -> dict[str, np.ndarray]
         h = height_from_centroids(ca, cb)
         out["height"] = h
         out["curvature"] = truncated_cone_curvature(aa, ab, h)
-    from ..tissue import Tissue, cell_volumes
+    from .tissue import Tissue, cell_volumes
 
     out["volume"] = cell_volumes(Tissue.from_csr(shape["apical"], shape["basal"], ptr, verts))[0]
     flags = run.get("analysis", {}).get("classification", {}).get("cells", {}) if is_final else {}
@@ -109,7 +112,7 @@ def cell_values(run: dict, shape: dict, is_final: bool) -> dict[str, np.ndarray]
 
 
 def field_values(run: dict, t: float, nc: int, is_final: bool) -> dict[str, np.ndarray]:
-    from ..analysis.classify import LABELS
+    from .analysis.classify import LABELS
 
     spec = run.get("spec", {})
     model, activity = spec.get("model", {}), spec.get("activity", {})
@@ -283,10 +286,7 @@ def export_vtk(run_path: str | Path, out_path: str | Path, snapshot: int | None 
     a missing directory, an unreadable run or a missing snapshot."""
     import meshio
 
-    from ..store import temp_path_for
-    from .data import read_final_run
-
-    from .style import check_output
+    from .store import temp_path_for
 
     out = check_output(out_path, VTK_FORMATS, "a VTK export (meshio writes no .vtp)")
     suffix = out.suffix.lower()

@@ -1,9 +1,9 @@
-"""Topology changes on a Tissue: T1 swaps (compiled in ``kernels.topology``)."""
+"""Cell rearrangements on a Tissue: T1 swaps and junction lengths (compiled in ``kernels.t1``)."""
 from __future__ import annotations
 
 import numpy as np
 
-from .kernels import topology as kt
+from .kernels import t1 as kt
 from .tissue import Tissue
 
 T1_REASONS = {
@@ -28,7 +28,7 @@ def t1(tissue: Tissue, e: int, separation: float | None = None) -> int:
     """T1 swap of junction e in place; returns a T1 status code (kt.T1_OK on success).
 
     With ``separation`` the new junction's vertex pairs are placed by
-    :func:`kernels.topology.split_pair` (centred, ``separation`` apart, perpendicular to
+    :func:`kernels.t1.split_pair` (centred, ``separation`` apart, perpendicular to
     the apico-basal axis); without it positions are left unchanged.
     """
     cells = np.zeros(4, dtype=np.int32)
