@@ -13,7 +13,8 @@ import yaml
 from organoid_cli.kernels.dynamics import PROFILES, k_t1
 from organoid_cli.protocol import rescaled_lumen_volume
 from organoid_cli.simulate import t1_rule
-from organoid_cli.spec import expand_sweep, load_spec, load_sweep, replica_seed
+from organoid_cli.spec import load_spec
+from organoid_cli.sweepspec import expand_sweep, load_sweep, replica_seed
 
 CONFIGS = Path(__file__).resolve().parent.parent / "configs"
 
@@ -30,6 +31,7 @@ RUN_COUNTS = {
     "grid_k0_nc100": 5 * 5 - 3,  # alpha + beta <= 2.6 drops (1.2, 1.5), (1.5, 1.2), (1.5, 1.5)
     "grid_k0_nc300": 6,
     "fig1e_refined": sum(1 for i in range(13) for j in range(13) if i + j <= 12),  # 0.1 + 0.2 i, level 0
+    "fig1e_fast": sum(1 for i in range(13) for j in range(13) if i + j <= 12),  # the same level 0
     "dt_study_nc100": 4 * 2 * 5,  # Fig. 1d points x (Euler 1e-4, lumen-implicit 5e-4) x seeds 1-5
     "dt_study_nc300": 4 * 2 * 5,
     "suppfig4b": 5 * 3,
@@ -97,9 +99,10 @@ def test_preset_runs_are_distinct_labelled_and_on_whole_steps(name):
     for r in runs:
         assert r.spec.name == name  # run files say which campaign they belong to
         dt = r.spec.protocol.dt
-        # the paper's explicit step everywhere, except the larger steps of the time-step study
+        # the paper's explicit step everywhere, except the larger steps of the time-step
+        # study and of the cheap fig1e
         assert (dt, r.spec.protocol.integrator) == (1e-4, "euler") or (
-            name.startswith("dt_study") and (dt, r.spec.protocol.integrator) == (5e-4, "lumen_implicit"))
+            name.startswith(("dt_study", "fig1e_fast")) and (dt, r.spec.protocol.integrator) == (5e-4, "lumen_implicit"))
         for value in (r.spec.protocol.t_pre, r.spec.protocol.t_max, r.spec.output.trace_dt,
                       r.spec.output.snapshot_dt or dt):
             assert abs(value / dt - round(value / dt)) < 1e-6
@@ -251,6 +254,25 @@ def test_fig1e_refined_is_fig1e_on_a_coarse_grid_refined_to_0_05_with_the_early_
         d.pop("name")
         d["protocol"].pop("stop_when_converged")
     assert a == b
+
+
+def test_fig1e_fast_is_fig1e_refined_with_the_implicit_lumen_step_refined_to_0_1():
+    """The cheap look at Fig. 1e: the runs of fig1e_refined, but the lumen-implicit step at
+    dt = 5e-4 and refinement down to 0.1 (one level); nothing else differs."""
+    sweep, runs = expand("fig1e_fast")
+    ref_sweep, ref_runs = expand("fig1e_refined")
+    grid = sweep.refine_grid()
+    assert grid.levels == 1 and grid.step == (0.2, 0.2) and grid.n == (13, 13)
+    assert [pair(r) for r in runs] == [pair(r) for r in ref_runs]
+    for r, ref in zip(runs, ref_runs):
+        a, b = r.spec.model_dump(), ref.spec.model_dump()
+        assert (a["protocol"]["integrator"], a["protocol"]["dt"]) == ("lumen_implicit", 5e-4)
+        assert (b["protocol"]["integrator"], b["protocol"]["dt"]) == ("euler", 1e-4)
+        for d in (a, b):
+            d.pop("name")
+            d["protocol"].pop("integrator")
+            d["protocol"].pop("dt")
+        assert a == b
 
 
 @pytest.mark.parametrize("name, n_cells", [("dt_study_nc100", 100), ("dt_study_nc300", 300)])
