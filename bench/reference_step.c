@@ -2,7 +2,7 @@
  * vertex model (energy + exact gradient + update), for calibrating `organoid bench`.
  * Same mathematics as organoid_cli/kernels/mechanics.py: every face (apical polygon,
  * basal polygon, lateral quad) is a fan of triangles around its vertex mean.
- * Faces are the flat list of organoid_cli.kernels.mechanics.build_faces: faces 0..Nc-1
+ * Faces are the flat list of organoid_cli.kernels.faces.build_faces: faces 0..Nc-1
  * apical, Nc..2Nc-1 basal, then the lateral quads; owners (cell, cell2) per face.
  * Build: gcc -O2 -shared -fPIC -o libreference_step.so reference_step.c -lm
  * (bench/compare_c.py does this and times it against the Numba kernel). */

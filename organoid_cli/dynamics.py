@@ -13,7 +13,9 @@ import numpy as np
 
 from .kernels import dynamics as kd
 from .kernels import mechanics as mk
+from .kernels import params as kp
 from .kernels import rng
+from .kernels import rosettes as kr
 from .rearrange import junction_lengths
 
 STEP_MESSAGES = {
@@ -104,31 +106,31 @@ class Integrator:
         self.ros_t = np.zeros(n_e)
         self.prev_len = junction_lengths(tissue, rule.length)
         self.work = np.zeros((4, 3))
-        self.trial = kd.new_rosette_trial(tissue.rings, tissue.n_sides, tissue.junctions)
+        self.trial = kr.new_rosette_trial(tissue.rings, tissue.n_sides, tissue.junctions)
         self.rng_state = rng.new_state(seed)
-        self.fpar = np.zeros(kd.N_FPAR)
-        self.fpar[[kd.F_ALPHA, kd.F_BETA, kd.F_K_CELL, kd.F_K_LUMEN, kd.F_V_LUMEN]] = (
+        self.fpar = np.zeros(kp.N_FPAR)
+        self.fpar[[kp.F_ALPHA, kp.F_BETA, kp.F_K_CELL, kp.F_K_LUMEN, kp.F_V_LUMEN]] = (
             mechanics.alpha, mechanics.beta, mechanics.k_cell, mechanics.k_lumen, mechanics.v_lumen)
-        self.fpar[[kd.F_DT, kd.F_MAX_STEP, kd.F_RISE_WINDOW]] = dt, max_step, rise_window
-        self.fpar[[kd.F_DL, kd.F_ROSETTE_TIME, kd.F_SPLIT, kd.F_K0, kd.F_T_MAX]] = (
+        self.fpar[[kp.F_DT, kp.F_MAX_STEP, kp.F_RISE_WINDOW]] = dt, max_step, rise_window
+        self.fpar[[kp.F_DL, kp.F_ROSETTE_TIME, kp.F_SPLIT, kp.F_K0, kp.F_T_MAX]] = (
             rule.dl, rule.rosette_time, rule.split_length, rule.k0, rule.t_max)
-        self.ipar = np.array([int(rule.passive), kd.PROFILES[rule.profile], kd.SCHEMES[scheme],
-                              kd.LENGTHS[rule.length], kd.RESOLUTIONS[rule.resolution],
-                              kd.FLIP_BACKS[rule.flip_back]], dtype=np.int64)
-        self.dstate = np.zeros(kd.N_DSTATE)
-        self.dstate[kd.D_T] = t0
-        self.dstate[kd.D_ENERGY] = np.inf
-        self.dstate[kd.D_TAU] = rng.exponential(self.rng_state)
-        self.counts = np.zeros(kd.N_COUNTS, dtype=np.int64)
-        self.counts[kd.C_N_FACES] = b["n_faces"]
+        self.ipar = np.array([int(rule.passive), kp.PROFILES[rule.profile], kp.SCHEMES[scheme],
+                              kp.LENGTHS[rule.length], kp.RESOLUTIONS[rule.resolution],
+                              kp.FLIP_BACKS[rule.flip_back]], dtype=np.int64)
+        self.dstate = np.zeros(kp.N_DSTATE)
+        self.dstate[kp.D_T] = t0
+        self.dstate[kp.D_ENERGY] = np.inf
+        self.dstate[kp.D_TAU] = rng.exponential(self.rng_state)
+        self.counts = np.zeros(kp.N_COUNTS, dtype=np.int64)
+        self.counts[kp.C_N_FACES] = b["n_faces"]
 
     @property
     def t(self) -> float:
-        return float(self.dstate[kd.D_T])
+        return float(self.dstate[kp.D_T])
 
     @property
     def n_rosettes(self) -> int:
-        return int(self.counts[kd.C_N_ROSETTES])
+        return int(self.counts[kp.C_N_ROSETTES])
 
     def loop_state(self) -> kd.LoopState:
         """The :class:`kernels.dynamics.LoopState` of this integrator (its arrays, not copies)."""
@@ -141,8 +143,8 @@ class Integrator:
     def advance(self, n_steps: int) -> tuple[int, int]:
         """Run up to ``n_steps`` steps; returns (STEP_* code, steps applied)."""
         code = kd.run_steps(self.loop_state(), int(n_steps))
-        self.buf["n_faces"] = int(self.counts[kd.C_N_FACES])
-        return int(code), int(self.dstate[kd.D_STEPS])
+        self.buf["n_faces"] = int(self.counts[kp.C_N_FACES])
+        return int(code), int(self.dstate[kp.D_STEPS])
 
     def resolved_csr(self):
         """(apical, basal, cell_ptr, cell_verts) of the current shape with every open rosette
@@ -154,7 +156,7 @@ class Integrator:
             return tis.to_csr()
         copy = Tissue(tis.pos.copy(), tis.rings.copy(), tis.n_sides.copy(), tis.junctions.copy(),
                       tis.v0_cell.copy(), tis.alias.copy(), tis.in_rosette.copy())
-        kd.resolve_all(copy.pos, copy.n_verts, copy.rings, copy.n_sides, copy.junctions, copy.alias,
+        kr.resolve_all(copy.pos, copy.n_verts, copy.rings, copy.n_sides, copy.junctions, copy.alias,
                        copy.in_rosette, self.cell_ros.copy(), self.ros_e.copy(), self.ros_cells.copy(),
                        self.ros_t.copy(), self.counts.copy(), self.rule.split_length, np.zeros((4, 3)),
                        self.prev_len.copy())
@@ -164,16 +166,16 @@ class Integrator:
         """Split every open rosette now (used at the end of a run) and rebuild the faces."""
         tis = self.tissue
         if self.n_rosettes:
-            kd.resolve_all(tis.pos, tis.n_verts, tis.rings, tis.n_sides, tis.junctions, tis.alias,
+            kr.resolve_all(tis.pos, tis.n_verts, tis.rings, tis.n_sides, tis.junctions, tis.alias,
                            tis.in_rosette, self.cell_ros, self.ros_e, self.ros_cells, self.ros_t,
                            self.counts, self.rule.split_length, self.work, self.prev_len)
             tis.topology_changed()
             self.buf = tis.buffers()
-            self.counts[kd.C_N_FACES] = self.buf["n_faces"]
+            self.counts[kp.C_N_FACES] = self.buf["n_faces"]
 
     def t1_counts(self) -> dict[str, int]:
         c = self.counts
-        return {"t1_passive": int(c[kd.C_PASSIVE]), "t1_active": int(c[kd.C_ACTIVE]),
-                "t1_refused": int(c[kd.C_REFUSED]), "t1_active_lost": int(c[kd.C_ACTIVE_LOST]),
-                "n_rosettes": int(c[kd.C_N_ROSETTES]), "t1_held": int(c[kd.C_HELD]),
-                "t1_reverted": int(c[kd.C_REVERTED])}
+        return {"t1_passive": int(c[kp.C_PASSIVE]), "t1_active": int(c[kp.C_ACTIVE]),
+                "t1_refused": int(c[kp.C_REFUSED]), "t1_active_lost": int(c[kp.C_ACTIVE_LOST]),
+                "n_rosettes": int(c[kp.C_N_ROSETTES]), "t1_held": int(c[kp.C_HELD]),
+                "t1_reverted": int(c[kp.C_REVERTED])}

@@ -166,7 +166,8 @@ class _Recorder:
         self.snapshots: list[dict] = []
 
     def trace(self, t: float, phase: int, integrator, replace_last: bool = False) -> float:
-        from .kernels.dynamics import PROFILES, k_t1
+        from .kernels.dynamics import k_t1
+        from .kernels.params import PROFILES
 
         m = self.spec.model
         w, terms, _ = tissue_energy(self.tissue, m.alpha, m.beta, m.k_cell, m.k_lumen, m.resolved_v_lumen())
@@ -216,7 +217,7 @@ def simulate(spec, progress=None) -> SimulationResult:
     import time
 
     from .dynamics import STEP_MESSAGES, Integrator, Mechanics
-    from .kernels.dynamics import D_T
+    from .kernels.params import D_T
 
     t_start = time.perf_counter()
     m, p, o = spec.model, spec.protocol, spec.output

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .kernels import faces as kf
 from .kernels import mechanics as mk
 
 #: largest number of sides a cell may have (T1 swaps grow cells one side at a time)
@@ -120,7 +121,7 @@ class Tissue:
                 fptr=np.zeros(n_faces + 1, dtype=np.uint64),
                 fidx=np.zeros(n_corners, dtype=np.uint64),
                 fown=np.zeros((n_faces, 2), dtype=np.uint64),
-                batches=mk.new_face_batches(n_faces, n_corners, self.n_cells, self.pos.shape[0]),
+                batches=kf.new_face_batches(n_faces, n_corners, self.n_cells, self.pos.shape[0]),
                 grad=np.zeros_like(self.pos),
                 cell_vol=np.zeros(self.n_cells),
                 terms=np.zeros(mk.N_TERMS),
@@ -128,10 +129,10 @@ class Tissue:
             )
         if self.scratch["faces_stale"]:
             b = self.scratch
-            b["n_faces"] = mk.build_faces(self.n_verts, self.rings, self.n_sides, self.junctions,
+            b["n_faces"] = kf.build_faces(self.n_verts, self.rings, self.n_sides, self.junctions,
                                           self.n_junctions, self.alias, self.in_rosette,
                                           b["fptr"], b["fidx"], b["fown"])
-            mk.build_face_batches(self.n_cells, b["n_faces"], b["fptr"], b["fidx"], b["fown"], b["batches"])
+            kf.build_face_batches(self.n_cells, b["n_faces"], b["fptr"], b["fidx"], b["fown"], b["batches"])
             b["faces_stale"] = False
         return self.scratch
 

@@ -10,7 +10,8 @@ from pathlib import Path
 import pytest
 import yaml
 
-from organoid_cli.kernels.dynamics import PROFILES, k_t1
+from organoid_cli.kernels.dynamics import k_t1
+from organoid_cli.kernels.params import PROFILES
 from organoid_cli.protocol import rescaled_lumen_volume
 from organoid_cli.simulate import t1_rule
 from organoid_cli.spec import load_spec

@@ -35,6 +35,9 @@ from organoid_cli.dynamics import Integrator, Mechanics, T1Rule
 from organoid_cli.energy import tissue_energy
 from organoid_cli.initial import spherical_shell
 from organoid_cli.kernels import dynamics as kd
+from organoid_cli.kernels import faces as kf
+from organoid_cli.kernels import params as kp
+from organoid_cli.kernels import rosettes as kr
 from organoid_cli.kernels import t1 as kt
 from organoid_cli.protocol import rescaled_lumen_volume
 from organoid_cli.geometry import SIDE_CLASSES
@@ -74,13 +77,13 @@ def _refresh_faces(integ):
     tis = integ.tissue
     tis.topology_changed()
     integ.buf = tis.buffers()
-    integ.counts[kd.C_N_FACES] = integ.buf["n_faces"]
+    integ.counts[kp.C_N_FACES] = integ.buf["n_faces"]
 
 
 def _start(integ, e, refresh=True):
     """start_rosette on junction e with the integrator's rosette table; returns the code."""
     tis = integ.tissue
-    code = kd.start_rosette(tis.pos, tis.n_verts, tis.rings, tis.n_sides, tis.junctions, tis.n_junctions,
+    code = kr.start_rosette(tis.pos, tis.n_verts, tis.rings, tis.n_sides, tis.junctions, tis.n_junctions,
                             tis.alias, tis.in_rosette, integ.cell_ros, integ.ros_e, integ.ros_cells,
                             integ.ros_t, integ.counts, int(e), integ.t + integ.rule.rosette_time)
     if refresh:
@@ -90,7 +93,7 @@ def _start(integ, e, refresh=True):
 
 def _resolve_all(integ, split):
     tis = integ.tissue
-    kd.resolve_all(tis.pos, tis.n_verts, tis.rings, tis.n_sides, tis.junctions, tis.alias, tis.in_rosette,
+    kr.resolve_all(tis.pos, tis.n_verts, tis.rings, tis.n_sides, tis.junctions, tis.alias, tis.in_rosette,
                    integ.cell_ros, integ.ros_e, integ.ros_cells, integ.ros_t, integ.counts, float(split),
                    np.zeros((4, 3)), integ.prev_len)
     _refresh_faces(integ)
@@ -138,7 +141,7 @@ def _full_state(integ):
 
 def _snapshot(integ):
     """Copies of everything a run carries, except dstate[D_STEPS] (steps of the last call)."""
-    dstate = np.delete(integ.dstate, kd.D_STEPS)
+    dstate = np.delete(integ.dstate, kp.D_STEPS)
     return [np.array(x, copy=True) for x in _full_state(integ)] + [integ.rng_state.copy(), dstate]
 
 
@@ -502,11 +505,11 @@ def test_no_active_attempt_during_pre_relaxation(shell):
     attempts per step): the step that ends at t = 0 belongs to pre-relaxation and must make
     no attempt and integrate no rate; the next step (the first of the main phase) must."""
     integ = _integrator(_clone(shell), passive=False, k0=1e5)
-    integ.dstate[kd.D_T] = -DT
+    integ.dstate[kp.D_T] = -DT
     assert integ.advance(1) == (0, 1)
     assert integ.t == pytest.approx(0.0, abs=1e-15)
     c = integ.t1_counts()
-    pre = (c["t1_active"] + c["t1_active_lost"], float(integ.dstate[kd.D_LAMBDA]))
+    pre = (c["t1_active"] + c["t1_active_lost"], float(integ.dstate[kp.D_LAMBDA]))
     assert integ.advance(1) == (0, 1)
     c = integ.t1_counts()
     assert c["t1_active"] + c["t1_active_lost"] > 0  # the main phase is active
@@ -768,18 +771,18 @@ def test_t1_refused_when_a_cell_is_already_in_a_rosette(shell):
 def test_activity_profiles():
     k0, t_max = 200.0, 10.0
     for t in (0.0, 1.0, 4.999, 5.0, 9.0, 10.0, 12.0):
-        assert kd.k_t1(t, kd.PROFILE_NONE, k0, t_max) == 0.0
-        assert kd.k_t1(t, kd.PROFILE_CONSTANT, k0, t_max) == k0
-        assert kd.k_t1(t, kd.PROFILE_LINEAR, k0, t_max) == pytest.approx(max(0.0, k0 * (t_max - t) / t_max),
+        assert kd.k_t1(t, kp.PROFILE_NONE, k0, t_max) == 0.0
+        assert kd.k_t1(t, kp.PROFILE_CONSTANT, k0, t_max) == k0
+        assert kd.k_t1(t, kp.PROFILE_LINEAR, k0, t_max) == pytest.approx(max(0.0, k0 * (t_max - t) / t_max),
                                                                        rel=1e-14, abs=0)
-        assert kd.k_t1(t, kd.PROFILE_STEP, k0, t_max) == (k0 if t < t_max / 2 else 0.0)
-    assert kd.k_t1(t_max, kd.PROFILE_LINEAR, k0, t_max) == 0.0
-    assert kd.k_t1(0.0, kd.PROFILE_LINEAR, k0, t_max) == k0
-    for profile in (kd.PROFILE_NONE, kd.PROFILE_CONSTANT, kd.PROFILE_LINEAR, kd.PROFILE_STEP):
+        assert kd.k_t1(t, kp.PROFILE_STEP, k0, t_max) == (k0 if t < t_max / 2 else 0.0)
+    assert kd.k_t1(t_max, kp.PROFILE_LINEAR, k0, t_max) == 0.0
+    assert kd.k_t1(0.0, kp.PROFILE_LINEAR, k0, t_max) == k0
+    for profile in (kp.PROFILE_NONE, kp.PROFILE_CONSTANT, kp.PROFILE_LINEAR, kp.PROFILE_STEP):
         assert kd.k_t1(-1e-9, profile, k0, t_max) == 0.0  # pre-relaxation
         assert kd.k_t1(-3.0, profile, k0, t_max) == 0.0
-    assert kd.PROFILES == {"none": kd.PROFILE_NONE, "constant": kd.PROFILE_CONSTANT,
-                           "linear": kd.PROFILE_LINEAR, "step": kd.PROFILE_STEP}
+    assert kp.PROFILES == {"none": kp.PROFILE_NONE, "constant": kp.PROFILE_CONSTANT,
+                           "linear": kp.PROFILE_LINEAR, "step": kp.PROFILE_STEP}
 
 
 def test_spec_profile_none_with_rate_is_refused():
@@ -801,9 +804,9 @@ def test_rate_rescaling_with_n_cells_reaches_the_integrator(shell, n_cells):
     assert rule.profile == "linear" and rule.t_max == 30.0
     if n_cells == NC:  # (building a 50- or 64-cell shell costs seconds of Thomson minimisation)
         integ = Integrator(_clone(shell), MECH, rule, dt=DT, seed=0)
-        assert integ.fpar[kd.F_K0] == pytest.approx(expected, rel=1e-14)
-        assert integ.fpar[kd.F_T_MAX] == 30.0
-        assert integ.ipar[kd.I_PROFILE] == kd.PROFILE_LINEAR
+        assert integ.fpar[kp.F_K0] == pytest.approx(expected, rel=1e-14)
+        assert integ.fpar[kp.F_T_MAX] == 30.0
+        assert integ.ipar[kp.I_PROFILE] == kp.PROFILE_LINEAR
     data["activity"]["rescale_with_n_cells"] = False
     assert t1_rule(spec_from_dict(data)).k0 == 200.0
 
@@ -853,12 +856,10 @@ def test_simulate_active_run_trace_and_final_state(active_run):
 
 
 def test_face_batches_are_the_face_list_regrouped(open_rosettes):
-    """The energy kernel's batches (kernels.mechanics.FaceBatches) hold every face of the
+    """The energy kernel's batches (kernels.faces.FaceBatches) hold every face of the
     face list once, with its ring in order and its owners, grouped by ring size; every
     slot is listed under its row once; the collapsed partners of the open rosettes have
     no slot.  Checked on a tissue with three open rosettes (faces of 3 to 7+ vertices)."""
-    from organoid_cli.kernels import mechanics as mk
-
     tis, pairs = open_rosettes
     b = tis.buffers()
     fb = b["batches"]
@@ -907,7 +908,7 @@ def test_face_batches_are_the_face_list_regrouped(open_rosettes):
             ref[fown[f, 1]] -= v
     np.testing.assert_allclose(vol_c, ref, rtol=0, atol=1e-12)
     assert lumen == pytest.approx(ref_lumen, rel=1e-13)
-    assert mk.MAX_RING >= MAX_SIDES
+    assert kf.MAX_RING >= MAX_SIDES
 
 
 def test_lumen_volume_gradient_matches_central_differences(open_rosettes):
@@ -962,10 +963,10 @@ def _resolved_copy(integ, revert):
                                          integ.ros_t.copy())
     counts, prev = integ.counts.copy(), integ.prev_len.copy()
     if revert:
-        assert kd.revert_rosette(tis.rings, tis.n_sides, tis.junctions, ros_e, ros_cells, 0,
+        assert kr.revert_rosette(tis.rings, tis.n_sides, tis.junctions, ros_e, ros_cells, 0,
                                  np.zeros(4, dtype=np.int32)) == kt.T1_OK
     e = int(ros_e[0])
-    kd.resolve_rosette(tis.pos, tis.n_verts, tis.rings, tis.n_sides, tis.junctions, tis.alias, tis.in_rosette,
+    kr.resolve_rosette(tis.pos, tis.n_verts, tis.rings, tis.n_sides, tis.junctions, tis.alias, tis.in_rosette,
                        cell_ros, ros_e, ros_cells, ros_t, counts, 0, SPLIT, np.zeros((4, 3)), prev)
     tis.topology_changed()
     check_invariants(tis, check_volumes=False)
@@ -994,7 +995,7 @@ def test_force_decided_resolution_matches_the_opening_rates_and_restores_the_sta
             continue
         before = _snapshot(integ)
         b = tis.buffers()
-        got, got_fastest = (kd.rosette_decision(
+        got, got_fastest = (kr.rosette_decision(
             tis.pos, tis.n_verts, tis.rings, tis.n_sides, tis.junctions, tis.alias, tis.in_rosette, tis.v0_cell,
             integ.ros_e, integ.ros_cells, 0, SPLIT, integ.work, b["fptr"], b["fidx"], b["fown"], b["batches"],
             b["grad"], b["cell_vol"], b["terms"], integ.fpar, integ.trial, fastest) for fastest in (False, True))
@@ -1003,13 +1004,13 @@ def test_force_decided_resolution_matches_the_opening_rates_and_restores_the_sta
         old, jo, ko, cells_old = _resolved_copy(integ, revert=True)
         assert cells_old == cells_before
         rate_new, rate_old = _opening_rate_numpy(new, jn, kn), _opening_rate_numpy(old, jo, ko)
-        want = (kd.DECIDE_SPLIT if rate_new < 0 else kd.DECIDE_REVERT if rate_old < 0 else kd.DECIDE_HOLD)
-        want_fastest = (kd.DECIDE_SPLIT if rate_new < 0 and rate_new <= rate_old else
-                        kd.DECIDE_REVERT if rate_old < 0 else kd.DECIDE_HOLD)
+        want = (kr.DECIDE_SPLIT if rate_new < 0 else kr.DECIDE_REVERT if rate_old < 0 else kr.DECIDE_HOLD)
+        want_fastest = (kr.DECIDE_SPLIT if rate_new < 0 and rate_new <= rate_old else
+                        kr.DECIDE_REVERT if rate_old < 0 else kr.DECIDE_HOLD)
         assert (got, got_fastest) == (want, want_fastest), (e, rate_new, rate_old)
         decisions.append(got)
     assert len(decisions) >= 10
-    assert kd.DECIDE_REVERT in decisions  # a long junction flipped by hand wants to come back
+    assert kr.DECIDE_REVERT in decisions  # a long junction flipped by hand wants to come back
 
 
 def test_force_decided_resolution_in_an_active_run(shell):
@@ -1060,6 +1061,6 @@ def test_hysteresis_exempts_a_fresh_junction_until_it_was_once_longer_than_dl(re
                 now = junction_lengths(tis)[e]
                 reached = reached or now >= 0.15
                 if rule == "hysteresis" and not reached:
-                    assert integ.prev_len[e] == kd.EXEMPT
+                    assert integ.prev_len[e] == kp.EXEMPT
     assert flipped_back["decreased"] >= 1
     assert flipped_back["hysteresis"] < flipped_back["decreased"]

@@ -9,7 +9,7 @@ vertices with the same indices, ``cell_ptr`` (Nc+1,), ``cell_verts``: cell c is 
 Geometry is the simulator's own (MODEL.md "Mesh", kernels/mechanics.py): every face --
 apical polygon, basal polygon, lateral quad (a_j, a_k, b_k, b_j) -- is the fan of
 triangles (m, p_i, p_{i+1}) around its vertex mean m.  Face numbering as in
-``kernels.mechanics.build_faces``: faces 0..Nc-1 apical (face c of cell c), Nc..2Nc-1
+``kernels.faces.build_faces``: faces 0..Nc-1 apical (face c of cell c), Nc..2Nc-1
 basal, 2Nc..2Nc+E-1 lateral quads (outward of their first owner).
 
 Tolerance.  Two triangles count as intersecting only if they *cross* by more than

@@ -48,7 +48,7 @@ from numba import njit
 
 @njit(cache=True)
 def build_soup(pos, n_faces, fptr, fidx, pts, tris, tri_face):
-    """Fill the triangle soup of the face list (``kernels.mechanics.build_faces``).
+    """Fill the triangle soup of the face list (``kernels.faces.build_faces``).
 
     ``pts`` (2V + n_faces, 3): rows of ``pos`` then one centroid per face;
     ``tris`` (fptr[n_faces], 3) int64 point ids (centroid, p_i, p_{i+1});

@@ -1,0 +1,36 @@
+"""Index tables and option codes of the compiled time loop's parameter and state arrays
+(``fpar``, ``ipar``, ``dstate``, ``counts`` of kernels.dynamics.LoopState), shared by the
+loop (kernels.dynamics), the rosettes (kernels.rosettes) and the Python front
+(organoid_cli.dynamics).  Plain integers: Numba folds them as compile-time constants."""
+from __future__ import annotations
+
+# float parameters (fpar)
+F_ALPHA, F_BETA, F_K_CELL, F_K_LUMEN, F_V_LUMEN, F_DT, F_MAX_STEP, F_RISE_WINDOW = 0, 1, 2, 3, 4, 5, 6, 7
+F_DL, F_ROSETTE_TIME, F_SPLIT, F_K0, F_T_MAX = 8, 9, 10, 11, 12
+N_FPAR = 13
+# integer parameters (ipar)
+I_PASSIVE, I_PROFILE, I_SCHEME, I_LENGTH, I_RESOLUTION, I_FLIP_BACK = 0, 1, 2, 3, 4, 5
+N_IPAR = 6
+# rule against flip-back of fresh junctions (ipar[I_FLIP_BACK])
+FLIP_BACK_DECREASED, FLIP_BACK_HYSTERESIS = 0, 1
+FLIP_BACKS = {"decreased": FLIP_BACK_DECREASED, "hysteresis": FLIP_BACK_HYSTERESIS}
+#: prev_len of a fresh junction under the hysteresis rule: exempt until it has once been >= dl
+EXEMPT = -1.0
+# how a rosette ends (ipar[I_RESOLUTION]): split in the new topology, or as the forces decide
+RESOLUTION_SPLIT, RESOLUTION_FORCES, RESOLUTION_FORCES_FASTEST = 0, 1, 2
+RESOLUTIONS = {"split": RESOLUTION_SPLIT, "forces": RESOLUTION_FORCES, "forces_fastest": RESOLUTION_FORCES_FASTEST}
+# junction length of the passive threshold (ipar[I_LENGTH])
+LENGTH_MEAN, LENGTH_MIDPLANE = 0, 1
+LENGTHS = {"mean": LENGTH_MEAN, "midplane": LENGTH_MIDPLANE}
+# time-step schemes (ipar[I_SCHEME]; MODEL.md "Time-step stability")
+SCHEME_EULER, SCHEME_LUMEN_IMPLICIT = 0, 1
+SCHEMES = {"euler": SCHEME_EULER, "lumen_implicit": SCHEME_LUMEN_IMPLICIT}
+# activity profiles k_T1(t)
+PROFILE_NONE, PROFILE_CONSTANT, PROFILE_LINEAR, PROFILE_STEP = 0, 1, 2, 3
+PROFILES = {"none": PROFILE_NONE, "constant": PROFILE_CONSTANT, "linear": PROFILE_LINEAR, "step": PROFILE_STEP}
+# dynamic state (dstate, float64), kept between calls
+D_T, D_ENERGY, D_RISING, D_LAMBDA, D_TAU, D_STEPS, D_T1_RATE = 0, 1, 2, 3, 4, 5, 6
+N_DSTATE = 7
+# counters (counts, int64), kept between calls
+C_PASSIVE, C_ACTIVE, C_REFUSED, C_N_ROSETTES, C_N_FACES, C_ACTIVE_LOST, C_HELD, C_REVERTED = 0, 1, 2, 3, 4, 5, 6, 7
+N_COUNTS = 8

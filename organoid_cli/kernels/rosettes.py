@@ -1,0 +1,239 @@
+"""Compiled rosettes (MODEL.md "T1 transitions"): a T1 collapses the junction's two vertex
+pairs into one 4-fold vertex for ``rosette_time``, then the pair is split -- in the new
+topology (``t1.resolution: split``) or the way the forces open it (``forces``,
+``forces_fastest``: :func:`rosette_decision`).  Numba only; called by the time loop
+(kernels.dynamics.run_steps)."""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from . import faces as kf
+from . import mechanics as mk
+from . import t1 as kt
+from .params import C_N_ROSETTES, F_ALPHA, F_BETA, F_K_CELL, F_K_LUMEN, F_V_LUMEN
+
+
+@njit(cache=True)
+def t1_refusal(junctions, n_junctions, n_sides, cell_ros, in_rosette, e):
+    """Why junction e may not flip now (a kernels.t1 status code; T1_OK when it may):
+    T1_IN_ROSETTE when e or one of L, R, C, D is in a rosette, T1_FORBIDDEN_SIDES when L
+    or R has 3 sides."""
+    left = junctions[e, 2]
+    right = junctions[e, 3]
+    if in_rosette[e] != 0 or cell_ros[left] != 0 or cell_ros[right] != 0:
+        return kt.T1_IN_ROSETTE
+    c = kt.third_cell(junctions, n_junctions, junctions[e, 0], left, right)
+    d = kt.third_cell(junctions, n_junctions, junctions[e, 1], left, right)
+    if c < 0 or d < 0:
+        return kt.T1_BAD_TOPOLOGY
+    if cell_ros[c] != 0 or cell_ros[d] != 0:
+        return kt.T1_IN_ROSETTE
+    if n_sides[left] <= 3 or n_sides[right] <= 3:
+        return kt.T1_FORBIDDEN_SIDES
+    return kt.T1_OK
+
+
+@njit(cache=True)
+def start_rosette(pos, n_verts, rings, n_sides, junctions, n_junctions, alias, in_rosette, cell_ros,
+                  ros_e, ros_cells, ros_t, counts, e, t_end):
+    """T1 on junction e and collapse of its pairs into a rosette; returns a T1 status code."""
+    refusal = t1_refusal(junctions, n_junctions, n_sides, cell_ros, in_rosette, e)
+    if refusal != kt.T1_OK:
+        return refusal
+    j = junctions[e, 0]
+    k = junctions[e, 1]
+    r = counts[C_N_ROSETTES]
+    cells = ros_cells[r]
+    status = kt.t1_swap(rings, n_sides, junctions, n_junctions, e, cells)
+    if status != kt.T1_OK:
+        return status
+    for layer in range(2):
+        a = j + layer * n_verts
+        b = k + layer * n_verts
+        for d in range(3):
+            m = 0.5 * (pos[a, d] + pos[b, d])
+            pos[a, d] = m
+            pos[b, d] = m
+    alias[k] = j
+    in_rosette[e] = 1
+    for q in range(4):
+        cell_ros[cells[q]] += 1
+    ros_e[r] = e
+    ros_t[r] = t_end
+    counts[C_N_ROSETTES] = r + 1
+    return kt.T1_OK
+
+
+@njit(cache=True)
+def resolve_rosette(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, cell_ros,
+                    ros_e, ros_cells, ros_t, counts, r, split, work, prev_len, fresh=0.0):
+    """Split rosette r (table row) and remove it from the table (last row moves to r).
+
+    The fresh junction's previous length becomes ``fresh``: 0 (it cannot flip in this
+    step) or EXEMPT (the hysteresis rule: no passive T1 until it has once been >= dl)."""
+    e = ros_e[r]
+    j = junctions[e, 0]
+    k = junctions[e, 1]
+    if alias[k] != j:  # the row stores (min, max); the collapsed partner is the aliased one
+        j, k = k, j
+    alias[k] = k
+    in_rosette[e] = 0
+    left = ros_cells[r, 0]
+    right = ros_cells[r, 1]
+    # j stays with L (it is the vertex L kept in the swap): place j on L's side
+    if kt.ring_position(rings, n_sides, left, j) < 0:
+        j, k = k, j
+    kt.split_pair(pos, n_verts, rings, n_sides, j, k, left, right, split, work)
+    for q in range(4):
+        cell_ros[ros_cells[r, q]] -= 1
+    prev_len[e] = fresh  # no "last step" for a fresh junction: it cannot flip in this step
+    last = counts[C_N_ROSETTES] - 1
+    if r != last:
+        ros_e[r] = ros_e[last]
+        ros_t[r] = ros_t[last]
+        for q in range(4):
+            ros_cells[r, q] = ros_cells[last, q]
+    counts[C_N_ROSETTES] = last
+
+
+class RosetteTrial(NamedTuple):
+    """Scratch of the force-decided rosette resolution (``t1.resolution: forces``): copies
+    of the topology arrays and of the four vertex rows of the pair, restored after the
+    trials."""
+
+    rings: np.ndarray      # (Nc, MAX_SIDES) int32
+    n_sides: np.ndarray    # (Nc,) int32
+    junctions: np.ndarray  # (E, 4) int32
+    pos: np.ndarray        # (4, 3) a_j, a_k, b_j, b_k
+    cells: np.ndarray      # (4,) int32: (L, R, C, D) of the reverse swap
+
+
+def new_rosette_trial(rings: np.ndarray, n_sides: np.ndarray, junctions: np.ndarray) -> RosetteTrial:
+    return RosetteTrial(rings.copy(), n_sides.copy(), junctions.copy(), np.zeros((4, 3)),
+                        np.zeros(4, dtype=np.int32))
+
+
+@njit(cache=True)
+def opening_rate(pos, n_verts, j, k, grad):
+    """dw/ds of a freshly split junction (j, k): both pairs at their midpoints plus and
+    minus (s/2) u with u = (p_j - p_k)/|p_j - p_k| per layer, so dw/ds = sum over the two
+    layers of (grad_j - grad_k) . u / 2 [Gamma_l V_cell^(1/3)].  Negative: the forces open
+    the junction."""
+    rate = 0.0
+    for layer in range(2):
+        a = j + layer * n_verts
+        b = k + layer * n_verts
+        ux = pos[a, 0] - pos[b, 0]
+        uy = pos[a, 1] - pos[b, 1]
+        uz = pos[a, 2] - pos[b, 2]
+        un = np.sqrt(ux * ux + uy * uy + uz * uz)
+        if un > 0.0:
+            rate += 0.5 * ((grad[a, 0] - grad[b, 0]) * ux + (grad[a, 1] - grad[b, 1]) * uy
+                           + (grad[a, 2] - grad[b, 2]) * uz) / un
+    return rate
+
+
+@njit(cache=True)
+def _trial_opening(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, v0_cell, j, k, left, right,
+                   split, work, fptr, fidx, fown, batches, grad, cell_vol, terms, fpar):
+    """Split the un-aliased pair (j, k) with L = ``left`` keeping j, rebuild the faces,
+    and return the opening rate of the split junction (:func:`opening_rate`)."""
+    if kt.ring_position(rings, n_sides, left, j) < 0:
+        j, k = k, j
+    kt.split_pair(pos, n_verts, rings, n_sides, j, k, left, right, split, work)
+    n_faces = kf.build_faces(n_verts, rings, n_sides, junctions, junctions.shape[0], alias, in_rosette,
+                             fptr, fidx, fown)
+    kf.build_face_batches(n_sides.shape[0], n_faces, fptr, fidx, fown, batches)
+    mk.energy_gradient(pos, n_sides.shape[0], fpar[F_ALPHA], fpar[F_BETA], fpar[F_K_CELL], v0_cell,
+                       fpar[F_K_LUMEN], fpar[F_V_LUMEN], grad, cell_vol, terms, batches)
+    return opening_rate(pos, n_verts, j, k, grad)
+
+
+@njit(cache=True)
+def _pair_rows(pos, n_verts, j, k, saved, restore):
+    """Copy the rows a_j, a_k, b_j, b_k of ``pos`` into ``saved`` (4, 3), or back when ``restore``."""
+    for q in range(4):
+        row = (j if q % 2 == 0 else k) + (q // 2) * n_verts
+        for d in range(3):
+            if restore:
+                pos[row, d] = saved[q, d]
+            else:
+                saved[q, d] = pos[row, d]
+
+
+#: decisions of :func:`rosette_decision`
+DECIDE_SPLIT, DECIDE_REVERT, DECIDE_HOLD = 0, 1, 2
+
+
+@njit(cache=True)
+def rosette_decision(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, v0_cell, ros_e, ros_cells, r,
+                     split, work, fptr, fidx, fown, batches, grad, cell_vol, terms, fpar, trial, fastest=False):
+    """How the forces would end rosette r: DECIDE_SPLIT (the new junction opens),
+    DECIDE_REVERT (it does not, the old one does), DECIDE_HOLD (both are closed).
+
+    Each way is tried on the arrays and undone: the pair split by ``split`` in the new
+    topology (as resolve_rosette does) and, after the reverse swap, in the old one, and
+    the opening rate dw/ds of each is taken (:func:`opening_rate`, exact gradient).  The
+    new way wins whenever it opens -- what the split rule keeps too, since a fresh
+    junction that opens is never flipped back -- the old way when only it opens (the
+    split rule would split, see it close and flip it back passively), and the rosette
+    is held when neither opens (the split rule would flip back and forth: the storm).
+    With ``fastest`` the way that opens faster (the more negative rate) wins instead.
+    Everything is restored (topology, positions,
+    alias, rosette flag); the face list is left to be rebuilt by the caller.
+    """
+    e = ros_e[r]
+    j = junctions[e, 0]
+    k = junctions[e, 1]
+    if alias[k] != j:
+        j, k = k, j
+    trial.rings[:] = rings
+    trial.n_sides[:] = n_sides
+    trial.junctions[:] = junctions
+    _pair_rows(pos, n_verts, j, k, trial.pos, False)
+    alias[k] = k
+    in_rosette[e] = 0
+    rate_new = _trial_opening(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, v0_cell, j, k,
+                              ros_cells[r, 0], ros_cells[r, 1], split, work, fptr, fidx, fown, batches, grad,
+                              cell_vol, terms, fpar)
+    _pair_rows(pos, n_verts, j, k, trial.pos, True)
+    rate_old = np.inf
+    if kt.t1_swap(rings, n_sides, junctions, junctions.shape[0], e, trial.cells) == kt.T1_OK:
+        rate_old = _trial_opening(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, v0_cell, j, k,
+                                  trial.cells[0], trial.cells[1], split, work, fptr, fidx, fown, batches,
+                                  grad, cell_vol, terms, fpar)
+    rings[:] = trial.rings
+    n_sides[:] = trial.n_sides
+    junctions[:] = trial.junctions
+    _pair_rows(pos, n_verts, j, k, trial.pos, True)
+    alias[k] = j
+    in_rosette[e] = 1
+    if rate_new < 0.0 and (not fastest or rate_new <= rate_old):
+        return DECIDE_SPLIT
+    if rate_old < 0.0:
+        return DECIDE_REVERT
+    return DECIDE_HOLD
+
+
+@njit(cache=True)
+def revert_rosette(rings, n_sides, junctions, ros_e, ros_cells, r, cells):
+    """Undo the swap of rosette r (still collapsed): the old junction comes back, and the
+    cells that lose a side in this reverse swap become the rosette's (L, R) so that
+    resolve_rosette splits it between them.  Returns the T1 status of the reverse swap."""
+    status = kt.t1_swap(rings, n_sides, junctions, junctions.shape[0], ros_e[r], cells)
+    if status == kt.T1_OK:
+        for q in range(4):
+            ros_cells[r, q] = cells[q]
+    return status
+
+
+@njit(cache=True)
+def resolve_all(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, cell_ros,
+                ros_e, ros_cells, ros_t, counts, split, work, prev_len):
+    """Resolve every open rosette now (end of a run)."""
+    while counts[C_N_ROSETTES] > 0:
+        resolve_rosette(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, cell_ros,
+                        ros_e, ros_cells, ros_t, counts, counts[C_N_ROSETTES] - 1, split, work, prev_len)
