@@ -4,7 +4,9 @@
 #                configs/demo_sweep.yaml into results/demo (about 10 min on 2 cores; rerun resumes),
 #                analyse and classify it, print the catalog, draw the phase diagram and the shapes
 #   make smoke   the 2x2 smoke sweep configs/smoke.yaml into results/smoke (under a minute)
-#   make test    install the test extra into .venv, run the test suite
+#   make test    install the test extra into .venv, run the whole test suite (what CI runs)
+#                on TEST_WORKERS processes (pytest-xdist; default 2)
+#   make test-fast  the same without the tests marked slow (the quick loop while editing)
 #   make bench   time the compiled time loop (steps/s per cell number)
 #   make clean   remove caches, build files and the demo output; distclean also removes .venv
 #
@@ -20,8 +22,12 @@ STAMP     := $(VENV)/.stamp-install
 TESTSTAMP := $(VENV)/.stamp-install-test
 DEMO_OUT  := results/demo
 SMOKE_OUT := results/smoke
+# pytest-xdist workers of make test; tests of one module (and the two plot modules, which
+# share their fixture runs) stay on one worker (tests/conftest.py, --dist loadgroup)
+TEST_WORKERS ?= 2
+PYTEST    := $(VPY) -m pytest -q -n $(TEST_WORKERS) --dist loadgroup
 
-.PHONY: demo smoke test bench clean distclean
+.PHONY: demo smoke test test-fast bench clean distclean
 
 $(VPY):
 	$(PYTHON) -m venv $(VENV)
@@ -51,8 +57,13 @@ smoke: $(STAMP)
 
 # pytest exits 5 when it collects no tests: reported, and kept as a failure.
 test: $(TESTSTAMP)
-	@$(VPY) -m pytest -q; rc=$$?; \
+	@$(PYTEST); rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "make test: pytest collected no tests" >&2; fi; \
+	exit $$rc
+
+test-fast: $(TESTSTAMP)
+	@$(PYTEST) -m "not slow"; rc=$$?; \
+	if [ $$rc -eq 5 ]; then echo "make test-fast: pytest collected no tests" >&2; fi; \
 	exit $$rc
 
 bench: $(STAMP)

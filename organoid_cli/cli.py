@@ -471,7 +471,7 @@ def export(
                                           help="Mesh file for ParaView (.vtu polyhedra, or .vtk legacy polygons).",
                                           show_default=False)],
     snapshot: Annotated[Optional[int], typer.Option(
-        "--snapshot", min=0, help="Export snapshot N instead of the final shape.")] = None,
+        "--snapshot", help="Export snapshot N (0 the first, -1 the last) instead of the final shape.")] = None,
     triangulate: Annotated[bool, typer.Option(
         "--triangulate", help="Write every face as the simulator's triangle fan around its vertex mean "
                               "(exact volumes and areas in ParaView; polygons otherwise).")] = False,

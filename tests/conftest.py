@@ -91,6 +91,19 @@ def sides_balance(n_sides):
     return int(np.sum(6 - np.asarray(n_sides, dtype=np.int64)))
 
 
+#: modules whose tests share session fixtures: one xdist group, so the fixture runs are
+#: simulated once (make test runs pytest-xdist with --dist loadgroup)
+SHARED_FIXTURE_GROUPS = {"test_plot_diagrams": "plot_results", "test_plot_render": "plot_results"}
+
+
+def pytest_collection_modifyitems(config, items):
+    """Keep each test module on one xdist worker (its module fixtures are built once), and
+    the modules of SHARED_FIXTURE_GROUPS together."""
+    for item in items:
+        module = item.module.__name__.rsplit(".", 1)[-1]
+        item.add_marker(pytest.mark.xdist_group(SHARED_FIXTURE_GROUPS.get(module, module)))
+
+
 @pytest.fixture(scope="session", autouse=True)
 def isolated_thomson_cache(tmp_path_factory):
     """Every test (and every ``organoid`` subprocess it starts, which inherits the

@@ -73,6 +73,7 @@ def test_analyze_stores_observables_overlap_and_catalog_columns(results):
     assert cat.loc[cat["status"] == "unstable", "midplane_area"].isna().all()
 
 
+@pytest.mark.slow
 def test_classify_labels_every_analysed_run_and_thresholds_move_the_labels(results):
     assert cli("analyze", results, "-q").returncode == 0
     res = cli("classify", results)

@@ -77,6 +77,7 @@ def runs():
     return simulate(_spec(stop=True)), simulate(_spec(stop=False))
 
 
+@pytest.mark.slow
 def test_a_relaxed_shell_stops_early_with_the_same_shape(runs):
     """Stopped at t_c < t_max with status converged; its final energy, reduced volume and
     positions agree with the run to t_max within what the tolerances allow (measured:
@@ -103,6 +104,7 @@ def test_a_relaxed_shell_stops_early_with_the_same_shape(runs):
     assert "converged" in early.rules["convergence"] and full.rules["convergence"].startswith("off")
 
 
+@pytest.mark.slow
 def test_active_runs_do_not_stop_while_the_activity_lasts():
     """Without activity this shell stops at t = 14; with a step profile (k_T1 = 50 until
     t_max/2 = 6) it cannot stop before 6 + window, with a constant one not at all."""

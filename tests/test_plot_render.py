@@ -75,6 +75,56 @@ def test_shape_view_and_title_options(run_file, tmp_path):
     assert _colours(_image(a)) > 20 and not np.array_equal(_image(a)[:100], _image(b)[:100])
 
 
+@pytest.mark.parametrize("elev, azim", [(10.0, 30.0), (80.0, 30.0), (-40.0, 200.0)])
+def test_view_angles_are_the_camera(run_file, elev, azim):
+    """The view options are the camera.  view_vectors is a right-handed orthonormal frame
+    (towards the camera d, screen right, screen up; right x up = d) with d =
+    (cos e cos a, cos e sin a, sin e); on 3D axes draw_shape leaves mplot3d's camera at
+    the given angles (the cut's DEFAULT_VIEW when none are given); on 2D axes it draws the
+    near half of the shell: every drawn face lies on the camera's side of the centre
+    (its mean point at least -0.2 R along d) and every face left out on the far side
+    (at most +0.2 R), about half of them each."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from organoid_cli.plot.mesh3d import DEFAULT_VIEW, drawn_faces, view_vectors
+    from organoid_cli.plot.render import draw_shape
+
+    d, right, up = view_vectors(elev, azim)
+    e, a = np.radians(elev), np.radians(azim)
+    np.testing.assert_allclose(d, [np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)], atol=1e-12)
+    frame = np.array([d, right, up])
+    np.testing.assert_allclose(frame @ frame.T, np.eye(3), atol=1e-12)
+    np.testing.assert_allclose(np.cross(right, up), d, atol=1e-12)
+
+    run = read_run(run_file)
+    fig = plt.figure(figsize=(6, 3))
+    try:
+        ax3 = fig.add_subplot(121, projection="3d")
+        draw_shape(ax3, run, elev=elev, azim=azim)
+        assert (ax3.elev, ax3.azim) == pytest.approx((elev, azim))
+        ax_cut = fig.add_subplot(122, projection="3d")
+        draw_shape(ax_cut, run, cut="z")
+        assert (ax_cut.elev, ax_cut.azim) == pytest.approx(DEFAULT_VIEW["z"])
+        ax2 = fig.add_axes([0, 0, 0.3, 0.3])
+        coll = draw_shape(ax2, run, elev=elev, azim=azim)
+    finally:
+        plt.close(fig)
+    faces = drawn_faces(run["final"], "none")
+    means = np.array([p.mean(axis=0) for p in faces.polys])
+    centre = means.mean(axis=0)
+    radius = np.linalg.norm(means - centre, axis=1).mean()
+    along = (means - centre) @ d / radius
+    drawn = {tuple(np.round(p, 9).ravel()) for p in coll.get_paths() for p in [p.vertices[:-1]]}
+    projected = [np.column_stack([q @ right, q @ up]) for q in faces.polys]
+    is_drawn = np.array([tuple(np.round(q, 9).ravel()) in drawn for q in projected])
+    assert is_drawn.sum() == len(coll.get_paths())  # every drawn path is one of the faces
+    assert np.all(along[is_drawn] > -0.2) and np.all(along[~is_drawn] < 0.2)
+    assert 0.35 < is_drawn.mean() < 0.65
+
+
 def test_shape_height_needs_analysis(plot_results_raw, tmp_path):
     out = tmp_path / "h.png"
     with pytest.raises(PlotError, match="organoid analyze"):
@@ -343,6 +393,24 @@ def _fan_volume(points, faces) -> float:
         m = x.mean(axis=0)
         vol += sum(np.dot(m, np.cross(x[i], x[(i + 1) % len(ids)])) for i in range(len(ids))) / 6.0
     return vol
+
+
+def test_export_cli_takes_snapshots_counted_from_the_end(run_file, tmp_path):
+    """``organoid export --snapshot -1`` is the last snapshot (as the README says); a
+    snapshot that does not exist is one line, exit 2, nothing written."""
+    import meshio
+    from typer.testing import CliRunner
+
+    from organoid_cli.cli import app
+
+    snaps = read_run(run_file)["snapshots"]
+    last = CliRunner().invoke(app, ["export", str(run_file), "--vtk", str(tmp_path / "last.vtu"), "--snapshot", "-1"])
+    assert last.exit_code == 0, last.output
+    ref = export_vtk(run_file, tmp_path / "ref.vtu", snapshot=len(snaps) - 1)
+    np.testing.assert_array_equal(meshio.read(tmp_path / "last.vtu").points, meshio.read(ref).points)
+    bad = CliRunner().invoke(app, ["export", str(run_file), "--vtk", str(tmp_path / "bad.vtu"), "--snapshot", "99"])
+    assert bad.exit_code == 2 and "no snapshot 99" in bad.output and len(bad.output.strip().splitlines()) == 1
+    assert not (tmp_path / "bad.vtu").exists()
 
 
 @pytest.mark.parametrize("triangulate", [False, True])

@@ -150,6 +150,7 @@ def test_refined_sweep_runs_the_levels_a_known_map_predicts(tmp_path, fake_label
     assert [r.run_id for r in again.runs] == [r.run_id for r in report.plan.runs]
 
 
+@pytest.mark.slow
 def test_shards_of_a_refined_sweep_wait_for_each_other_and_end_with_the_same_runs(tmp_path, fake_labels):
     path = _write(tmp_path, _sweep())
     spec, where = load_sweep(path)

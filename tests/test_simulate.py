@@ -149,6 +149,7 @@ def test_one_step_is_explicit_euler():
     np.testing.assert_allclose(r.trace["t"], [0.0, DT], atol=1e-15)
 
 
+@pytest.mark.slow
 def test_a_converged_shell_is_not_flagged_unstable():
     """A long run sitting at its minimum is not flagged by the rising-energy test (tolerance
     1e-6 relative).  The case that motivated the tolerance -- energy chatter of ~1e-8 in a
@@ -175,6 +176,7 @@ print(np.vstack([r.apical, r.basal]).tobytes().hex())
 """
 
 
+@pytest.mark.slow
 def test_same_spec_is_bit_identical_in_another_process(tmp_path):
     """A process that compiles the kernels and one that loads them from its cache, with
     their arrays elsewhere in memory, give the same final shape to the bit.  Measured:
@@ -235,6 +237,7 @@ def test_one_step_is_linearly_implicit_in_the_lumen():
     assert "implicit" in r.rules["integrator"] and "Sherman-Morrison" in r.rules["integrator"]
 
 
+@pytest.mark.slow
 def test_lumen_implicit_is_stable_where_euler_is_not_and_agrees_with_it():
     """Nc = 100 at the unrescaled v_lumen = 100, where the lumen mode limits explicit Euler
     to dt < 2.0e-4 (MODEL.md "Time-step stability"): at dt = 5e-4 Euler goes unstable,

@@ -156,6 +156,7 @@ def test_resume_after_a_crash_with_partial_and_stale_files(tmp_path):
     assert list(cat["status"]) == ["finished"] * 4  # hidden temporary files are never catalogued
 
 
+@pytest.mark.slow
 def test_sigkill_leaves_only_whole_files_and_a_rerun_completes_exactly_the_missing(tmp_path):
     path = write_sweep(tmp_path, set={**TINY["set"], "protocol.t_max": 3.0},
                        axes={"model.alpha": [0.7, 0.9, 1.1, 1.3], "model.beta": [0.5, 1.2]})
@@ -282,6 +283,7 @@ def test_catalog_and_status_refuse_what_is_not_a_results_directory(tmp_path):
     assert not list(tmp_path.iterdir())
 
 
+@pytest.mark.slow
 def test_dask_backend_on_a_local_cluster_with_two_workers(tmp_path):
     """A LocalCluster of 2 worker processes started here; the CLI connects to its scheduler."""
     distributed = pytest.importorskip("dask.distributed", reason="the test extra installs dask.distributed")
@@ -303,6 +305,7 @@ def test_dask_backend_on_a_local_cluster_with_two_workers(tmp_path):
         assert (a["trace"]["energy"] == b["trace"]["energy"]).all()
 
 
+@pytest.mark.slow
 def test_smoke_preset_end_to_end_on_two_workers(tmp_path):
     out = tmp_path / "smoke"
     res = cli("sweep", ROOT / "configs" / "smoke.yaml", "-o", out, "--jobs", "2")

@@ -781,8 +781,13 @@ def test_activity_profiles():
     for profile in (kp.PROFILE_NONE, kp.PROFILE_CONSTANT, kp.PROFILE_LINEAR, kp.PROFILE_STEP):
         assert kd.k_t1(-1e-9, profile, k0, t_max) == 0.0  # pre-relaxation
         assert kd.k_t1(-3.0, profile, k0, t_max) == 0.0
-    assert kp.PROFILES == {"none": kp.PROFILE_NONE, "constant": kp.PROFILE_CONSTANT,
-                           "linear": kp.PROFILE_LINEAR, "step": kp.PROFILE_STEP}
+    # every profile a run spec accepts has its own kernel code
+    from typing import get_args
+
+    from organoid_cli.spec import ActivityParams
+
+    accepted = get_args(ActivityParams.model_fields["profile"].annotation)
+    assert sorted(accepted) == sorted(kp.PROFILES) and len(set(kp.PROFILES.values())) == len(accepted)
 
 
 def test_spec_profile_none_with_rate_is_refused():
