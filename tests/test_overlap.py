@@ -291,7 +291,7 @@ def test_patch_pushed_through_the_opposite_wall_is_caught(n_cells):
 
 def _all_pairs_reference(shape, adjacent):
     """Every triangle pair of the soup by brute force with the reference predicate."""
-    s = ov._soup(*shape)
+    s = ov.triangle_soup(*shape)
     tri = s.pts[s.tris]
     ia, ib = np.triu_indices(tri.shape[0], 1)
     shared = sum((s.tris[ia, x] == s.tris[ib, y]).astype(int) for x in range(3) for y in range(3))
@@ -314,7 +314,7 @@ def test_grid_search_finds_exactly_the_crossing_pairs(adjacent):
     assert set(map(tuple, default.tri_pairs.tolist())) <= ref
     assert len(default.tri_pairs) >= len(ref) - 2
     # bookkeeping: faces and owner cells of each pair
-    s = ov._soup(*shape)
+    s = ov.triangle_soup(*shape)
     assert np.array_equal(found.face_pairs, s.tri_face[found.tri_pairs])
     assert np.array_equal(found.cells[:, :2], s.fown[found.face_pairs[:, 0]])
     assert np.array_equal(found.cells[:, 2:], s.fown[found.face_pairs[:, 1]])

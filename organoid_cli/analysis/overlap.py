@@ -99,7 +99,11 @@ class Intersections(NamedTuple):
         return np.unique(self.cells).astype(np.int64)
 
 
-class _Soup(NamedTuple):
+class TriangleSoup(NamedTuple):
+    """Every fan triangle of a shape's faces (apical, basal, lateral) as one array: points
+    ``pts`` (vertex rows, then one centre per face), triangles ``tris`` (index triples),
+    the face of each triangle, and the mean edge length (the scale of the tolerances)."""
+
     tissue: Tissue
     n_faces: int
     fptr: np.ndarray
@@ -110,7 +114,9 @@ class _Soup(NamedTuple):
     mean_edge: float
 
 
-def _soup(apical, basal, cell_ptr, cell_verts) -> _Soup:
+def triangle_soup(apical, basal, cell_ptr, cell_verts) -> TriangleSoup:
+    """The :class:`TriangleSoup` of a shape in the public CSR layout (compiled
+    ``kernels.overlap.build_soup`` on the simulator's face list)."""
     tissue = Tissue.from_csr(apical, basal, cell_ptr, cell_verts)
     b = tissue.buffers()
     n_faces = int(b["n_faces"])
@@ -124,11 +130,12 @@ def _soup(apical, basal, cell_ptr, cell_verts) -> _Soup:
     j, k = tissue.junctions[:, 0], tissue.junctions[:, 1]
     lengths = np.concatenate([np.linalg.norm(a[k] - a[j], axis=1), np.linalg.norm(bb[k] - bb[j], axis=1),
                               np.linalg.norm(bb - a, axis=1)])
-    return _Soup(tissue, n_faces, fptr.astype(np.int64), fown.astype(np.int64), pts, tris, tri_face,
-                 float(lengths.mean()) if lengths.size else 1.0)
+    return TriangleSoup(tissue, n_faces, fptr.astype(np.int64), fown.astype(np.int64), pts, tris, tri_face,
+                        float(lengths.mean()) if lengths.size else 1.0)
 
 
-def _intersections(s: _Soup, eps: float, adjacent: bool) -> Intersections:
+def soup_intersections(s: TriangleSoup, eps: float, adjacent: bool) -> Intersections:
+    """Crossing triangle pairs of a soup (:func:`find_self_intersections` on a soup built once)."""
     eps_abs = float(eps) * s.mean_edge
     n_tris = s.tris.shape[0]
     out = np.empty((max(64, n_tris // 8), 2), dtype=np.int64)
@@ -154,10 +161,10 @@ def find_self_intersections(apical, basal, cell_ptr, cell_verts, eps: float = EP
     ``adjacent`` (default) -- meeting at that point is a contact, so only a fold through
     a neighbouring face is flagged -- and skipped otherwise.
     """
-    return _intersections(_soup(apical, basal, cell_ptr, cell_verts), eps, adjacent)
+    return soup_intersections(triangle_soup(apical, basal, cell_ptr, cell_verts), eps, adjacent)
 
 
-def _face_vectors(s: _Soup):
+def _face_vectors(s: TriangleSoup):
     """(centroids (F, 3), area vectors (F, 3)) of the fan faces: N_f = 1/2 sum of
     (p_i - m) x (p_{i+1} - m), oriented like the face."""
     n_pos = s.tissue.pos.shape[0]
@@ -169,7 +176,8 @@ def _face_vectors(s: _Soup):
     return cent, area_vec
 
 
-def _nonphysical(s: _Soup, min_volume: float, eps: float) -> np.ndarray:
+def nonphysical_flags(s: TriangleSoup, min_volume: float, eps: float) -> np.ndarray:
+    """Reason flags per cell (0: physical) of a soup (:func:`nonphysical_cells` on a soup built once)."""
     t = s.tissue
     nc, nv = t.n_cells, t.n_verts
     flags = np.zeros(nc, dtype=np.int64)
@@ -210,7 +218,7 @@ def nonphysical_cells(apical, basal, cell_ptr, cell_verts, min_volume: float = M
     tested with the tolerance ``eps`` of :func:`find_self_intersections`),
     LATERAL_INVERTED (16), LATERAL_TWISTED (32).  All use the fan geometry of the energy.
     """
-    return _nonphysical(_soup(apical, basal, cell_ptr, cell_verts), min_volume, eps)
+    return nonphysical_flags(triangle_soup(apical, basal, cell_ptr, cell_verts), min_volume, eps)
 
 
 def reason_names(flags: int) -> list[str]:
@@ -236,9 +244,9 @@ def check_shape(apical, basal, cell_ptr, cell_verts, eps: float = EPS_REL, min_v
       lateral face (see :data:`REASONS`);
     * ``eps`` (float): absolute tolerance used, ``eps`` (relative) x mean edge length.
     """
-    s = _soup(apical, basal, cell_ptr, cell_verts)
-    inter = _intersections(s, eps, adjacent)
-    flags = _nonphysical(s, min_volume, eps)
+    s = triangle_soup(apical, basal, cell_ptr, cell_verts)
+    inter = soup_intersections(s, eps, adjacent)
+    flags = nonphysical_flags(s, min_volume, eps)
     bad = np.flatnonzero(flags).astype(np.int64)
     overlap_cells = inter.involved_cells
     return {
