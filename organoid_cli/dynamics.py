@@ -47,7 +47,9 @@ class T1Rule:
     split_length: float = 5e-4
     length: str = "mean"  # mean: (l_a + l_b)/2; midplane: |m_j - m_k|, m = (a + b)/2
     resolution: str = "split"  # split: new junction; forces / forces_fastest: the way the forces open, or hold
-    flip_back: str = "decreased"  # decreased: l decreased over the last step; hysteresis: also exempt until once >= dl
+    flip_back: str = "decreased"  # decreased: l decreased over the last step; hysteresis: also exempt until
+    # once >= dl; refractory: also exempt for refractory_time after it formed
+    refractory_time: float = 0.1  # [tau_0], the refractory rule only
     profile: str = "none"  # none | constant | linear | step
     k0: float = 0.0  # k_T1^(0), already rescaled with N_c if asked [1/tau_0]
     t_max: float = 0.0  # length of the main phase, for the linear and step profiles
@@ -65,7 +67,9 @@ class T1Rule:
     def describe(self) -> str:
         measure = ("l = (l_a + l_b)/2" if self.length == "mean"
                    else "l = |m_j - m_k| (midplane vertices m = (a + b)/2)")
-        exempt = (", a fresh junction exempt until it has once been >= dl" if self.flip_back == "hysteresis" else "")
+        exempt = {"hysteresis": ", a fresh junction exempt until it has once been >= dl",
+                  "refractory": f", a fresh junction exempt for {self.refractory_time:g} after it formed"}.get(
+            self.flip_back, "")
         passive = (f"passive T1 when {measure} < {self.dl:g} and l decreased over the last step{exempt}"
                    if self.passive else "no passive T1s")
         if self.resolution == "split":
@@ -105,6 +109,7 @@ class Integrator:
         self.ros_cells = np.zeros((n_e, 4), dtype=np.int32)
         self.ros_t = np.zeros(n_e)
         self.prev_len = junction_lengths(tissue, rule.length)
+        self.free_at = np.full(n_e, -np.inf)  # refractory rule: no junction of the start is fresh
         self.work = np.zeros((4, 3))
         self.trial = kr.new_rosette_trial(tissue.rings, tissue.n_sides, tissue.junctions)
         self.rng_state = rng.new_state(seed)
@@ -112,8 +117,8 @@ class Integrator:
         self.fpar[[kp.F_ALPHA, kp.F_BETA, kp.F_K_CELL, kp.F_K_LUMEN, kp.F_V_LUMEN]] = (
             mechanics.alpha, mechanics.beta, mechanics.k_cell, mechanics.k_lumen, mechanics.v_lumen)
         self.fpar[[kp.F_DT, kp.F_MAX_STEP, kp.F_RISE_WINDOW]] = dt, max_step, rise_window
-        self.fpar[[kp.F_DL, kp.F_ROSETTE_TIME, kp.F_SPLIT, kp.F_K0, kp.F_T_MAX]] = (
-            rule.dl, rule.rosette_time, rule.split_length, rule.k0, rule.t_max)
+        self.fpar[[kp.F_DL, kp.F_ROSETTE_TIME, kp.F_SPLIT, kp.F_K0, kp.F_T_MAX, kp.F_REFRACTORY]] = (
+            rule.dl, rule.rosette_time, rule.split_length, rule.k0, rule.t_max, rule.refractory_time)
         self.ipar = np.array([int(rule.passive), kp.PROFILES[rule.profile], kp.SCHEMES[scheme],
                               kp.LENGTHS[rule.length], kp.RESOLUTIONS[rule.resolution],
                               kp.FLIP_BACKS[rule.flip_back]], dtype=np.int64)
@@ -137,7 +142,7 @@ class Integrator:
         tis, b = self.tissue, self.buf
         return kd.LoopState(tis.pos, tis.n_verts, tis.rings, tis.n_sides, tis.junctions, tis.v0_cell, tis.alias,
                             tis.in_rosette, self.cell_ros, self.ros_e, self.ros_cells, self.ros_t, self.prev_len,
-                            b["fptr"], b["fidx"], b["fown"], b["batches"], self.fpar, self.ipar, self.rng_state,
+                            self.free_at, b["fptr"], b["fidx"], b["fown"], b["batches"], self.fpar, self.ipar, self.rng_state,
                             self.dstate, self.counts, b["grad"], b["cell_vol"], b["terms"], self.work, self.trial)
 
     def advance(self, n_steps: int) -> tuple[int, int]:

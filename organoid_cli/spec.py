@@ -124,10 +124,13 @@ class T1Params(StrictModel):
                             "midplane, the edge between the midplane vertices (a + b)/2")
     rosette_time: float = Field(2e-3, gt=0.0, description="time a rosette (merged 4-fold vertex) lasts")
     split_length: float = Field(5e-4, gt=0.0, description="length of the fresh junction when a rosette resolves")
-    flip_back: Literal["decreased", "hysteresis"] = Field(
+    flip_back: Literal["decreased", "hysteresis", "refractory"] = Field(
         "decreased", description="rule against flip-back of fresh junctions: decreased (a passive T1 needs l to "
-                                 "have decreased over the last step) or hysteresis (moreover a fresh junction is "
-                                 "exempt until it has once been longer than dl)")
+                                 "have decreased over the last step), hysteresis (moreover a fresh junction is "
+                                 "exempt until it has once been longer than dl) or refractory (moreover a fresh "
+                                 "junction is exempt for refractory_time after it formed)")
+    refractory_time: float = Field(0.1, gt=0.0, description="with flip_back refractory: how long a fresh junction "
+                                                            "is exempt from passive T1s [tau_0]")
     resolution: Literal["split", "forces", "forces_fastest"] = Field(
         "split", description="how a rosette ends after rosette_time: split (the new junction, the paper's); forces "
                              "(the new junction if the forces open it, else the old one if they open that, else "

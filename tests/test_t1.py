@@ -67,9 +67,9 @@ def _clone(t: Tissue) -> Tissue:
 
 
 def _integrator(tissue, passive=True, k0=0.0, profile="constant", seed=0, t_max=1.0, split=SPLIT, length="mean",
-                flip_back="decreased"):
+                flip_back="decreased", refractory_time=0.1):
     rule = T1Rule(passive=passive, dl=0.15, split_length=split, profile=profile, k0=k0, t_max=t_max, length=length,
-                  flip_back=flip_back)
+                  flip_back=flip_back, refractory_time=refractory_time)
     return Integrator(tissue, MECH, rule, dt=DT, seed=seed, t0=0.0)
 
 
@@ -1069,3 +1069,39 @@ def test_hysteresis_exempts_a_fresh_junction_until_it_was_once_longer_than_dl(re
                     assert integ.prev_len[e] == kp.EXEMPT
     assert flipped_back["decreased"] >= 1
     assert flipped_back["hysteresis"] < flipped_back["decreased"]
+
+
+def test_refractory_exempts_a_fresh_junction_for_the_refractory_time(relaxed):
+    """t1.flip_back = refractory: the 8 longest junctions of the relaxed shell are flipped
+    by hand.  When the rosette resolves at time t_r, the fresh junction's free_at becomes
+    t_r + refractory_time exactly, and no fresh junction flips back before it: with a
+    refractory time longer than the 1200 steps watched none does; with one of a single
+    step the rule is the default's (the same junctions flip back, at the same step)."""
+    lengths = junction_lengths(relaxed)
+    back_at = {}
+    for rule, refractory in (("decreased", 0.1), ("refractory", DT), ("refractory", 2 * FLIP_STEPS * DT)):
+        back_at[rule, refractory] = []
+        for e in np.argsort(-lengths)[:FLIP_JUNCTIONS]:
+            e = int(e)
+            tis = _clone(relaxed)
+            integ = _integrator(tis, passive=True, k0=0.0, flip_back=rule, refractory_time=refractory)
+            assert _start(integ, e) == kt.T1_OK
+            pair = frozenset(tis.junctions[e, 2:4].tolist())
+            step_back, resolved_at = None, None
+            for step in range(FLIP_STEPS):
+                assert integ.advance(1) == (0, 1)
+                if tis.in_rosette[e]:
+                    continue
+                if resolved_at is None:
+                    resolved_at = integ.t
+                    if rule == "refractory":
+                        assert integ.free_at[e] == resolved_at + refractory
+                if frozenset(tis.junctions[e, 2:4].tolist()) != pair:
+                    step_back = step
+                    if rule == "refractory":
+                        assert integ.t >= resolved_at + refractory - 1e-12, (e, "flipped while refractory")
+                    break
+            back_at[rule, refractory].append(step_back)
+    assert any(s is not None for s in back_at["decreased", 0.1])
+    assert back_at["refractory", DT] == back_at["decreased", 0.1]
+    assert all(s is None for s in back_at["refractory", 2 * FLIP_STEPS * DT])

@@ -25,7 +25,8 @@ One call advances ``n_steps`` steps without returning to Python.  Each step
    the ``midplane`` length, l = |m_j - m_k| with m = (a + b)/2) whose length
    decreased over the last step (the rule against flip-flop: a fresh junction that the
    forces open survives, one they close flips back; with the ``hysteresis`` rule a fresh
-   junction is moreover exempt until it has once been longer than dl); a junction with l_a or l_b >= 2 dl
+   junction is moreover exempt until it has once been longer than dl, with the
+   ``refractory`` rule for ``refractory_time`` after it formed); a junction with l_a or l_b >= 2 dl
    is skipped without square roots (its l >= dl) and remembered as infinitely long, which
    decides the next step's "decreased" test the same way;
 5. active T1s: a Poisson process of total rate k_T1(t) (per unit time) drawn by
@@ -53,7 +54,7 @@ from . import rng
 from . import t1 as kt
 from .params import (
     C_ACTIVE, C_ACTIVE_LOST, C_HELD, C_N_FACES, C_N_ROSETTES, C_PASSIVE, C_REFUSED, C_REVERTED,
-    D_ENERGY, D_LAMBDA, D_RISING, D_STEPS, D_T, D_T1_RATE, D_TAU, EXEMPT, FLIP_BACK_HYSTERESIS,
+    D_ENERGY, D_LAMBDA, D_RISING, D_STEPS, D_T, D_T1_RATE, D_TAU, EXEMPT, FLIP_BACK_HYSTERESIS, FLIP_BACK_REFRACTORY, F_REFRACTORY,
     F_ALPHA, F_BETA, F_DL, F_DT, F_K0, F_K_CELL, F_K_LUMEN, F_MAX_STEP, F_RISE_WINDOW,
     F_ROSETTE_TIME, F_SPLIT, F_T_MAX, F_V_LUMEN, I_FLIP_BACK, I_LENGTH, I_PASSIVE, I_PROFILE,
     I_RESOLUTION, I_SCHEME, LENGTH_MIDPLANE, PROFILE_CONSTANT, PROFILE_LINEAR, PROFILE_NONE,
@@ -100,6 +101,7 @@ class LoopState(NamedTuple):
     ros_cells: np.ndarray   # (E, 4) int32: (L, R, C, D) of rosette r
     ros_t: np.ndarray       # (E,) float64: time rosette r is due
     prev_len: np.ndarray    # (E,) float64: junction length at the previous step (passive rule)
+    free_at: np.ndarray     # (E,) float64: time from which a fresh junction may flip passively (refractory rule)
     # face list and its batches (kernels.mechanics)
     fptr: np.ndarray
     fidx: np.ndarray
@@ -136,6 +138,7 @@ def run_steps(st, n_steps):
     pos, n_verts, rings, n_sides, junctions = st.pos, st.n_verts, st.rings, st.n_sides, st.junctions
     v0_cell, alias, in_rosette = st.v0_cell, st.alias, st.in_rosette
     cell_ros, ros_e, ros_cells, ros_t, prev_len = st.cell_ros, st.ros_e, st.ros_cells, st.ros_t, st.prev_len
+    free_at = st.free_at
     fptr, fidx, fown, batches = st.fptr, st.fidx, st.fown, st.batches
     fpar, ipar, rng_state, dstate, counts = st.fpar, st.ipar, st.rng_state, st.dstate, st.counts
     grad, cell_vol, terms, work, trial = st.grad, st.cell_vol, st.terms, st.work, st.trial
@@ -162,6 +165,8 @@ def run_steps(st, n_steps):
     by_forces = ipar[I_RESOLUTION] != RESOLUTION_SPLIT
     fastest = ipar[I_RESOLUTION] == RESOLUTION_FORCES_FASTEST
     hysteresis = ipar[I_FLIP_BACK] == FLIP_BACK_HYSTERESIS
+    refractory = ipar[I_FLIP_BACK] == FLIP_BACK_REFRACTORY
+    t_refractory = fpar[F_REFRACTORY]
     fresh = EXEMPT if hysteresis else 0.0
     dl2 = dl * dl
     c_lumen = 2.0 * k_lumen * dt
@@ -231,6 +236,8 @@ def run_steps(st, n_steps):
                     if decision == DECIDE_REVERT:
                         revert_rosette(rings, n_sides, junctions, ros_e, ros_cells, r, trial.cells)
                         counts[C_REVERTED] += 1
+                if refractory:  # the junction this rosette leaves may not flip before t + t_refractory
+                    free_at[ros_e[r]] = t + t_refractory
                 resolve_rosette(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, cell_ros,
                                 ros_e, ros_cells, ros_t, counts, r, split, work, prev_len, fresh)
             else:
@@ -256,6 +263,9 @@ def run_steps(st, n_steps):
                 if prev_len[e] < 0.0:  # hysteresis: fresh and exempt until once >= dl
                     if length >= dl:
                         prev_len[e] = length
+                    continue
+                if refractory and t < free_at[e]:  # refractory: fresh and exempt for a while
+                    prev_len[e] = length
                     continue
                 if length < dl and length < prev_len[e]:
                     if start_rosette(pos, n_verts, rings, n_sides, junctions, n_junctions, alias, in_rosette,

@@ -6,14 +6,15 @@ from __future__ import annotations
 
 # float parameters (fpar)
 F_ALPHA, F_BETA, F_K_CELL, F_K_LUMEN, F_V_LUMEN, F_DT, F_MAX_STEP, F_RISE_WINDOW = 0, 1, 2, 3, 4, 5, 6, 7
-F_DL, F_ROSETTE_TIME, F_SPLIT, F_K0, F_T_MAX = 8, 9, 10, 11, 12
-N_FPAR = 13
+F_DL, F_ROSETTE_TIME, F_SPLIT, F_K0, F_T_MAX, F_REFRACTORY = 8, 9, 10, 11, 12, 13
+N_FPAR = 14
 # integer parameters (ipar)
 I_PASSIVE, I_PROFILE, I_SCHEME, I_LENGTH, I_RESOLUTION, I_FLIP_BACK = 0, 1, 2, 3, 4, 5
 N_IPAR = 6
 # rule against flip-back of fresh junctions (ipar[I_FLIP_BACK])
-FLIP_BACK_DECREASED, FLIP_BACK_HYSTERESIS = 0, 1
-FLIP_BACKS = {"decreased": FLIP_BACK_DECREASED, "hysteresis": FLIP_BACK_HYSTERESIS}
+FLIP_BACK_DECREASED, FLIP_BACK_HYSTERESIS, FLIP_BACK_REFRACTORY = 0, 1, 2
+FLIP_BACKS = {"decreased": FLIP_BACK_DECREASED, "hysteresis": FLIP_BACK_HYSTERESIS,
+              "refractory": FLIP_BACK_REFRACTORY}
 #: prev_len of a fresh junction under the hysteresis rule: exempt until it has once been >= dl
 EXEMPT = -1.0
 # how a rosette ends (ipar[I_RESOLUTION]): split in the new topology, or as the forces decide
