@@ -180,7 +180,8 @@ def test_phase_colours_match_labels(relabelled, tmp_path, figures):
         coll = colls[label]
         face = coll.get_facecolors()
         assert np.allclose(face, to_rgba(MORPHOLOGY_COLORS[label])), label
-        assert np.allclose(np.sort(square_centers(coll), axis=0), np.sort(np.array(points), axis=0))
+        # compared as (alpha, beta) pairs, not column by column
+        assert sorted(map(tuple, np.round(square_centers(coll), 9))) == sorted(points)
     legend = figures[-1].axes[0].get_legend()
     text = " ".join(t.get_text() for t in legend.get_texts()) + legend.get_title().get_text()
     assert "most frequent label" in text and "non-physical (1)" in text
@@ -313,9 +314,170 @@ def check_correlations(results, fig):
     assert all(len(ax.lines) == 2 and len(ax.collections) == 2 for ax in visible)
 
 
+def _at(df, a, b, k=None):
+    """Rows of ``df`` at (alpha, beta) (and k_T1^(0) when given)."""
+    sel = np.isclose(df["alpha"], a) & np.isclose(df["beta"], b)
+    return df[sel & (df["k_t1"] == k)] if k is not None else df[sel]
+
+
+def _title_numbers(ax):
+    """The numbers after '= ' in a panel title, as floats ('alpha = 0.7, ...' -> [0.7, ...])."""
+    import re
+
+    return [float(x) for x in re.findall(r"= ([-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?)", ax.get_title())]
+
+
+def _line_fit(c, h):
+    """(n, k) of the least-squares line h = n + k c (numpy polyfit, not the package's fit)."""
+    k, n = np.polyfit(np.asarray(c, float), np.asarray(h, float), 1)
+    return n, k
+
+
+def check_phase(results, fig):
+    """One square per (alpha, beta) point at k = 100 (non-physical runs kept, the default),
+    coloured with the MORPHOLOGY_COLORS colour of the point's most frequent label over its
+    replicas (ties: a physical label, then MORPHOLOGY_COLORS order), recounted here."""
+    from collections import Counter
+
+    from matplotlib.colors import to_rgba
+
+    df = load_catalog(results, include_nonphysical=True)
+    df = df[df["k_t1"] == 100]
+    order = list(MORPHOLOGY_COLORS)
+    expected = {}
+    for (a, b), g in df.groupby(["alpha", "beta"]):
+        counts = Counter(g["label"].dropna())
+        top = [lab for lab, n in counts.items() if n == max(counts.values())]
+        top = [lab for lab in top if lab not in ("non-physical", UNSTABLE)] or top
+        expected[(round(a, 6), round(b, 6))] = min(top, key=order.index)
+    got = {}
+    for label, coll in _phase_collections(fig).items():
+        faces = np.broadcast_to(coll.get_facecolors(), (len(coll.get_paths()), 4))
+        for (a, b), face in zip(square_centers(coll), faces):
+            assert (round(a, 6), round(b, 6)) not in got  # one square per point
+            assert np.allclose(face, to_rgba(MORPHOLOGY_COLORS[expected[(round(a, 6), round(b, 6))]]))
+            got[(round(a, 6), round(b, 6))] = label
+    assert got == expected
+
+
+def check_histograms(results, fig):
+    """One panel per point with at least 2 runs (the four points at k = 100); in each, the
+    (stacked) bar heights per bin are np.histogram of the point's v over the drawn bin
+    edges, so they add up to its number of runs, and the dashed line is at the mean v."""
+    df = _catalog(results)
+    sizes = df.groupby(["alpha", "beta", "k_t1"]).size()
+    visible = [ax for ax in fig.axes if ax.get_visible()]
+    assert len(visible) == int((sizes >= 2).sum()) == 4
+    seen = set()
+    for ax in visible:
+        a, b, k = _title_numbers(ax)[:3]
+        v = _at(df, a, b, k)["shape_reduced_volume"].to_numpy(float)
+        heights = {}  # left edge -> stacked height (the labels' bars share the bins)
+        for p in ax.patches:
+            heights[round(p.get_x(), 12)] = heights.get(round(p.get_x(), 12), 0.0) + p.get_height()
+        lefts = sorted(heights)
+        edges = np.array(lefts + [max(p.get_x() + p.get_width() for p in ax.patches)])
+        edges[[0, -1]] += [-1e-12, 1e-12]  # x + width of the last bar is v.max() only to rounding
+        assert np.allclose([heights[x] for x in lefts], np.histogram(v, bins=edges)[0])
+        assert sum(heights.values()) == pytest.approx(len(v)) and len(v) == sizes[(a, b, k)]
+        assert np.allclose(ax.lines[0].get_xdata(), v.mean())  # the dashed mean
+        seen.add((a, b, k))
+    assert len(seen) == 4
+
+
+def check_std_map(results, fig):
+    """The coloured squares at k = 100 carry the sample standard deviation (ddof = 1, as
+    the code's std(ddof=1)) of shape_reduced_volume over each point's physical runs."""
+    df = _catalog(results)
+    df = df[df["k_t1"] == 100]
+    std = {(round(a, 6), round(b, 6)): float(np.std(g["shape_reduced_volume"].to_numpy(float), ddof=1))
+           for (a, b), g in df.groupby(["alpha", "beta"]) if len(g) >= 2}
+    coll = next(c for c in fig.axes[0].collections if c.get_array() is not None)
+    got = {(round(a, 6), round(b, 6)): v for (a, b), v in zip(square_centers(coll), coll.get_array())}
+    assert len(std) == 4 and got == pytest.approx(std)
+
+
+def check_portrait(results, fig):
+    """One mark per cell of the run (0.7, 0.5, k = 0) at (curvature, height) of its
+    /analysis/shape/cells, coloured by height, and the dashed line h = n + k c with (n, k)
+    the least-squares fit recomputed here, over the range of c."""
+    from organoid_cli.store import read_run
+
+    path = _at(_catalog(results), 0.7, 0.5, 0)["path"].item()
+    cells = read_run(path)["analysis"]["shape"]["cells"]
+    c, h = cells["curvature"].astype(float), cells["height"].astype(float)
+    ax = fig.axes[0]
+    (sc,) = ax.collections
+    assert len(sc.get_offsets()) == len(c) == 100
+    assert np.allclose(sc.get_offsets(), np.column_stack([c, h]))
+    assert np.allclose(sc.get_array(), h)
+    n, k = _line_fit(c, h)
+    (line,) = ax.lines
+    x, y = line.get_xdata(), line.get_ydata()
+    assert np.allclose([x.min(), x.max()], [c.min(), c.max()])
+    assert np.allclose(y, n + k * x)
+
+
+def check_fits(results, fig):
+    """At k = 100: left, one point per shape at (alpha + beta, n); right, at (alpha - beta, k),
+    (n, k) the least-squares fit of the run's cells recomputed here (and equal to the
+    catalog's fit_n, fit_k); filled for alpha + beta < 1.9, hollow otherwise.  The theory
+    lines are n = 2^(1/3)/3^(1/6) (alpha+beta)^(2/3) and k = -0.06 + 0.45 (alpha - beta)."""
+    from organoid_cli.store import read_run
+
+    df = _catalog(results)
+    df = df[df["k_t1"] == 100]
+    left, right = fig.axes[:2]
+    for inside in (True, False):
+        rows = df[((df["alpha"] + df["beta"]) < 1.9 - 1e-9) == inside]
+        fits = []
+        for p in rows["path"]:
+            cells = read_run(p)["analysis"]["shape"]["cells"]
+            fits.append(_line_fit(cells["curvature"], cells["height"]))
+        fits = np.array(fits).reshape(-1, 2)
+        assert np.allclose(fits, rows[["fit_n", "fit_k"]].to_numpy(float))
+        s, d = (rows["alpha"] + rows["beta"]).to_numpy(), (rows["alpha"] - rows["beta"]).to_numpy()
+        for ax, want in ((left, np.column_stack([s, fits[:, 0]])), (right, np.column_stack([d, fits[:, 1]]))):
+            got = np.asarray(ax.collections[0 if inside else 1].get_offsets(), float)
+            assert got.shape == want.shape  # the same points, as (x, y) pairs:
+            assert np.allclose(got[np.lexsort(got.T[::-1])], want[np.lexsort(want.T[::-1])])
+    assert sum(len(c.get_offsets()) for c in left.collections) == len(df) == 8
+    n_line, k_line = left.lines[0], right.lines[0]
+    assert np.allclose(n_line.get_ydata(), 2 ** (1 / 3) / 3 ** (1 / 6) * n_line.get_xdata() ** (2 / 3))
+    assert np.allclose(k_line.get_ydata(), -0.06 + 0.45 * k_line.get_xdata())
+
+
+def check_vesicle(results, fig):
+    """One panel per k_T1^(0) (0 and 100), each with one point per physical run at that k
+    at (v, c0), v = shape_reduced_volume and c0 = 2 (alpha + beta)^(1/3) (alpha - beta),
+    coloured with the MORPHOLOGY_COLORS colour of the run's label."""
+    from matplotlib.colors import to_rgba
+
+    df = _catalog(results)
+    panels = [ax for ax in fig.axes if ax.collections]
+    assert [_title_numbers(ax)[0] for ax in panels] == [0.0, 100.0]
+    for ax in panels:
+        k = _title_numbers(ax)[0]
+        rows = df[df["k_t1"] == k]
+        c0 = 2.0 * (rows["alpha"] + rows["beta"]) ** (1.0 / 3.0) * (rows["alpha"] - rows["beta"])
+        want = sorted((round(v, 9), round(c, 9), lab) for v, c, lab in zip(rows["shape_reduced_volume"], c0,
+                                                                            rows["label"]))
+        got = []
+        for coll in ax.collections:
+            xy = coll.get_offsets()
+            faces = np.broadcast_to(coll.get_facecolors(), (len(xy), 4))
+            for (v, c), face in zip(xy, faces):
+                lab = next(lab for lab, col in MORPHOLOGY_COLORS.items() if np.allclose(face[:3], to_rgba(col)[:3]))
+                got.append((round(v, 9), round(c, 9), lab))
+        assert sorted(got) == want and len(want) == (4 if k == 0 else 8)
+
+
 CHECKS = {"energy-activity-default": check_energy, "reduced-volume-mean": check_mean_map,
           "thickness-delta-map": check_delta_map, "thickness-collapse": check_collapse,
-          "reduced-volume-default": check_scatter, "defect-correlations-default": check_correlations}
+          "reduced-volume-default": check_scatter, "defect-correlations-default": check_correlations,
+          "phase-diagram-default": check_phase, "reduced-volume-histograms": check_histograms,
+          "reduced-volume-std": check_std_map, "thickness-portrait": check_portrait, "thickness-fits": check_fits,
+          "vesicle-plane-default": check_vesicle}
 
 
 @pytest.fixture(scope="module")
