@@ -29,11 +29,11 @@ class SimulationResult:
 TRACE_COLUMNS = (
     "t", "phase", "energy", "force_max", *ENERGY_COLUMNS, "v_lumen", "cell_volume_mean", "cell_volume_std", "reduced_volume",
     "k_t1", "t1_passive", "t1_active", "t1_refused", "t1_active_lost", "n_rosettes", "t1_held", "t1_reverted",
-    *[f"cells_n{n}" for n in SIDE_CLASSES], "cells_n13plus",
+    "n_cells", *[f"cells_n{n}" for n in SIDE_CLASSES], "cells_n13plus",
 )
 PHASE_PRE, PHASE_MAIN = 0, 1
 INT_COLUMNS = ("phase", "t1_passive", "t1_active", "t1_refused", "t1_active_lost", "n_rosettes", "t1_held",
-               "t1_reverted",
+               "t1_reverted", "n_cells",
                *[f"cells_n{n}" for n in SIDE_CLASSES], "cells_n13plus")
 
 
@@ -92,6 +92,18 @@ def t1_rule(spec):
                   k0=act.k_t1 * act.rate_scale(spec.model.n_cells), t_max=spec.protocol.t_max)
 
 
+def growth_rule(spec):
+    """The dynamics.Growth of a spec, or None when growth is off."""
+    from .dynamics import Growth
+
+    g, act = spec.growth, spec.activity
+    if not g.enabled:
+        return None
+    return Growth(tau_d=g.tau_d, tau_g=g.tau_g, target_n_cells=g.target_n_cells,
+                  rescale_lumen=spec.model.lumen_rescaling,
+                  k_t1=act.k_t1 if act.rescale_with_n_cells else None)
+
+
 def model_rules(spec, flips: int) -> dict[str, str]:
     """The rule choices in force, recorded in every output (MODEL.md)."""
     return {
@@ -108,7 +120,10 @@ def model_rules(spec, flips: int) -> dict[str, str]:
                              f"(PCG64, seed sequence (seed, 1)) before that" if spec.initial.position_noise > 0 else "")),
         "lumen_rescaling": "Methods Eq. (rescale)" if spec.model.lumen_rescaling else "off",
         "t1": t1_rule(spec).describe(),
-        "t1_rate_rescaling": ("k_T1 -> k_T1 E(N_c)/E(300)" if spec.activity.rescale_with_n_cells else "off"),
+        "t1_rate_rescaling": ("k_T1 -> k_T1 E(N_c)/E(300)" + (" (current E, after each division)"
+                                                               if spec.growth.enabled else "")
+                              if spec.activity.rescale_with_n_cells else "off"),
+        "growth": growth_rule(spec).describe() if spec.growth.enabled else "off (N_c fixed)",
         "final_rosettes": "rosettes still open at the end are resolved before the final shape is stored",
         "random": "xoshiro256** seeded by splitmix64(seed)",
         "convergence": (f"stop early (status converged) at a multiple of "
@@ -116,7 +131,9 @@ def model_rules(spec, flips: int) -> dict[str, str]:
                         f"of the main phase when, over the window since the last one, k_T1 = 0, no T1, no open "
                         f"rosette, |dw| <= {spec.protocol.converge_energy:g} |w| and no vertex moved more than "
                         f"{spec.protocol.converge_displacement:g}"
-                        if spec.protocol.stop_when_converged else "off (run to t_max)"),
+                        if spec.protocol.stop_when_converged and not spec.growth.enabled else
+                        "off (a growing run stops at its target N_c or at t_max)" if spec.growth.enabled else
+                        "off (run to t_max)"),
         "instability": (f"stop when energy/gradient non-finite, dt*|grad| > {spec.protocol.max_step}, "
                         f"energy rising in over 1/4 of a {spec.protocol.rise_window}-step window, or a T1 storm "
                         f"(more than one T1 per step averaged over that window)"),
@@ -160,8 +177,7 @@ def converged(trace: dict[str, np.ndarray], window_rows: int, energy_tol: float,
 class _Recorder:
     """Collects trace rows and snapshots; energy terms come from the kernel's output."""
 
-    def __init__(self, tissue, spec):
-        self.tissue = tissue
+    def __init__(self, spec):
         self.spec = spec
         self.rows: list[tuple] = []
         self.snapshots: list[dict] = []
@@ -171,19 +187,20 @@ class _Recorder:
         from .kernels.params import PROFILES
 
         m = self.spec.model
-        w, terms, _ = tissue_energy(self.tissue, m.alpha, m.beta, m.k_cell, m.k_lumen, m.resolved_v_lumen())
+        tissue = integrator.tissue  # the current one: a division replaces it
+        w, terms, _ = tissue_energy(tissue, m.alpha, m.beta, m.k_cell, m.k_lumen, integrator.mechanics.v_lumen)
         vols = terms["cell_volumes"]
         rule = integrator.rule
         c = integrator.t1_counts()
         if replace_last and self.rows:
             self.rows.pop()
-        census = polygon_counts(self.tissue.n_sides)
+        census = polygon_counts(tissue.n_sides)
         self.rows.append((t, phase, w, terms["force_max"], *[terms[term.name] for term in ENERGY_TERMS],
                           terms["v_lumen"],
-                          float(vols.mean()), float(vols.std()), reduced_volume(*tissue_midplane_area_volume(self.tissue)),
+                          float(vols.mean()), float(vols.std()), reduced_volume(*tissue_midplane_area_volume(tissue)),
                           k_t1(t, PROFILES[rule.profile], rule.k0, rule.t_max),
                           c["t1_passive"], c["t1_active"], c["t1_refused"], c["t1_active_lost"],
-                          c["n_rosettes"], c["t1_held"], c["t1_reverted"], *census.values()))
+                          c["n_rosettes"], c["t1_held"], c["t1_reverted"], tissue.n_cells, *census.values()))
         return w
 
     def snapshot(self, t: float, integrator) -> None:
@@ -217,7 +234,8 @@ def simulate(spec, progress=None) -> SimulationResult:
     """
     import time
 
-    from .dynamics import STEP_MESSAGES, Integrator, Mechanics
+    from .dynamics import STEP_MESSAGES, TARGET_REACHED, Integrator, Mechanics
+    from .kernels import params as kp
     from .kernels.params import D_T
 
     t_start = time.perf_counter()
@@ -226,13 +244,13 @@ def simulate(spec, progress=None) -> SimulationResult:
     dt = p.dt
     integ = Integrator(tissue, Mechanics(m.alpha, m.beta, m.k_cell, m.k_lumen, m.resolved_v_lumen()),
                        t1_rule(spec), dt, spec.seed, t0=-p.t_pre, max_step=p.max_step,
-                       rise_window=p.rise_window, scheme=p.integrator)
-    rec = _Recorder(tissue, spec)
+                       rise_window=p.rise_window, scheme=p.integrator, growth=growth_rule(spec))
+    rec = _Recorder(spec)
     trace_steps = max(1, int(round(o.trace_dt / dt)))
     snap_steps = max(1, int(round(o.snapshot_dt / dt))) if o.snapshot_dt else 0
     phases = [(PHASE_PRE, -p.t_pre, int(round(p.t_pre / dt))), (PHASE_MAIN, 0.0, int(round(p.t_max / dt)))]
     total_steps = sum(n for _, _, n in phases)
-    status, message, done = "finished", "", 0
+    status, message, done, stop = "finished", "", 0, False
     window_rows = convergence_rows(spec)
     window_steps = window_rows * trace_steps
     window_start_pos = None  # positions at the start of the current convergence window
@@ -251,6 +269,15 @@ def simulate(spec, progress=None) -> SimulationResult:
             done += applied
             t = t0 + k * dt
             integ.dstate[D_T] = t
+            if code == TARGET_REACHED:
+                message = (f"reached N_c = {integ.tissue.n_cells} (growth.target_n_cells) at t = {t:.6g} "
+                           f"after {int(integ.counts[kp.C_DIVISIONS])} divisions")
+                integ.resolve_rosettes()
+                rec.trace(t, phase, integ)
+                if snap_steps:
+                    rec.snapshot(t, integ)
+                stop = True
+                break
             if code != 0:
                 status = "unstable"
                 message = f"unstable at t = {t:.6g}: {STEP_MESSAGES[code]}; {unstable_hint(code, dt, p.integrator)}"
@@ -263,10 +290,10 @@ def simulate(spec, progress=None) -> SimulationResult:
                 integ.resolve_rosettes()
             if k % trace_steps == 0 or k == n_phase:
                 rec.trace(t, phase, integ)
-                if p.stop_when_converged and phase == PHASE_MAIN and k % window_steps == 0 and k < n_phase:
+                if p.stop_when_converged and not spec.growth.enabled and phase == PHASE_MAIN and k % window_steps == 0 and k < n_phase:
                     moved = (np.inf if window_start_pos is None
-                             else float(np.sqrt(((tissue.pos - window_start_pos) ** 2).sum(axis=1).max())))
-                    window_start_pos = tissue.pos.copy()
+                             else float(np.sqrt(((integ.tissue.pos - window_start_pos) ** 2).sum(axis=1).max())))
+                    window_start_pos = integ.tissue.pos.copy()
                     if converged(rec.columns(window_rows + 1), window_rows, p.converge_energy, moved,
                                  p.converge_displacement, integ.rule.activity_over):
                         status = "converged"
@@ -281,9 +308,9 @@ def simulate(spec, progress=None) -> SimulationResult:
                 rec.snapshot(t, integ)
             if progress is not None:
                 progress(done * dt, total_steps * dt)
-        if status != "finished":
+        if status != "finished" or stop:
             break
-    apical, basal, cell_ptr, cell_verts = tissue.to_csr()
+    apical, basal, cell_ptr, cell_verts = integ.tissue.to_csr()
     return SimulationResult(
         status=status, message=message, apical=apical, basal=basal, cell_ptr=cell_ptr,
         cell_verts=cell_verts, trace=rec.table(), snapshots=rec.snapshots, steps=done,

@@ -160,6 +160,17 @@ class ActivityParams(StrictModel):
         return junction_rate_scale(n_cells) if self.rescale_with_n_cells else 1.0
 
 
+class GrowthParams(StrictModel):
+    """Cell growth and division (MODEL.md "Growth and division"; Fig. 4)."""
+
+    enabled: bool = Field(False, description="cells grow and divide during the main phase")
+    tau_d: float = Field(2000.0, gt=0.0, description="mean waiting time of a non-growing cell before it starts "
+                                                    "growing (a Poisson process of rate 1/tau_d per cell) [tau_0]")
+    tau_g: float = Field(1.0, gt=0.0, description="growth time: a growing cell's V0 rises at 1/tau_g from 1 to 2, "
+                                                  "then it divides [tau_0]")
+    target_n_cells: int = Field(300, ge=13, description="the run stops (status finished) when N_c reaches this")
+
+
 class OutputParams(StrictModel):
     """What is recorded."""
 
@@ -177,6 +188,7 @@ class RunSpec(StrictModel):
     initial: InitialParams = Field(default_factory=InitialParams)
     t1: T1Params = Field(default_factory=T1Params)
     activity: ActivityParams = Field(default_factory=ActivityParams)
+    growth: GrowthParams = Field(default_factory=GrowthParams)
     output: OutputParams = Field(default_factory=OutputParams)
 
     @model_validator(mode="after")
@@ -184,6 +196,21 @@ class RunSpec(StrictModel):
         check_multiple(self.output.trace_dt, self.protocol.dt, "output.trace_dt")
         if self.output.snapshot_dt is not None:
             check_multiple(self.output.snapshot_dt, self.protocol.dt, "output.snapshot_dt")
+        return self
+
+    @model_validator(mode="after")
+    def _growth(self) -> "RunSpec":
+        g = self.growth
+        if not g.enabled:
+            return self
+        if g.target_n_cells <= self.model.n_cells:
+            raise ValueError(f"growth.target_n_cells: {g.target_n_cells} is not above the initial "
+                             f"model.n_cells = {self.model.n_cells} (the organoid only grows)")
+        if self.model.v0_cell != 1.0:
+            raise ValueError(f"growth.enabled: needs model.v0_cell = 1 (got {self.model.v0_cell:g}); a growing "
+                             f"cell's V0 rises from 1 to 2 and both daughters start at 1")
+        if g.tau_g < self.protocol.dt:
+            raise ValueError(f"growth.tau_g: {g.tau_g:g} is shorter than one time step dt = {self.protocol.dt:g}")
         return self
 
     def resolved(self) -> dict[str, Any]:

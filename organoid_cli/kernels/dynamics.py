@@ -33,7 +33,19 @@ One call advances ``n_steps`` steps without returning to Python.  Each step
    next-event sampling -- the integrated rate is compared with an Exp(1) threshold,
    and each event picks a uniformly random junction, which is the same as a probability
    k_T1 dt / E per junction and step without a random number per junction;
-6. after any topology change the face list is rebuilt (no allocation).
+6. after any topology change the face list is rebuilt (no allocation);
+7. growth (``ipar[I_GROWTH]``, MODEL.md "Growth and division"): the V0 of every cell in
+   the growing list rises by dt/tau_g (to 2 at most; the step that brings it within half
+   an increment of 2 sets it to 2), and the energy the rise test compares the next step
+   with is corrected by what that rise alone changes (K_cell [(V - V0')^2 - (V - V0)^2]
+   at this step's start), so that a growing cell does not look like an instability; then, in the main phase (t >= 0), growth onsets: a
+   Poisson process of total rate (non-growing cells)/tau_d, drawn by next-event sampling
+   on the run's stream like the active T1s, each onset a uniformly random non-growing
+   cell (drawn uniformly over all cells and redrawn while it is growing: exact, about one
+   draw per onset) appended to the list with V0 = 1.  The loop costs O(growing cells)
+   per step, never O(N_c).  After the step, the first cell of the list with V0 = 2
+   whose ``divide_at`` has come is put in ``counts[C_DIVIDE_CELL]`` and the loop returns
+   STEP_DIVIDE (not an instability): the division is Python's (dynamics.Integrator).
 
 A T1 on junction e = (j, k, L, R) (``t1.t1_swap``; the rosettes are kernels.rosettes) is refused when L or R has 3
 sides or when one of the four cells is in a rosette.  Otherwise the apical pair and the
@@ -53,8 +65,9 @@ from . import mechanics as mk
 from . import rng
 from . import t1 as kt
 from .params import (
-    C_ACTIVE, C_ACTIVE_LOST, C_HELD, C_N_FACES, C_N_ROSETTES, C_PASSIVE, C_REFUSED, C_REVERTED,
-    D_ENERGY, D_LAMBDA, D_RISING, D_STEPS, D_T, D_T1_RATE, D_TAU, EXEMPT, FLIP_BACK_HYSTERESIS, FLIP_BACK_REFRACTORY, F_REFRACTORY,
+    C_ACTIVE, C_ACTIVE_LOST, C_DIVIDE_CELL, C_HELD, C_N_FACES, C_N_GROWING, C_N_ROSETTES, C_ONSETS, C_PASSIVE,
+    C_REFUSED, C_REVERTED, D_ENERGY, D_GROW_LAMBDA, D_GROW_TAU, D_LAMBDA, D_RISING, D_STEPS, D_T, D_T1_RATE,
+    D_TAU, F_TAU_D, F_TAU_G, I_GROWTH, EXEMPT, FLIP_BACK_HYSTERESIS, FLIP_BACK_REFRACTORY, F_REFRACTORY,
     F_ALPHA, F_BETA, F_DL, F_DT, F_K0, F_K_CELL, F_K_LUMEN, F_MAX_STEP, F_RISE_WINDOW,
     F_ROSETTE_TIME, F_SPLIT, F_T_MAX, F_V_LUMEN, I_FLIP_BACK, I_LENGTH, I_PASSIVE, I_PROFILE,
     I_RESOLUTION, I_SCHEME, LENGTH_MIDPLANE, PROFILE_CONSTANT, PROFILE_LINEAR, PROFILE_NONE,
@@ -102,6 +115,10 @@ class LoopState(NamedTuple):
     ros_t: np.ndarray       # (E,) float64: time rosette r is due
     prev_len: np.ndarray    # (E,) float64: junction length at the previous step (passive rule)
     free_at: np.ndarray     # (E,) float64: time from which a fresh junction may flip passively (refractory rule)
+    # growth (ipar[I_GROWTH]); the list is short (about N_c tau_g / tau_d cells plus waiting ones)
+    grow_cells: np.ndarray  # (Nc,) int32: the growing cells, first counts[C_N_GROWING] entries
+    divide_at: np.ndarray   # (Nc,) float64: +inf not growing; -inf growing (offered for division as soon
+    #                         as V0 = 2); finite: a waiting cell, offered again from that time
     # face list and its batches (kernels.mechanics)
     fptr: np.ndarray
     fidx: np.ndarray
@@ -129,8 +146,10 @@ def run_steps(st, n_steps):
 
     ``dstate`` carries (t, last energy, leaky rise count, integrated active rate since the
     last event, next Exp(1) threshold, steps applied in this call, leaky T1 count);
-    ``counts`` the T1 counters, the number of open rosettes and of faces.  A refused step
-    is not applied.  Besides the mechanical checks, a T1 storm -- more than one T1 per step
+    ``counts`` the T1 counters, the number of open rosettes and of faces (and, with growth,
+    the growth onset process's (integrated rate, threshold) and the growing list's
+    length, the onsets and the cell to divide).  A refused step is not applied; the step
+    after which STEP_DIVIDE is returned is applied and counted.  Besides the mechanical checks, a T1 storm -- more than one T1 per step
     averaged over the rise window, the signature of an organoid shaken by an unstable
     mode (a paper run at k_T1 = 200 makes about 0.1 per step) -- stops the run with
     STEP_T1_STORM after the step that crossed the limit.
@@ -139,6 +158,7 @@ def run_steps(st, n_steps):
     v0_cell, alias, in_rosette = st.v0_cell, st.alias, st.in_rosette
     cell_ros, ros_e, ros_cells, ros_t, prev_len = st.cell_ros, st.ros_e, st.ros_cells, st.ros_t, st.prev_len
     free_at = st.free_at
+    grow_cells, divide_at = st.grow_cells, st.divide_at
     fptr, fidx, fown, batches = st.fptr, st.fidx, st.fown, st.batches
     fpar, ipar, rng_state, dstate, counts = st.fpar, st.ipar, st.rng_state, st.dstate, st.counts
     grad, cell_vol, terms, work, trial = st.grad, st.cell_vol, st.terms, st.work, st.trial
@@ -178,6 +198,11 @@ def run_steps(st, n_steps):
     lam = dstate[D_LAMBDA]
     tau = dstate[D_TAU]
     t1_rate = dstate[D_T1_RATE]
+    growth = ipar[I_GROWTH] != 0
+    onset_rate = dt / fpar[F_TAU_D] if growth else 0.0  # integrated onset rate per non-growing cell and step
+    dv_grow = dt / fpar[F_TAU_G] if growth else 0.0
+    lam_g = dstate[D_GROW_LAMBDA]
+    tau_onset = dstate[D_GROW_TAU]
     t1_before = counts[C_PASSIVE] + counts[C_ACTIVE]
     status = mk.STEP_OK
     done = 0
@@ -289,6 +314,34 @@ def run_steps(st, n_steps):
                     changed = True
                 else:
                     counts[C_ACTIVE_LOST] += 1
+        if growth:
+            n_grow = counts[C_N_GROWING]
+            dw = 0.0  # the energy change the V0 rise alone makes at this step's start positions
+            for q in range(n_grow):
+                c = grow_cells[q]
+                if v0_cell[c] < 2.0:
+                    v_old = v0_cell[c]
+                    v = v_old + dv_grow
+                    if v >= 2.0 - 0.5 * dv_grow:
+                        v = 2.0
+                    v0_cell[c] = v
+                    dw += k_cell * ((cell_vol[c] - v) ** 2 - (cell_vol[c] - v_old) ** 2)
+            if w_prev < np.inf:  # compare the next energy with this one at the new V0 (the rise test)
+                w_prev += dw
+            if t_step >= 0.0 and n_grow < n_cells:  # onsets in the main phase only, as the activity
+                lam_g += (n_cells - n_grow) * onset_rate
+                while lam_g >= tau_onset:
+                    lam_g -= tau_onset
+                    tau_onset = rng.exponential(rng_state)
+                    if counts[C_N_GROWING] >= n_cells:
+                        break
+                    c = rng.below(rng_state, n_cells)
+                    while divide_at[c] < np.inf:  # uniform over the non-growing cells
+                        c = rng.below(rng_state, n_cells)
+                    grow_cells[counts[C_N_GROWING]] = c
+                    divide_at[c] = -np.inf
+                    counts[C_N_GROWING] += 1
+                    counts[C_ONSETS] += 1
         t1_now = counts[C_PASSIVE] + counts[C_ACTIVE]
         t1_rate = t1_rate * leak + (t1_now - t1_before)
         t1_before = t1_now
@@ -302,6 +355,17 @@ def run_steps(st, n_steps):
         if t1_rate > fpar[F_RISE_WINDOW]:  # more than one T1 per step, window-averaged
             status = mk.STEP_T1_STORM
             break
+        if growth:
+            ready = -1
+            for q in range(counts[C_N_GROWING]):
+                c = grow_cells[q]
+                if v0_cell[c] >= 2.0 and divide_at[c] <= t + 0.5 * dt:
+                    ready = c
+                    break
+            if ready >= 0:
+                counts[C_DIVIDE_CELL] = ready
+                status = mk.STEP_DIVIDE
+                break
     dstate[D_T] = t
     dstate[D_ENERGY] = w_prev
     dstate[D_RISING] = rising
@@ -309,4 +373,6 @@ def run_steps(st, n_steps):
     dstate[D_TAU] = tau
     dstate[D_STEPS] = done
     dstate[D_T1_RATE] = t1_rate
+    dstate[D_GROW_LAMBDA] = lam_g
+    dstate[D_GROW_TAU] = tau_onset
     return status

@@ -424,6 +424,7 @@ STEP_NONFINITE = 1
 STEP_TOO_LARGE = 2
 STEP_ENERGY_RISING = 3
 STEP_T1_STORM = 4
+STEP_DIVIDE = 5  # not an instability: a growing cell is ready to divide (counts[C_DIVIDE_CELL]); Python divides
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")

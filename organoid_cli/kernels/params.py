@@ -7,10 +7,11 @@ from __future__ import annotations
 # float parameters (fpar)
 F_ALPHA, F_BETA, F_K_CELL, F_K_LUMEN, F_V_LUMEN, F_DT, F_MAX_STEP, F_RISE_WINDOW = 0, 1, 2, 3, 4, 5, 6, 7
 F_DL, F_ROSETTE_TIME, F_SPLIT, F_K0, F_T_MAX, F_REFRACTORY = 8, 9, 10, 11, 12, 13
-N_FPAR = 14
+F_TAU_D, F_TAU_G = 14, 15  # growth (ipar[I_GROWTH] != 0): onset time scale and growth time
+N_FPAR = 16
 # integer parameters (ipar)
-I_PASSIVE, I_PROFILE, I_SCHEME, I_LENGTH, I_RESOLUTION, I_FLIP_BACK = 0, 1, 2, 3, 4, 5
-N_IPAR = 6
+I_PASSIVE, I_PROFILE, I_SCHEME, I_LENGTH, I_RESOLUTION, I_FLIP_BACK, I_GROWTH = 0, 1, 2, 3, 4, 5, 6
+N_IPAR = 7
 # rule against flip-back of fresh junctions (ipar[I_FLIP_BACK])
 FLIP_BACK_DECREASED, FLIP_BACK_HYSTERESIS, FLIP_BACK_REFRACTORY = 0, 1, 2
 FLIP_BACKS = {"decreased": FLIP_BACK_DECREASED, "hysteresis": FLIP_BACK_HYSTERESIS,
@@ -31,7 +32,11 @@ PROFILE_NONE, PROFILE_CONSTANT, PROFILE_LINEAR, PROFILE_STEP = 0, 1, 2, 3
 PROFILES = {"none": PROFILE_NONE, "constant": PROFILE_CONSTANT, "linear": PROFILE_LINEAR, "step": PROFILE_STEP}
 # dynamic state (dstate, float64), kept between calls
 D_T, D_ENERGY, D_RISING, D_LAMBDA, D_TAU, D_STEPS, D_T1_RATE = 0, 1, 2, 3, 4, 5, 6
-N_DSTATE = 7
+D_GROW_LAMBDA, D_GROW_TAU = 7, 8  # growth onsets: integrated rate since the last onset, next Exp(1) threshold
+N_DSTATE = 9
 # counters (counts, int64), kept between calls
 C_PASSIVE, C_ACTIVE, C_REFUSED, C_N_ROSETTES, C_N_FACES, C_ACTIVE_LOST, C_HELD, C_REVERTED = 0, 1, 2, 3, 4, 5, 6, 7
-N_COUNTS = 8
+# growth: cells in the growing list, growth onsets so far, the cell the loop returned for (STEP_DIVIDE),
+# divisions done and division attempts refused (the cell waits) -- the last two counted by the Python side
+C_N_GROWING, C_ONSETS, C_DIVIDE_CELL, C_DIVISIONS, C_DIVISION_WAITS = 8, 9, 10, 11, 12
+N_COUNTS = 13
