@@ -23,8 +23,8 @@ little, because the vertex-mean fan centres of the faces that gain a vertex move
 (MODEL.md "Mesh"; measured in tests/test_division.py).
 
 Division is rare (a few hundred per run), so this is numpy, not a compiled kernel; the
-input Tissue is never modified (new arrays are returned).  The time loop and the
-simulator do not call it yet (issue 14).
+input Tissue is never modified (new arrays are returned).  The run calls it through
+``dynamics.Integrator.divide`` when the compiled loop returns for a grown cell.
 """
 from __future__ import annotations
 
