@@ -9,7 +9,11 @@ then ``repeats`` timed calls of ``steps`` steps each.  Reported: the median rate
 the time of the first call (compilation, or loading the on-disk kernel cache).
 With ``scheme="lumen_implicit"`` (and a larger ``dt``) the same step with the lumen
 term linearly implicit; the rate in simulated time per second (steps/s x dt) compares
-the schemes.
+the schemes.  With ``growth_tau_d`` > 0 every configuration is also timed with growth on
+(dynamics.Growth: onsets at rate 1/tau_d per non-growing cell, tau_g = 1, no target): the
+timed calls include the divisions (Python, ``Integrator.divide``), so a small tau_d
+(e.g. 20 at Nc = 100: a few divisions per benchmark) shows their cost amortised, the
+paper's 2000 the loop's own overhead.
 """
 from __future__ import annotations
 
@@ -17,7 +21,7 @@ import time
 
 import numpy as np
 
-from .dynamics import Integrator, Mechanics, T1Rule
+from .dynamics import Growth, Integrator, Mechanics, T1Rule
 from .protocol import rescaled_lumen_volume
 from .tissue import Tissue
 
@@ -38,19 +42,24 @@ def bench_tissue(n_cells: int, seed: int = 0) -> tuple[Tissue, float]:
 
 
 def bench_integrator(n_cells: int, k_t1: float = 0.0, seed: int = 0, scheme: str = "euler",
-                     dt: float = BENCH_DT) -> Integrator:
+                     dt: float = BENCH_DT, growth_tau_d: float = 0.0) -> Integrator:
     """Integrator of the benchmark: no T1s at all when k_t1 = 0, else passive T1s and a
-    constant active rate k_t1; time step ``dt`` with ``scheme`` (dynamics.Integrator)."""
+    constant active rate k_t1; time step ``dt`` with ``scheme`` (dynamics.Integrator);
+    growth at ``growth_tau_d`` (tau_g = 1, no target) when it is > 0."""
     tissue, v_lumen = bench_tissue(n_cells, seed)
     rule = (T1Rule(passive=True, profile="constant", k0=k_t1) if k_t1 > 0
             else T1Rule(passive=False, profile="none"))
-    return Integrator(tissue, Mechanics(BENCH_ALPHA, BENCH_BETA, v_lumen=v_lumen), rule, dt, seed, scheme=scheme)
+    growth = Growth(tau_d=growth_tau_d, tau_g=1.0, target_n_cells=10**9) if growth_tau_d > 0 else None
+    return Integrator(tissue, Mechanics(BENCH_ALPHA, BENCH_BETA, v_lumen=v_lumen), rule, dt, seed, scheme=scheme,
+                      growth=growth)
 
 
 def run_benchmarks(n_cells: list[int], steps: int = 2000, repeats: int = 7, k_t1: float = 0.0,
-                   relax_steps: int = 2000, scheme: str = "euler", dt: float = BENCH_DT) -> list[dict]:
+                   relax_steps: int = 2000, scheme: str = "euler", dt: float = BENCH_DT,
+                   growth_tau_d: float = 0.0) -> list[dict]:
     """Median steps/s of the full time step (one thread), one row per cell number -- and,
-    when k_t1 > 0, a second row per cell number with T1s at rate k_t1.
+    when k_t1 > 0, a second row per cell number with T1s at rate k_t1; when growth_tau_d
+    > 0, each of those again with growth (``growth_tau_d`` in the row, 0 without).
 
     All configurations are built and relaxed first, then timed in interleaved rounds
     (each round times every configuration once), so that a noisy, shared machine slows
@@ -58,17 +67,18 @@ def run_benchmarks(n_cells: list[int], steps: int = 2000, repeats: int = 7, k_t1
     """
     rates = [0.0] + ([k_t1] if k_t1 > 0 else [])
     configs = []
-    for n in n_cells:
-        for k in rates:
-            integ = bench_integrator(n, k, scheme=scheme, dt=dt)
-            t0 = time.perf_counter()
-            integ.advance(1)
-            first_call = time.perf_counter() - t0
-            code, _ = integ.advance(relax_steps)
-            if code != 0:
-                raise RuntimeError(f"benchmark shell at Nc = {n} went unstable while relaxing")
-            configs.append(dict(integ=integ, n_cells=n, k_t1=k, compile_s=first_call, times=[],
-                                t1_start=integ.t1_counts()))
+    growths = [0.0] + ([growth_tau_d] if growth_tau_d > 0 else [])
+    for n, k, g in ((n, k, g) for n in n_cells for k in rates for g in growths):
+        integ = bench_integrator(n, k, scheme=scheme, dt=dt, growth_tau_d=g)
+        t0 = time.perf_counter()
+        integ.advance(1)
+        first_call = time.perf_counter() - t0
+        code, _ = integ.advance(relax_steps)
+        if code != 0:
+            raise RuntimeError(f"benchmark shell at Nc = {n} went unstable while relaxing")
+        configs.append(dict(integ=integ, n_cells=n, k_t1=k, compile_s=first_call, times=[],
+                            t1_start=integ.t1_counts(), growth_tau_d=g,
+                            div_start=integ.growth_counts()["divisions"]))
     for _ in range(repeats):
         for c in configs:
             t0 = time.perf_counter()
@@ -85,5 +95,7 @@ def run_benchmarks(n_cells: list[int], steps: int = 2000, repeats: int = 7, k_t1
                          scheme=scheme, dt=dt, compile_s=c["compile_s"], steps_per_s=steps / med,
                          time_per_s=steps / med * dt, us_per_step=med / steps * 1e6,
                          best_us_per_step=min(times) / steps * 1e6,
-                         t1_per_1000_steps=1000.0 * n_t1 / (steps * repeats)))
+                         t1_per_1000_steps=1000.0 * n_t1 / (steps * repeats), growth_tau_d=c["growth_tau_d"],
+                         divisions=integ.growth_counts()["divisions"] - c["div_start"],
+                         n_cells_end=integ.tissue.n_cells))
     return rows

@@ -136,14 +136,16 @@ def run(
 
 def _bench_table(rows: list[dict]) -> str:
     header = (f"{'Nc':>6}  {'k_T1':>6}  {'scheme':>14}  {'dt':>7}  {'steps':>8}  {'steps/s (median)':>16}  "
-              f"{'us/step':>9}  {'tau_0/s':>8}  {'T1/1000 steps':>13}  {'compile s':>9}")
+              f"{'us/step':>9}  {'tau_0/s':>8}  {'T1/1000 steps':>13}  {'compile s':>9}  {'growth tau_d':>12}  "
+              f"{'divisions':>9}  {'Nc end':>6}")
     lines = [header, "-" * len(header)]
     for r in rows:
         dt = r.get("dt", 1e-4)
         lines.append(f"{r['n_cells']:>6}  {r.get('k_t1', 0.0):>6g}  {r.get('scheme', 'euler'):>14}  {dt:>7.1e}  "
                      f"{r['steps']:>8}  {r['steps_per_s']:>16,.0f}  {r['us_per_step']:>9.2f}  "
                      f"{r.get('time_per_s', r['steps_per_s'] * dt):>8.2f}  {r.get('t1_per_1000_steps', 0.0):>13.2f}  "
-                     f"{r['compile_s']:>9.2f}")
+                     f"{r['compile_s']:>9.2f}  {(format(r['growth_tau_d'], 'g') if r.get('growth_tau_d') else '-'):>12}  "
+                     f"{r.get('divisions', 0):>9}  {r.get('n_cells_end', r['n_cells']):>6}")
     return "\n".join(lines)
 
 
@@ -158,6 +160,9 @@ def bench(
     integrator: Annotated[str, typer.Option(
         "--integrator", help="Time-step scheme: euler or lumen_implicit (protocol.integrator).")] = "euler",
     dt: Annotated[float, typer.Option("--dt", min=1e-7, max=1e-2, help="Time step (tau_0).")] = 1e-4,
+    growth: Annotated[float, typer.Option(
+        "--growth", min=0.0, metavar="TAU_D", help="Also time with growth on (growth.tau_d = TAU_D, tau_g = 1; "
+                                                   "divisions included).")] = 0.0,
     as_json: Annotated[bool, typer.Option("--json", help="Print JSON instead of a table.")] = False,
 ) -> None:
     """Time the compiled time loop: steps/s and us/step per Nc (compile time apart)."""
@@ -168,7 +173,8 @@ def bench(
     if integrator not in ("euler", "lumen_implicit"):
         raise _fail(f"--integrator {integrator}: euler or lumen_implicit")
     bench_mod = importlib.import_module("organoid_cli.bench")
-    rows = bench_mod.run_benchmarks(cells, steps, repeats=repeats, k_t1=k_t1, scheme=integrator, dt=dt)
+    extra = {"growth_tau_d": growth} if growth > 0 else {}
+    rows = bench_mod.run_benchmarks(cells, steps, repeats=repeats, k_t1=k_t1, scheme=integrator, dt=dt, **extra)
     if as_json:
         typer.echo(json.dumps(rows, indent=2))
     else:

@@ -235,10 +235,11 @@ def test_run_fake_unstable_exit_1_file_written(tiny, outdir, fake_simulate):
 def fake_bench(monkeypatch):
     calls = []
 
-    def run_benchmarks(n_cells, steps, repeats=5, k_t1=0.0, scheme="euler", dt=1e-4):
-        calls.append((list(n_cells), steps, repeats, scheme, dt))
+    def run_benchmarks(n_cells, steps, repeats=5, k_t1=0.0, scheme="euler", dt=1e-4, growth_tau_d=0.0):
+        calls.append((list(n_cells), steps, repeats, scheme, dt) + ((growth_tau_d,) if growth_tau_d else ()))
         return [dict(n_cells=n, steps=steps, repeats=repeats, compile_s=1.5, scheme=scheme, dt=dt,
-                     steps_per_s=1e6 / n, us_per_step=n / 1.0) for n in n_cells]
+                     steps_per_s=1e6 / n, us_per_step=n / 1.0, growth_tau_d=g, divisions=3 if g else 0)
+                for n in n_cells for g in [0.0] + ([growth_tau_d] if growth_tau_d else [])]
 
     mod = types.ModuleType("organoid_cli.bench")
     mod.run_benchmarks = run_benchmarks
@@ -271,6 +272,15 @@ def test_bench_fake_integrator(fake_bench):
     assert float(row[7]) == pytest.approx(1e6 / 100 * 5e-4, abs=0.01)  # tau_0 per second = steps/s x dt
     bad = invoke("bench", "--integrator", "rk4")
     assert bad.exit_code == 2 and bad.stderr.strip() == "organoid: error: --integrator rk4: euler or lumen_implicit"
+
+
+def test_bench_fake_growth(fake_bench):
+    res = invoke("bench", "--nc", "100", "--growth", "20")
+    assert res.exit_code == 0, res.stderr
+    assert fake_bench == [([100], 2000, 7, "euler", 1e-4, 20.0)]
+    lines = res.stdout.strip().splitlines()
+    assert "growth tau_d" in lines[0] and "divisions" in lines[0]
+    assert lines[2].split()[-3:] == ["-", "0", "100"] and lines[3].split()[-3:] == ["20", "3", "100"]
 
 
 def test_bench_bad_nc():
