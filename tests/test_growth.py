@@ -135,6 +135,8 @@ def test_invariants_after_every_division_and_cells_counted(growing_run):
     for e in log:
         assert e["v_lumen"] == pytest.approx(rescaled_lumen_volume(e["tissue"].v0_cell.sum()), rel=1e-12)
     assert log[-1]["v_lumen"] > V_LUMEN
+    # the rise guard saw no rising energy: the V0 rise is corrected for, divisions are not compared
+    assert integ.dstate[kp.D_RISING] < 1.0
 
 
 def test_growth_onsets_are_poisson_with_rate_non_growing_over_tau_d(growing_run):
@@ -387,6 +389,30 @@ def test_spec_refuses_what_makes_no_sense(changes, words):
     with pytest.raises(SpecError) as err:
         _spec(**changes)
     assert words in str(err.value)
+
+
+def test_a_100_cell_growing_run_with_activity_reaches_its_target():
+    """N_c = 100 at the paper's tau_g = 1 (tau_d = 20), linear k_T1^(0) = 200 rescaled with the
+    junction count, to 110 cells: finished at the target, k_T1 in the trace follows E(N_c)
+    (at t = 0: 200 x 294/894), the rules say the rescaling follows the divisions.  Measured:
+    the 10th division at t = 2.71, 87 active and 217 passive T1s, about 1 s."""
+    data = {"model": {"n_cells": 100, "alpha": 0.7, "beta": 0.5, "lumen_rescaling": True, "v_lumen": None},
+            "protocol": {"t_pre": 0.5, "t_max": 3.0, "dt": DT},
+            "activity": {"profile": "linear", "k_t1": 200.0, "rescale_with_n_cells": True},
+            "growth": {"enabled": True, "tau_d": 20.0, "tau_g": 1.0, "target_n_cells": 110},
+            "output": {"trace_dt": 0.1}}
+    spec = spec_from_dict(data)
+    r = simulate(spec)
+    assert r.status == "finished" and "reached N_c = 110" in r.message, r.message
+    tr = r.trace
+    assert tr["n_cells"][-1] == 110 and r.cell_ptr.size == 111
+    main = np.flatnonzero(tr["phase"] == 1)
+    e_nc = 3 * tr["n_cells"][main] - 6
+    want = 200.0 * e_nc / 894.0 * np.maximum(0.0, (3.0 - tr["t"][main]) / 3.0)
+    np.testing.assert_allclose(tr["k_t1"][main], want, rtol=1e-12, atol=1e-12)
+    start = int(np.flatnonzero(np.isclose(tr["t"], 0.0, atol=1e-12))[0])
+    assert tr["k_t1"][start] == pytest.approx(200.0 * 294 / 894, rel=1e-12)
+    assert "after each division" in r.rules["t1_rate_rescaling"]
 
 
 def test_growth_off_leaves_targets_alone():
