@@ -37,6 +37,15 @@ RUN_COUNTS = {
     "dt_study_nc300": 4 * 2 * 5,
     "suppfig4b": 5 * 3,
     "t1_rules": 14 * 4,
+    "fig4a": 4 * 10,  # the Fig. 1d pairs x 10 growing instances (the paper: 25; see its header)
+}
+#: the growing-organoid run specs of Fig. 4 -> (alpha, beta), activity (profile, k_T1^(0)), t_max
+FIG4_RUNS = {
+    "fig4b_spherical": ((1.2, 1.2), ("none", 0.0), 3000.0),
+    "fig4c_budded": ((1.1, 0.5), ("none", 0.0), 3000.0),
+    "fig4d_stomatocyte": ((0.5, 1.1), ("none", 0.0), 3000.0),
+    "fig4e_growth_only": ((0.7, 0.5), ("none", 0.0), 3000.0),
+    "fig4_branched_growth": ((0.7, 0.5), ("linear", 200.0), 1000.0),
 }
 FIG1D_PAIRS = [(0.7, 0.5), (1.1, 0.5), (0.5, 1.1), (1.2, 1.2)]
 
@@ -68,7 +77,7 @@ def test_configs_split_into_run_specs_and_the_presets_tested_here():
         (sweeps if "axes" in data or "base" in data else specs).add(path.stem)
     assert sweeps == set(RUN_COUNTS)
     assert {"demo", "fig1c_spherical", "fig1c_stomatocyte", "fig1c_budded", "fig1d_spherical",
-            "fig1d_stomatocyte", "fig1d_budded", "fig1d_branched"} <= specs
+            "fig1d_stomatocyte", "fig1d_budded", "fig1d_branched", *FIG4_RUNS} <= specs
 
 
 @pytest.mark.parametrize("path", sorted(p for p in CONFIGS.glob("*.yaml")
@@ -327,3 +336,60 @@ def test_t1_rules_points_and_variants():
     variants = {("decreased", "split", 0.0), ("decreased", "forces", 0.0), ("hysteresis", "split", 0.0),
                 ("decreased", "split", 0.02)}
     assert all(v == variants for v in seen.values())
+
+
+def assert_fig4_growth(s):
+    """The growing-organoid protocol of Fig. 4: 100 -> 300 cells, tau_d = 2000, tau_g = 1,
+    the lumen rescaled (8.534 at the start), the paper's time step."""
+    assert s.model.n_cells == 100 and s.model.lumen_rescaling and s.model.v_lumen is None
+    assert s.model.resolved_v_lumen() == pytest.approx(rescaled_lumen_volume(100)) == pytest.approx(8.534, abs=1e-3)
+    assert s.growth.model_dump() == {"enabled": True, "tau_d": 2000.0, "tau_g": 1.0, "target_n_cells": 300}
+    assert (s.protocol.dt, s.protocol.integrator, s.protocol.t_pre) == (1e-4, "euler", 5.0)
+    assert s.model.v0_cell == 1.0
+
+
+@pytest.mark.parametrize("name", sorted(FIG4_RUNS))
+def test_fig4_run_specs_grow_from_100_to_300_cells(name):
+    """Fig. 4b-e and 4g: the point, growth on to 300, the lumen rescaled, the activity; the
+    passive runs have t_max = 3000 (the target stop ends them, expected at t ~ 2200), the
+    active one t_max = 1000 (its linear ramp; the header says it ends there, below 300)."""
+    path = CONFIGS / f"{name}.yaml"
+    s = load_spec(path)
+    (ab, (profile, k), t_max) = FIG4_RUNS[name]
+    assert (s.model.alpha, s.model.beta) == ab
+    assert_fig4_growth(s)
+    assert (s.activity.profile, s.activity.k_t1) == (profile, k)
+    assert s.activity.rescale_with_n_cells == (k > 0)
+    assert s.protocol.t_max == t_max
+    if k > 0:
+        assert t1_rule(s).k0 == pytest.approx(200.0 * 294 / 894)  # E(100)/E(300) at the start
+    else:
+        # E[T] = tau_d (H_299 - H_99) = 2204 (a Yule process), s.d. tau_d (sum 1/k^2)^(1/2) = 164
+        assert t_max > 2204 + 4.5 * 164
+    text = path.read_text()
+    assert "core-hours" in text and "What the paper says" in text and "What we chose" in text
+
+
+def test_fig4a_four_pairs_of_growing_replicas():
+    _, runs = expand("fig4a")
+    assert {pair(r) for r in runs} == set(FIG1D_PAIRS)
+    seed_sets = []
+    for p in FIG1D_PAIRS:
+        group = [r for r in runs if pair(r) == p]
+        assert sorted(r.replica for r in group) == list(range(10))
+        seed_sets.append([r.seed for r in sorted(group, key=lambda r: r.replica)])
+        assert len(set(seed_sets[-1])) == 10
+    assert all(s == seed_sets[0] for s in seed_sets)  # common seeds across pairs
+    base = load_spec(CONFIGS / "fig4e_growth_only.yaml").model_dump()
+    for r in runs:
+        s = r.spec
+        assert_fig4_growth(s)
+        assert (s.activity.profile, s.activity.k_t1, s.activity.rescale_with_n_cells) == ("none", 0.0, False)
+        assert s.protocol.t_max == 3000.0
+        assert (s.output.trace_dt, s.output.snapshot_dt) == (1.0, 100.0)
+        d = s.model_dump()
+        for key in ("name", "seed"):
+            d.pop(key), base.pop(key, None)
+        for section, field in (("model", "alpha"), ("model", "beta"), ("output", "snapshot_dt")):
+            d[section].pop(field), base[section].pop(field, None)
+        assert d == {k: v for k, v in base.items() if k not in ("name", "seed")}  # the rest is fig4e's

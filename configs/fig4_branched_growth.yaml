@@ -1,0 +1,67 @@
+# Fig. 4g of Rozman, Krajnc & Ziherl (Supp. Movie 5): the branched point (0.7, 0.5) grown from
+# 100 cells with active T1s, k_T1^(0) = 200 decreasing linearly to 0 at t_max = 1000, the rate
+# rescaled with the current junction count; the paper: it branches (division alone does not,
+# fig4e_growth_only.yaml). `organoid run configs/fig4_branched_growth.yaml` (issue 14).
+# Units (MODEL.md): lengths V_cell^(1/3), energies Gamma_l V_cell^(2/3), time tau_0 = 1/(Gamma_l mu).
+#
+# What the paper says: growth as in fig4b-e (tau_d = 2000, tau_g = 1, 100 -> 300 cells,
+# v_lumen rescaled with the total preferred volume), k_T1^(0) = 200 linear over
+# t_max = 1000, rescaled with N_c; the active rate reaches 0 at about 160 cells.
+# What we chose, and what is missing: the activity ramp k0 (t_max - t)/t_max is tied to
+# protocol.t_max (there is no separate activity duration in the spec), so t_max = 1000
+# ENDS THE RUN at t = 1000, at N_c ~ 100 e^(1000/2000) ~ 165 cells, not at 300; the
+# target 300 is kept but is not reached. The paper's run goes on growing without
+# activity to 300 cells; that needs an activity duration apart from t_max (not built).
+# seed 0; snapshots every 50.
+# Cost (estimated, not timed as a whole: README "Performance", organoid bench, one core:
+# 27.6 us/step at N_c = 100 and 61 at 300 with k_T1 = 200, linear in between; growth on
+# costs the same per step): mean N_c over t in [0, 1000] is 130 -> about 32.6 us/step;
+# (5 + 1000)/1e-4 = 1.0e7 steps -> about 5.5 min = 0.09 core-hours (about 0.11 with two
+# runs sharing the 2 cores).
+
+name: fig4_branched_growth       # free label, stored in the run file
+seed: 0                   # seed of every random draw of the run (growth onsets, divisions, active T1s)
+
+model:                    # mechanical parameters (MODEL.md "Energy")
+  n_cells: 100            # initial number of cells N_c (grows to growth.target_n_cells)
+  alpha: 0.7              # apical tension Gamma_a / Gamma_l
+  beta: 0.5               # basal tension Gamma_b / Gamma_l
+  v_lumen: null           # derived: the Methods rescaling, 8.534 at N_c = 100 ...
+  lumen_rescaling: true   # ... and after each division from the total preferred volume sum V0 (100 at 300)
+  k_cell: 100.0           # cell-volume modulus: K_cell (V_cell - V0)^2, no factor 1/2
+  k_lumen: 100.0          # lumen-volume modulus: K_lumen (V_lumen - v_lumen)^2, no factor 1/2
+  v0_cell: 1.0            # preferred cell volume V0 (the volume unit; a growing cell's rises to 2)
+
+protocol:                 # time integration (MODEL.md "Dynamics")
+  dt: 1.0e-4              # explicit-Euler time step (the paper's)
+  t_pre: 5.0              # pre-relaxation at k_T1 = 0, no growth, before the main phase
+  t_max: 1000.0           # with activity: 1000 (Methods); ends the run here, before the target (see the header)
+  max_step: 0.5           # a vertex moving farther than this in one step marks the run unstable
+  rise_window: 100        # unstable when the energy rose in over a quarter of this many recent steps (corrected for the V0 rise)
+  stop_when_converged: true  # ignored with growth on (a growing run never stops early)
+
+initial:                  # initial spherical shell (MODEL.md "Initial shell")
+  shell_seed: 0           # seed of the Thomson multi-starts
+  thomson_starts: 8       # seeded Thomson (Coulomb) starts; the lowest energy wins
+  min_junction: 0.05      # shell junctions shorter than this are flipped (T1) before the run
+
+t1:                       # threshold T1 scheme (MODEL.md "T1 transitions")
+  passive: true           # passive T1 when l = (l_apical + l_basal)/2 < dl and l decreased over the last step
+  dl: 0.15                # passive threshold delta l (the paper's)
+  rosette_time: 2.0e-3    # a T1 leaves a four-way rosette (merged vertex) for this long
+  split_length: 5.0e-4    # then splits it into a fresh junction of this length
+
+activity:                 # active T1 rate k_T1(t) of the main phase
+  profile: linear         # k_T1(t) = k0 (t_max - t)/t_max
+  k_t1: 200.0             # k_T1^(0) [1/tau_0] at N_c = 300 ...
+  rescale_with_n_cells: true   # ... times E(N_c)/E(300) with the current junction count (Methods; 294/894 at t = 0)
+
+growth:                   # cell growth and division (MODEL.md "Growth and division")
+  enabled: true           # a non-growing cell starts growing at rate 1/tau_d; V0 rises to 2, then it divides
+  tau_d: 2000.0           # mean waiting time before growth (Methods)
+  tau_g: 1.0              # V0 rises at 1/tau_g (Methods)
+  target_n_cells: 300     # the run stops (status finished) at the division that brings N_c to 300
+
+output:                   # what is recorded
+  trace_dt: 1.0           # time between rows of /trace (energy, volumes, n_cells, ...)
+  snapshot_dt: 50.0       # time between stored shapes in /snapshots (null: none); each has its own topology
