@@ -21,10 +21,19 @@ SPEC_COLUMNS = {"n_cells": "model.n_cells", "alpha": "model.alpha", "beta": "mod
                 "t1_flip_back": "t1.flip_back", "t1_refractory_time": "t1.refractory_time",
                 "position_noise": "initial.position_noise", "seed": "seed"}
 #: Catalog columns taken from the last row of the trace (the final state); a subset of
-#: the trace columns of a run file (simulate.TRACE_COLUMNS), "t" becoming final_t.
-CATALOG_TRACE_COLUMNS = ("t", "energy", *ENERGY_COLUMNS, "v_lumen", "cell_volume_mean", "reduced_volume", "t1_passive", "t1_active", "t1_refused",
+#: the trace columns of a run file (simulate.TRACE_COLUMNS), "t" becoming final_t and
+#: "n_cells" final_n_cells (n_cells is the spec's initial N_c; they differ in growing runs).
+CATALOG_TRACE_COLUMNS = ("t", "n_cells", "energy", *ENERGY_COLUMNS, "v_lumen", "cell_volume_mean", "reduced_volume",
+                         "t1_passive", "t1_active", "t1_refused",
                          "t1_active_lost", "t1_held", "t1_reverted", "cells_n4", "cells_n5", "cells_n6", "cells_n7",
                          "cells_n8")
+#: trace columns whose catalog column gets the prefix final_ (the bare name means something else)
+FINAL_PREFIXED = ("t", "n_cells")
+
+
+def trace_catalog_column(name: str) -> str:
+    """The catalog column of the final value of trace column ``name``."""
+    return f"final_{name}" if name in FINAL_PREFIXED else name
 
 
 #: /analysis sections whose scalar attributes become catalog columns (a name already
@@ -47,7 +56,8 @@ def build_catalog(files: Iterable[str | Path], manifest: dict | None = None, roo
     among ``files`` (``pending``).  Columns: run_id, status, message, the swept fields
     (from the manifest), replica, the SPEC_COLUMNS, k_t1_effective (k_T1^(0) times the
     N_c rescaling factor when it is on), the final trace row (CATALOG_TRACE_COLUMNS:
-    energy and its terms, reduced volume, T1 counts, polygon classes), steps, wall_s,
+    final_t, final_n_cells, energy and its terms, reduced volume, T1 counts, polygon
+    classes), steps, wall_s,
     version, created, file (relative to ``root`` if given, else as given); then the
     scalar attributes of the analysis sections (ANALYSIS_SECTIONS) of the files that
     have them."""
@@ -73,7 +83,7 @@ def build_catalog(files: Iterable[str | Path], manifest: dict | None = None, roo
         taken.add(col)
     columns = ["run_id", "status", "message", "index", *(["refine_level"] if level_of else []), *axis_cols,
                "replica", *SPEC_COLUMNS, "k_t1_effective",
-               *[f"final_{c}" if c == "t" else c for c in CATALOG_TRACE_COLUMNS], "steps", "wall_s", "version",
+               *[trace_catalog_column(c) for c in CATALOG_TRACE_COLUMNS], "steps", "wall_s", "version",
                "created", "file"]
     rows = []
     found = set()
@@ -103,7 +113,9 @@ def build_catalog(files: Iterable[str | Path], manifest: dict | None = None, roo
                                  .rate_scale(s["spec"]["model"]["n_cells"])) if activity else None
         last = s.get("last", {})
         for c in CATALOG_TRACE_COLUMNS:
-            row[f"final_{c}" if c == "t" else c] = last.get(c)
+            row[trace_catalog_column(c)] = last.get(c)
+        if row["final_n_cells"] is None and not s["spec"].get("growth", {}).get("enabled", False):
+            row["final_n_cells"] = row["n_cells"]  # a file from before the trace had n_cells: N_c was fixed
         for section in ANALYSIS_SECTIONS:
             for name, value in s.get("analysis", {}).get(section, {}).items():
                 if name in ANALYSIS_SKIP:

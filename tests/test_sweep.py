@@ -201,6 +201,30 @@ def test_shards_partition_the_sweep_and_fill_one_directory(tmp_path):
     assert cat.groupby(["alpha", "beta"])["seed"].nunique().eq(2).all()
 
 
+def test_catalog_final_n_cells_of_a_growing_run_and_the_lumen_columns(tmp_path):
+    """final_n_cells is the trace's last n_cells (n_cells stays the spec's initial N_c);
+    v_lumen_target stays the spec's (resolved, initial) preferred lumen, v_lumen is the
+    trace's final actual lumen volume."""
+    out = tmp_path / "res"
+    grow = {"model.n_cells": 50, "model.lumen_rescaling": True, "model.v_lumen": None,
+            "protocol.t_pre": 0.1, "protocol.t_max": 1.5, "activity.profile": "none", "activity.k_t1": 0.0,
+            "growth.enabled": True, "growth.tau_d": 5.0, "growth.tau_g": 0.2, "growth.target_n_cells": 80}
+    plan = plan_for(write_sweep(tmp_path, set={**TINY["set"], **grow}, axes={"model.alpha": [1.2, 0.7]}), out)
+    sw.run_sweep(plan, jobs=1)
+    cat = pd.read_csv(out / "catalog.csv")
+    assert len(cat) == 2 and set(cat["status"]) == {"finished"}
+    grown = 0
+    for _, row in cat.iterrows():
+        run = read_run(out / row["file"])
+        trace = run["trace"]
+        assert row["final_n_cells"] == trace["n_cells"][-1] == run["final"]["cell_ptr"].size - 1
+        assert row["n_cells"] == 50 == trace["n_cells"][0]
+        grown += row["final_n_cells"] > 50
+        assert row["v_lumen_target"] == pytest.approx(run["spec"]["model"]["v_lumen"]) == pytest.approx(0.943, abs=1e-3)
+        assert row["v_lumen"] == pytest.approx(trace["v_lumen"][-1], rel=1e-9)
+    assert grown == 2  # tau_d = 5: about 15 onsets over t = 1.5 in each run
+
+
 def test_catalog_is_rebuilt_from_the_run_files(tmp_path):
     out = tmp_path / "res"
     plan = plan_for(write_sweep(tmp_path, axes={"model.alpha": [0.7, 1.2], "t1.dl": [0.1, 0.15]}), out)
@@ -210,6 +234,13 @@ def test_catalog_is_rebuilt_from_the_run_files(tmp_path):
     (out / "sweep.json").unlink()  # even without the manifest, the files carry everything
     rebuilt = pd.read_csv(write_catalog(out))
     assert len(rebuilt) == 4 and list(rebuilt["run_id"]) == sorted(written["run_id"])
+    assert (rebuilt["final_n_cells"] == rebuilt["n_cells"]).all()  # N_c fixed without growth
+    import h5py
+
+    with h5py.File(out / written["file"][0], "r+") as f:  # a file from before the trace had n_cells
+        del f["trace/n_cells"]
+    old = build_results_catalog(out)
+    assert (old["final_n_cells"] == old["n_cells"]).all()
     for _, row in written.iterrows():
         run = read_run(out / row["file"])
         assert row["dl"] == run["spec"]["t1"]["dl"] and row["alpha"] == run["spec"]["model"]["alpha"]
