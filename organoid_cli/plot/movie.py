@@ -1,6 +1,8 @@
 """Kind ``movie``: a run's /snapshots as a GIF (pillow) or MP4 (ffmpeg on PATH, or the
 binary of the imageio-ffmpeg package), each frame drawn as the ``shape`` kind draws
-(render.py) with the time in the title and one camera for all frames.  Options:
+(render.py) with the time and the frame's N_c in the title and one camera for all frames
+(each frame is drawn from its own snapshot's topology: a growing run's frames differ in
+cell count; the limits cover every frame).  Options:
 ``fps`` (default 5), ``color`` (sides only: cell heights are stored for /final only),
 ``cut``, ``elev``, ``azim``, ``title``, ``run``.  Written to a temporary name and renamed."""
 from __future__ import annotations
@@ -106,7 +108,7 @@ def plot_movie(path: Path, out: Path, options: dict) -> Path:
                 if isinstance(opts["title"], str):
                     ax.set_title(f"{opts['title']}\n$t$ = {snap['t']:g}", fontsize=9)
                 elif opts["title"]:
-                    ax.set_title(run_title(run, t=snap["t"]), fontsize=9)
+                    ax.set_title(run_title(run, t=snap["t"], n_cells=len(snap["cell_ptr"]) - 1), fontsize=9)
                 writer.grab_frame()
         os.replace(tmp, out)
     finally:

@@ -130,11 +130,13 @@ def _label(run: dict) -> str | None:
     return str(label) if label else None
 
 
-def run_title(run: dict, short: bool = False, t: float | None = None) -> str:
-    """alpha, beta, k_T1^(0), N_c, v (and t) of a run, with its label when classified."""
+def run_title(run: dict, short: bool = False, t: float | None = None, n_cells: int | None = None) -> str:
+    """alpha, beta, k_T1^(0), N_c, v (and t) of a run, with its label when classified;
+    N_c is ``n_cells`` when given (a snapshot's, in a growing run), else the final shape's."""
     spec = run.get("spec", {})
     model, activity = spec.get("model", {}), spec.get("activity", {})
-    n_cells = len(run["final"]["cell_ptr"]) - 1 if run.get("final") else model.get("n_cells")
+    if n_cells is None:
+        n_cells = len(run["final"]["cell_ptr"]) - 1 if run.get("final") else model.get("n_cells")
     sep = ", " if not short else "  "
     parts = [rf"$\alpha$ = {fmt(model.get('alpha'), '.4g')}", rf"$\beta$ = {fmt(model.get('beta'), '.4g')}",
              rf"$k_{{\rm T1}}^{{(0)}}$ = {fmt(activity.get('k_t1', 0.0), '.4g')}", rf"$N_c$ = {n_cells}"]
