@@ -19,7 +19,7 @@ SPEC_COLUMNS = {"n_cells": "model.n_cells", "alpha": "model.alpha", "beta": "mod
                 "t_max": "protocol.t_max", "dt": "protocol.dt", "integrator": "protocol.integrator",
                 "t1_length": "t1.length", "t1_resolution": "t1.resolution",
                 "t1_flip_back": "t1.flip_back", "t1_refractory_time": "t1.refractory_time",
-                "position_noise": "initial.position_noise", "seed": "seed"}
+                "position_noise": "initial.position_noise", "growth": "growth.enabled", "seed": "seed"}
 #: Catalog columns taken from the last row of the trace (the final state); a subset of
 #: the trace columns of a run file (simulate.TRACE_COLUMNS), "t" becoming final_t and
 #: "n_cells" final_n_cells (n_cells is the spec's initial N_c; they differ in growing runs).

@@ -69,7 +69,7 @@ def figures(monkeypatch):
 
 
 def test_kinds_registered():
-    assert set(KINDS) == DIAGRAM_KINDS | {"shape", "gallery", "movie"}
+    assert set(KINDS) == DIAGRAM_KINDS | {"shape", "gallery", "movie", "growth"}  # growth: test_plot_growth.py
     for fn in KINDS.values():
         assert fn.__doc__ and fn.__doc__.strip().splitlines()[0]
 
