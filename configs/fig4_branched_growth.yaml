@@ -1,5 +1,5 @@
 # Fig. 4g of Rozman, Krajnc & Ziherl (Supp. Movie 5): the branched point (0.7, 0.5) grown from
-# 100 cells with active T1s, k_T1^(0) = 200 decreasing linearly to 0 at t_max = 1000, the rate
+# 100 cells with active T1s, k_T1^(0) = 200 decreasing linearly to 0 at t = 1000, the rate
 # rescaled with the current junction count; the paper: it branches (division alone does not,
 # fig4e_growth_only.yaml). `organoid run configs/fig4_branched_growth.yaml` (issue 14).
 # Units (MODEL.md): lengths V_cell^(1/3), energies Gamma_l V_cell^(2/3), time tau_0 = 1/(Gamma_l mu).
@@ -7,17 +7,16 @@
 # What the paper says: growth as in fig4b-e (tau_d = 2000, tau_g = 1, 100 -> 300 cells,
 # v_lumen rescaled with the total preferred volume), k_T1^(0) = 200 linear over
 # t_max = 1000, rescaled with N_c; the active rate reaches 0 at about 160 cells.
-# What we chose, and what is missing: the activity ramp k0 (t_max - t)/t_max is tied to
-# protocol.t_max (there is no separate activity duration in the spec), so t_max = 1000
-# ENDS THE RUN at t = 1000, at N_c ~ 100 e^(1000/2000) ~ 165 cells, not at 300; the
-# target 300 is kept but is not reached. The paper's run goes on growing without
-# activity to 300 cells; that needs an activity duration apart from t_max (not built).
+# What we chose: the ramp k0 (T - t)/T with T = activity.duration = 1000 (it reaches 0
+# at N_c ~ 100 e^(1000/2000) ~ 165 cells, the paper's "about 160"); the run goes on
+# growing without activity and the target stop ends it at 300 cells (expected at
+# t ~ 2200); protocol.t_max = 3000 only bounds it, as in fig4b-e.
 # seed 0; snapshots every 50.
 # Cost (estimated, not timed as a whole: README "Performance", organoid bench, one core:
 # 27.6 us/step at N_c = 100 and 61 at 300 with k_T1 = 200, linear in between; growth on
-# costs the same per step): mean N_c over t in [0, 1000] is 130 -> about 32.6 us/step;
-# (5 + 1000)/1e-4 = 1.0e7 steps -> about 5.5 min = 0.09 core-hours (about 0.11 with two
-# runs sharing the 2 cores).
+# costs the same per step): t in [0, 1000] at mean N_c 130, about 32.6 us/step (1e7
+# steps, 5.5 min), then t in [1000, 2200] at mean N_c 230 without activity (about 41
+# us/step, 1.2e7 steps, 8 min): about 14 min = 0.23 core-hours per run.
 
 name: fig4_branched_growth       # free label, stored in the run file
 seed: 0                   # seed of every random draw of the run (growth onsets, divisions, active T1s)
@@ -35,7 +34,7 @@ model:                    # mechanical parameters (MODEL.md "Energy")
 protocol:                 # time integration (MODEL.md "Dynamics")
   dt: 1.0e-4              # explicit-Euler time step (the paper's)
   t_pre: 5.0              # pre-relaxation at k_T1 = 0, no growth, before the main phase
-  t_max: 1000.0           # with activity: 1000 (Methods); ends the run here, before the target (see the header)
+  t_max: 3000.0           # an upper bound: the target stop ends the run (expected at t ~ 2200)
   max_step: 0.5           # a vertex moving farther than this in one step marks the run unstable
   rise_window: 100        # unstable when the energy rose in over a quarter of this many recent steps (corrected for the V0 rise)
   stop_when_converged: true  # ignored with growth on (a growing run never stops early)
@@ -52,9 +51,10 @@ t1:                       # threshold T1 scheme (MODEL.md "T1 transitions")
   split_length: 5.0e-4    # then splits it into a fresh junction of this length
 
 activity:                 # active T1 rate k_T1(t) of the main phase
-  profile: linear         # k_T1(t) = k0 (t_max - t)/t_max
+  profile: linear         # k_T1(t) = k0 (T - t)/T, T = duration
   k_t1: 200.0             # k_T1^(0) [1/tau_0] at N_c = 300 ...
   rescale_with_n_cells: true   # ... times E(N_c)/E(300) with the current junction count (Methods; 294/894 at t = 0)
+  duration: 1000.0        # T: the activity ends at t = 1000 (Methods), the growth goes on
 
 growth:                   # cell growth and division (MODEL.md "Growth and division")
   enabled: true           # a non-growing cell starts growing at rate 1/tau_d; V0 rises to 2, then it divides

@@ -87,7 +87,7 @@ class T1Rule:
     refractory_time: float = 0.1  # [tau_0], the refractory rule only
     profile: str = "none"  # none | constant | linear | step
     k0: float = 0.0  # k_T1^(0), already rescaled with N_c if asked [1/tau_0]
-    t_max: float = 0.0  # length of the main phase, for the linear and step profiles
+    t_max: float = 0.0  # T of the linear and step profiles (activity.duration, else protocol.t_max)
 
     def activity_over(self, t: float) -> bool:
         """True when k_T1 is zero from time t to the end of the run (the profile cannot rise again)."""

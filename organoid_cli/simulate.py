@@ -89,7 +89,8 @@ def t1_rule(spec):
                   split_length=spec.t1.split_length, length=spec.t1.length,
                   resolution=spec.t1.resolution, flip_back=spec.t1.flip_back,
                   refractory_time=spec.t1.refractory_time, profile=act.profile,
-                  k0=act.k_t1 * act.rate_scale(spec.model.n_cells), t_max=spec.protocol.t_max)
+                  k0=act.k_t1 * act.rate_scale(spec.model.n_cells),
+                  t_max=act.duration if act.duration is not None else spec.protocol.t_max)
 
 
 def growth_rule(spec):

@@ -142,10 +142,13 @@ class ActivityParams(StrictModel):
     """Active T1 rate k_T1(t) of the main phase (Results, Methods)."""
 
     profile: Literal["none", "constant", "linear", "step"] = Field(
-        "none", description="linear: k0 (t_max - t)/t_max; step: k0 then 0 at t_max/2; constant: k0")
+        "none", description="linear: k0 (T - t)/T; step: k0 then 0 at T/2; constant: k0; T = duration")
     k_t1: float = Field(0.0, ge=0.0, description="k_T1^(0), the rate at t = 0 [1/tau_0]")
     rescale_with_n_cells: bool = Field(
         False, description="k_T1 -> k_T1 E(N_c)/E(300), E = 3 N_c - 6 junctions (Methods)")
+    duration: Optional[float] = Field(
+        None, gt=0.0, description="T of the linear and step profiles [tau_0]; null: protocol.t_max (the paper's "
+                                  "runs at fixed N_c); a growing run may go on after its activity ended (Fig. 4g)")
 
     @model_validator(mode="after")
     def _profile(self) -> "ActivityParams":

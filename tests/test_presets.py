@@ -45,7 +45,7 @@ FIG4_RUNS = {
     "fig4c_budded": ((1.1, 0.5), ("none", 0.0), 3000.0),
     "fig4d_stomatocyte": ((0.5, 1.1), ("none", 0.0), 3000.0),
     "fig4e_growth_only": ((0.7, 0.5), ("none", 0.0), 3000.0),
-    "fig4_branched_growth": ((0.7, 0.5), ("linear", 200.0), 1000.0),
+    "fig4_branched_growth": ((0.7, 0.5), ("linear", 200.0), 3000.0),
 }
 FIG1D_PAIRS = [(0.7, 0.5), (1.1, 0.5), (0.5, 1.1), (1.2, 1.2)]
 
@@ -350,9 +350,10 @@ def assert_fig4_growth(s):
 
 @pytest.mark.parametrize("name", sorted(FIG4_RUNS))
 def test_fig4_run_specs_grow_from_100_to_300_cells(name):
-    """Fig. 4b-e and 4g: the point, growth on to 300, the lumen rescaled, the activity; the
-    passive runs have t_max = 3000 (the target stop ends them, expected at t ~ 2200), the
-    active one t_max = 1000 (its linear ramp; the header says it ends there, below 300)."""
+    """Fig. 4b-e and 4g: the point, growth on to 300, the lumen rescaled, the activity; every
+    run has t_max = 3000 (the target stop ends it, expected at t ~ 2200); the active one's
+    linear ramp has its own duration, 1000 (k_T1 = 0 from then on, as the paper's reaches
+    0 at about 160 cells)."""
     path = CONFIGS / f"{name}.yaml"
     s = load_spec(path)
     (ab, (profile, k), t_max) = FIG4_RUNS[name]
@@ -361,11 +362,14 @@ def test_fig4_run_specs_grow_from_100_to_300_cells(name):
     assert (s.activity.profile, s.activity.k_t1) == (profile, k)
     assert s.activity.rescale_with_n_cells == (k > 0)
     assert s.protocol.t_max == t_max
+    # E[T] = tau_d (H_299 - H_99) = 2204 (a Yule process), s.d. tau_d (sum 1/k^2)^(1/2) = 164
+    assert t_max > 2204 + 4.5 * 164
     if k > 0:
-        assert t1_rule(s).k0 == pytest.approx(200.0 * 294 / 894)  # E(100)/E(300) at the start
+        rule = t1_rule(s)
+        assert rule.k0 == pytest.approx(200.0 * 294 / 894)  # E(100)/E(300) at the start
+        assert s.activity.duration == rule.t_max == 1000.0 and rule.activity_over(1000.0)
     else:
-        # E[T] = tau_d (H_299 - H_99) = 2204 (a Yule process), s.d. tau_d (sum 1/k^2)^(1/2) = 164
-        assert t_max > 2204 + 4.5 * 164
+        assert s.activity.duration is None
     text = path.read_text()
     assert "core-hours" in text and "What the paper says" in text and "What we chose" in text
 

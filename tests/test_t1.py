@@ -1105,3 +1105,22 @@ def test_refractory_exempts_a_fresh_junction_for_the_refractory_time(relaxed):
     assert any(s is not None for s in back_at["decreased", 0.1])
     assert back_at["refractory", DT] == back_at["decreased", 0.1]
     assert all(s is None for s in back_at["refractory", 2 * FLIP_STEPS * DT])
+
+
+def test_activity_duration_ends_the_profile_before_t_max():
+    """activity.duration = T sets the profile's own length: with a linear ramp of T = 1 in a
+    run of t_max = 2 the trace's k_T1 is k0 (1 - t) up to t = 1 and 0 after it, and no active
+    T1 happens once it is 0; without it T is protocol.t_max (k0 (2 - t)/2)."""
+    data = {"model": {"n_cells": 50, "lumen_rescaling": True, "v_lumen": None},
+            "activity": {"profile": "linear", "k_t1": 400.0, "duration": 1.0},
+            "protocol": {"t_pre": 0.1, "t_max": 2.0}, "output": {"trace_dt": 0.25}}
+    r = simulate(spec_from_dict(data))
+    tr = r.trace
+    main = tr["t"] >= 0
+    t, k = tr["t"][main], tr["k_t1"][main]
+    np.testing.assert_allclose(k, 400.0 * np.clip(1.0 - t, 0.0, None), rtol=1e-12, atol=1e-12)
+    active = tr["t1_active"][main]
+    assert active[t <= 1.0][-1] > 0 and np.all(active[t >= 1.0] == active[t <= 1.0][-1])
+    data["activity"].pop("duration")
+    spec = spec_from_dict(data)
+    assert t1_rule(spec).t_max == 2.0
