@@ -86,6 +86,45 @@ def perturbed_shell(n_cells, v_lumen, sigma=0.05, seed=1):
     return a, b, ptr, verts
 
 
+def aliased_rings(tissue):
+    """A Tissue's rings as its faces see them: vertices through ``alias`` (rosettes),
+    consecutive repeats dropped."""
+    out = []
+    for c in range(tissue.n_cells):
+        r = [int(tissue.alias[v]) for v in tissue.rings[c, : tissue.n_sides[c]]]
+        r = [v for i, v in enumerate(r) if v != r[i - 1]] if len(r) > 1 else r
+        out.append(np.asarray(r))
+    return out
+
+
+def volume_identity_error(tissue):
+    """|sum_c V_c + V_lumen - V(basal)| / V(basal): the package's cell and lumen volumes
+    against the volume inside the basal surface computed here (:func:`enclosed_volume`)."""
+    from organoid_cli.tissue import cell_volumes
+
+    vols, lumen = cell_volumes(tissue)
+    v_basal = enclosed_volume(tissue.pos[tissue.n_verts:], aliased_rings(tissue))
+    return abs(vols.sum() + lumen - v_basal) / abs(v_basal)
+
+
+def central_differences(tissue, value, coords, h):
+    """Central differences (value(+h) - value(-h)) / 2h of ``value(tissue)`` along the
+    flat coordinates ``coords`` of ``tissue.pos``; the positions are restored."""
+    x0 = tissue.pos.copy()
+    out = np.empty(len(coords))
+    try:
+        for q, k in enumerate(coords):
+            vals = []
+            for sign in (1.0, -1.0):
+                tissue.pos[:] = x0
+                tissue.pos.flat[k] += sign * h
+                vals.append(value(tissue))
+            out[q] = (vals[0] - vals[1]) / (2 * h)
+    finally:
+        tissue.pos[:] = x0
+    return out
+
+
 def sides_balance(n_sides):
     """sum_n (6 - n) count_n; 12 on a closed shell of 3-fold vertices."""
     return int(np.sum(6 - np.asarray(n_sides, dtype=np.int64)))
@@ -129,6 +168,9 @@ def geom():
         fan_area=fan_area,
         perturbed_shell=perturbed_shell,
         sides_balance=sides_balance,
+        aliased_rings=aliased_rings,
+        volume_identity_error=volume_identity_error,
+        central_differences=central_differences,
     )
 
 

@@ -87,23 +87,6 @@ def _ring(t, c):
     return t.rings[c, : t.n_sides[c]]
 
 
-def _aliased_rings(t):
-    """Rings as the faces see them: through ``alias``, consecutive repeats dropped."""
-    out = []
-    for c in range(t.n_cells):
-        r = [int(t.alias[v]) for v in _ring(t, c)]
-        r = [v for k, v in enumerate(r) if v != r[k - 1]]
-        out.append(np.asarray(r))
-    return out
-
-
-def _volume_identity_error(t, geom):
-    """|sum V_c + V_lumen - V(basal)| / V(basal), V(basal) from conftest's independent helper."""
-    vols, lumen = cell_volumes(t)
-    v_basal = geom.enclosed_volume(t.pos[t.n_verts:], _aliased_rings(t))
-    return abs(vols.sum() + lumen - v_basal) / abs(v_basal)
-
-
 def _check_division(old: Tissue, new: Tissue, dmap: DivisionMap, c: int, i: int, j: int) -> None:
     """Everything a division promises, checked against the old tissue."""
     nv, nc, ne = old.n_verts, old.n_cells, old.n_junctions
@@ -176,29 +159,20 @@ def _check_division(old: Tissue, new: Tissue, dmap: DivisionMap, c: int, i: int,
     assert np.array_equal(np.sort(np.concatenate([dmap.junction_map[kept], fresh])), np.arange(ne + 3))
 
 
-def _fd_check(tis, rows, n_random, seed, terms=tuple(TERM_PARAMS)):
+def _fd_check(geom, tis, rows, n_random, seed, terms=tuple(TERM_PARAMS)):
     """Per term, central differences of the term's energy on every coordinate of ``rows``
     plus ``n_random`` random coordinates; returns the worst |fd - g| / max|g|."""
     worst = 0.0
     coords = {3 * int(r) + d for r in rows for d in range(3)}
     coords.update(np.random.default_rng(seed).choice(tis.pos.size, n_random, replace=False).tolist())
     coords = np.array(sorted(coords))
-    x0 = tis.pos.copy()
     for term in terms:
         a, b, kc, kl = TERM_PARAMS[term]
         _, t_terms, g = tissue_energy(tis, a, b, kc, kl, V_LUMEN)
         if term != "lateral":
             g = g - tissue_energy(tis, *TERM_PARAMS["lateral"], V_LUMEN)[2]
         assert t_terms[term] > 0.0
-        fd = np.empty(coords.size)
-        for n_q, k in enumerate(coords):
-            vals = []
-            for sign in (1.0, -1.0):
-                tis.pos[:] = x0
-                tis.pos.flat[k] += sign * FD_H
-                vals.append(tissue_energy(tis, a, b, kc, kl, V_LUMEN)[1][term])
-            fd[n_q] = (vals[0] - vals[1]) / (2 * FD_H)
-        tis.pos[:] = x0
+        fd = geom.central_differences(tis, lambda t: tissue_energy(t, a, b, kc, kl, V_LUMEN)[1][term], coords, FD_H)
         scale = np.abs(g).max()
         assert scale > 1e-3
         err = np.abs(fd - g.ravel()[coords])
@@ -360,7 +334,7 @@ def test_fifty_divisions_in_a_row(relaxed, geom):
         _check_division(tis, new, dmap, c, i, j)
         new_vols, _ = cell_volumes(new)
         dv.append(new_vols[c] + new_vols[-1] - vols[c])
-        worst_identity = max(worst_identity, _volume_identity_error(new, geom))
+        worst_identity = max(worst_identity, geom.volume_identity_error(new))
         tis = new
     assert (tis.n_cells, tis.n_verts, tis.n_junctions) == (nc0 + 50, nv0 + 100, ne0 + 150)
     assert worst_identity <= 1e-12, worst_identity
@@ -386,7 +360,7 @@ def test_integrator_runs_on_a_divided_tissue(relaxed):
 
 
 @pytest.mark.parametrize("n", [5, 6, 7, 8])
-def test_gradient_exact_right_after_division(relaxed, varied, n):
+def test_gradient_exact_right_after_division(relaxed, varied, n, geom):
     """Per energy term (isolated as in tests/test_energy.py), central differences
     (h = 1e-6) against the exact gradient on the freshly divided tissue: every coordinate
     of the four new vertex rows and of the divided cell's (both daughters') apical and
@@ -404,7 +378,7 @@ def test_gradient_exact_right_after_division(relaxed, varied, n):
     for cell in [*dmap.daughters, *dmap.neighbours]:
         verts.update(_ring(new, cell).tolist())
     rows = sorted(verts) + [v + nv for v in verts]
-    worst = _fd_check(new, rows, 60, seed=n)
+    worst = _fd_check(geom, new, rows, 60, seed=n)
     assert worst <= FD_TOL
 
 
@@ -459,7 +433,7 @@ def test_daughter_volumes_and_volume_identity(relaxed, geom):
         others = np.setdiff1d(np.arange(relaxed.n_cells), [c])
         d_other.append(np.abs(new_vols[others] - vols[others]).max())
         d_lumen.append(new_lumen - lumen)
-        assert _volume_identity_error(new, geom) <= 1e-12
+        assert geom.volume_identity_error(new) <= 1e-12
     dv = np.abs(dv)
     assert 1e-4 < dv.max() < 5e-3, dv.max()
     assert np.median(dv) < 1e-3
@@ -582,14 +556,14 @@ def test_division_next_to_an_open_rosette_elsewhere_keeps_it(relaxed, geom):
     nv = new.n_verts
     assert np.array_equal(new.pos[kr_], new.pos[jr]) and np.array_equal(new.pos[kr_ + nv], new.pos[jr + nv])
     assert new.buffers()["n_faces"] == 2 * new.n_cells + new.n_junctions - 1
-    assert _volume_identity_error(new, geom) <= 1e-12
+    assert geom.volume_identity_error(new) <= 1e-12
     _, _, g = tissue_energy(new, ALPHA, BETA, K_CELL, K_LUMEN, V_LUMEN)
     assert np.all(g[[kr_, kr_ + nv]] == 0.0)
     verts = {jr, kr_}
     for cell in [*dmap.daughters, *dmap.neighbours]:
         verts.update(_ring(new, cell).tolist())
     rows = sorted(verts) + [v + nv for v in verts]
-    assert _fd_check(new, rows, 40, seed=9) <= FD_TOL
+    assert _fd_check(geom, new, rows, 40, seed=9) <= FD_TOL
 
 
 def test_refused_when_a_cell_would_exceed_the_ring_capacity(relaxed):

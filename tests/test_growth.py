@@ -182,7 +182,7 @@ def test_reruns_are_bit_identical_and_chunking_does_not_matter(growing_run, shel
     assert _same(_state(uneven), ref)
 
 
-def test_gradient_exact_right_after_a_division_in_the_run(growing_run):
+def test_gradient_exact_right_after_a_division_in_the_run(growing_run, geom):
     """Central differences of the energy of the tissue taken right after the first division
     of the run (at its v_lumen) against the exact gradient: every coordinate of the two new
     vertex pairs and of the daughters' vertices, and 60 random ones (seed 3).  With
@@ -204,20 +204,11 @@ def test_gradient_exact_right_after_a_division_in_the_run(growing_run):
     coords = {3 * r + d for r in rows for d in range(3)}
     coords.update(np.random.default_rng(3).choice(tis.pos.size, 60, replace=False).tolist())
     coords = np.array(sorted(coords))
-    x0 = tis.pos.copy()
     scale = np.abs(g).max()
     err = {}
     for h in (1e-6, 1e-7):
-        fd = np.empty(coords.size)
-        for q, i in enumerate(coords):
-            vals = []
-            for sign in (1.0, -1.0):
-                tis.pos[:] = x0
-                tis.pos.flat[i] += sign * h
-                vals.append(tissue_energy(tis, ALPHA, BETA, 100.0, 100.0, v_l)[0])
-            fd[q] = (vals[0] - vals[1]) / (2 * h)
+        fd = geom.central_differences(tis, lambda t: tissue_energy(t, ALPHA, BETA, 100.0, 100.0, v_l)[0], coords, h)
         err[h] = np.abs(fd - g.ravel()[coords])
-    tis.pos[:] = x0
     assert err[1e-7].max() <= 1e-6 * scale, (err[1e-7].max(), scale)
     coarse = err[1e-6] > 1e-6 * scale
     assert np.all(err[1e-6][coarse] > 30.0 * err[1e-7][coarse]), (err[1e-6][coarse], err[1e-7][coarse])

@@ -116,23 +116,6 @@ def _four_cells(tissue, e):
     return left, right, c, d
 
 
-def _aliased_rings(tissue):
-    """Rings as the faces see them: vertices through ``alias``, consecutive repeats dropped."""
-    out = []
-    for c in range(tissue.n_cells):
-        r = [int(tissue.alias[v]) for v in tissue.rings[c, : tissue.n_sides[c]]]
-        r = [v for i, v in enumerate(r) if v != r[i - 1]] if len(r) > 1 else r
-        out.append(np.asarray(r))
-    return out
-
-
-def _volume_identity_error(tissue, geom):
-    """|sum V_c + V_lumen - V(basal)| / V(basal), V(basal) from conftest's independent helper."""
-    vols, lumen = cell_volumes(tissue)
-    v_basal = geom.enclosed_volume(tissue.pos[tissue.n_verts:], _aliased_rings(tissue))
-    return abs(vols.sum() + lumen - v_basal) / abs(v_basal)
-
-
 def _full_state(integ):
     t = integ.tissue
     return [t.pos, t.rings, t.n_sides, t.junctions, t.alias, t.in_rosette, integ.cell_ros, integ.ros_e,
@@ -227,7 +210,7 @@ def test_storm_of_10000_rosette_t1s_keeps_invariants_and_volume_identity(shell, 
         full = batches % 10 == 0 or last
         if full:
             check_invariants(tis)  # with the rosettes open
-            worst_identity = max(worst_identity, _volume_identity_error(tis, geom))
+            worst_identity = max(worst_identity, geom.volume_identity_error(tis))
         integ.resolve_rosettes()
         assert integ.n_rosettes == 0
         assert np.array_equal(tis.alias, np.arange(nv)) and not tis.in_rosette.any() and not integ.cell_ros.any()
@@ -235,7 +218,7 @@ def test_storm_of_10000_rosette_t1s_keeps_invariants_and_volume_identity(shell, 
         assert np.all(np.isfinite(tis.pos))
         if full:
             check_invariants(tis)
-            worst_identity = max(worst_identity, _volume_identity_error(tis, geom))
+            worst_identity = max(worst_identity, geom.volume_identity_error(tis))
             full_checks += 1
         code, steps = integ.advance(10)
         assert (code, steps) == (0, 10)

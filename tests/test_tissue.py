@@ -200,12 +200,6 @@ def test_catches_stale_ring_entries_and_nonfinite_positions(shell100):
 # --------------------------------------------------------------------------------------
 
 
-def _volume_identity_error(tissue, geom):
-    vols, lumen = cell_volumes(tissue)
-    v_basal = geom.enclosed_volume(tissue.basal, _rings(tissue))
-    return abs(vols.sum() + lumen - v_basal) / abs(v_basal)
-
-
 def test_t1_storm_keeps_invariants(geom):
     """2000 accepted T1s on random junctions (seed 3) of an Nc = 100 shell, positions
     untouched.  After each swap: L, R lost exactly one side, C, D gained one, no other
@@ -250,10 +244,10 @@ def test_t1_storm_keeps_invariants(geom):
             check_invariants(tissue, check_volumes=False)
             assert tissue.n_junctions == n_junctions == tissue.junctions.shape[0]
             assert geom.sides_balance(tissue.n_sides) == 12
-            assert _volume_identity_error(tissue, geom) <= 1e-10
+            assert geom.volume_identity_error(tissue) <= 1e-10
     check_invariants(tissue, check_volumes=False)
     assert geom.sides_balance(tissue.n_sides) == 12
-    assert _volume_identity_error(tissue, geom) <= 1e-10
+    assert geom.volume_identity_error(tissue) <= 1e-10
     # the storm really exercised the refusal path and reshaped the side distribution
     assert refused.get(kt.T1_FORBIDDEN_SIDES, 0) > 0
     assert tissue.n_sides.min() == 3 and tissue.n_sides.max() >= 9
