@@ -1,0 +1,61 @@
+"""The phase diagram of a results directory as a Markdown grid, for docs/validation.
+
+    python bench/phase_table.py results/NAME [--k-t1 K]
+
+Rows: beta (largest first); columns: alpha; each cell the run's label (the most common
+over replicas) and its reduced volume, or the status of a run without a shape
+(unstable, pending).  Reads the catalog the way `organoid plot phase-diagram` does
+(organoid_cli.plot.data.load_catalog, non-physical shapes kept and labelled so).
+"""
+from __future__ import annotations
+
+import argparse
+from collections import Counter
+
+import numpy as np
+
+from organoid_cli.catalog import build_results_catalog
+
+SHORT = {"spherical": "sph", "stomatocyte": "sto", "budded": "bud", "branched": "bra", "hybrid": "hyb",
+         "non-physical": "n-p"}
+
+
+def cell_text(rows) -> str:
+    """Label (most common) and mean reduced volume of the runs of one point."""
+    shaped = rows[rows["status"].isin(["finished", "converged"])]
+    if len(shaped) and "label" in shaped and shaped["label"].notna().any():
+        label = Counter(shaped["label"].dropna()).most_common(1)[0][0]
+        v = shaped["shape_reduced_volume"].mean() if "shape_reduced_volume" in shaped else np.nan
+        return f"{SHORT.get(label, label)} {v:.2f}"
+    return ", ".join(sorted(set(rows["status"])))
+
+
+def grid(df, k_t1: float | None = None) -> str:
+    if k_t1 is not None:
+        df = df[np.isclose(df["k_t1"], k_t1)]
+    alphas = sorted(df["alpha"].round(9).unique())
+    betas = sorted(df["beta"].round(9).unique(), reverse=True)
+    lines = ["| beta \\ alpha | " + " | ".join(f"{a:g}" for a in alphas) + " |",
+             "|---|" + "---|" * len(alphas)]
+    for b in betas:
+        cells = []
+        for a in alphas:
+            rows = df[np.isclose(df["alpha"], a) & np.isclose(df["beta"], b)]
+            cells.append(cell_text(rows) if len(rows) else "")
+        lines.append(f"| {b:g} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("results")
+    ap.add_argument("--k-t1", type=float, default=None)
+    args = ap.parse_args(argv)
+    df = build_results_catalog(args.results)
+    print(grid(df, args.k_t1))
+    print()
+    print("labels: " + ", ".join(f"{SHORT.get(k, k)} = {k}" for k in SHORT))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,29 @@
+"""bench/phase_table.py: the Markdown phase grid of docs/validation, on a hand-made catalog."""
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import pandas as pd
+
+SPEC = importlib.util.spec_from_file_location("phase_table",
+                                              Path(__file__).resolve().parent.parent / "bench" / "phase_table.py")
+phase_table = importlib.util.module_from_spec(SPEC)
+SPEC.loader.exec_module(phase_table)
+
+
+def test_grid_rows_beta_down_columns_alpha_cells_label_and_mean_v():
+    """(0.5, 0.5): two replicas, labels budded, budded, spherical -> the most common, mean v
+    of the shaped runs; (0.5, 1.0) unstable (no shape: its status); (1.0, 0.5) pending;
+    (1.0, 1.0) absent (empty cell); beta = 1.0 is the first row."""
+    rows = [dict(alpha=0.5, beta=0.5, status="finished", label="budded", shape_reduced_volume=0.80, k_t1=0.0),
+            dict(alpha=0.5, beta=0.5, status="converged", label="budded", shape_reduced_volume=0.90, k_t1=0.0),
+            dict(alpha=0.5, beta=0.5, status="finished", label="spherical", shape_reduced_volume=0.97, k_t1=0.0),
+            dict(alpha=0.5, beta=1.0, status="unstable", label=None, shape_reduced_volume=None, k_t1=0.0),
+            dict(alpha=1.0, beta=0.5, status="pending", label=None, shape_reduced_volume=None, k_t1=0.0),
+            dict(alpha=1.0, beta=0.5, status="finished", label="stomatocyte", shape_reduced_volume=0.7, k_t1=200.0)]
+    text = phase_table.grid(pd.DataFrame(rows), k_t1=0.0).splitlines()
+    assert text[0] == "| beta \\ alpha | 0.5 | 1 |"
+    assert text[2] == "| 1 | unstable |  |"
+    assert text[3] == "| 0.5 | bud 0.89 | pending |"
+    assert len(text) == 4
