@@ -1,10 +1,11 @@
 """The phase diagram of a results directory as a Markdown grid, for docs/validation.
 
-    python bench/phase_table.py results/NAME [--k-t1 K]
+    python bench/phase_table.py results/NAME [--k-t1 K] [--level L]
 
 Rows: beta (largest first); columns: alpha; each cell the run's label (the most common
 over replicas) and its reduced volume, or the status of a run without a shape
-(unstable, pending).  Reads the catalog the way `organoid plot phase-diagram` does
+(unstable, pending); with ``--level`` only the points of that refinement level
+(catalog column refine_level, a refined sweep).  Reads the catalog the way `organoid plot phase-diagram` does
 (organoid_cli.plot.data.load_catalog, non-physical shapes kept and labelled so).
 """
 from __future__ import annotations
@@ -30,9 +31,11 @@ def cell_text(rows) -> str:
     return ", ".join(sorted(set(rows["status"])))
 
 
-def grid(df, k_t1: float | None = None) -> str:
+def grid(df, k_t1: float | None = None, level: int | None = None) -> str:
     if k_t1 is not None:
         df = df[np.isclose(df["k_t1"], k_t1)]
+    if level is not None:
+        df = df[df["refine_level"] == level]
     alphas = sorted(df["alpha"].round(9).unique())
     betas = sorted(df["beta"].round(9).unique(), reverse=True)
     lines = ["| beta \\ alpha | " + " | ".join(f"{a:g}" for a in alphas) + " |",
@@ -50,9 +53,10 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("results")
     ap.add_argument("--k-t1", type=float, default=None)
+    ap.add_argument("--level", type=int, default=None)
     args = ap.parse_args(argv)
     df = build_results_catalog(args.results)
-    print(grid(df, args.k_t1))
+    print(grid(df, args.k_t1, args.level))
     print()
     print("labels: " + ", ".join(f"{SHORT.get(k, k)} = {k}" for k in SHORT))
 

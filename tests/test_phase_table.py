@@ -27,3 +27,13 @@ def test_grid_rows_beta_down_columns_alpha_cells_label_and_mean_v():
     assert text[2] == "| 1 | unstable |  |"
     assert text[3] == "| 0.5 | bud 0.89 | pending |"
     assert len(text) == 4
+
+
+def test_grid_of_one_refinement_level():
+    """--level keeps the points of that refinement level only."""
+    rows = [dict(alpha=0.5, beta=0.5, status="finished", label="budded", shape_reduced_volume=0.8, k_t1=0.0,
+                 refine_level=0),
+            dict(alpha=0.6, beta=0.5, status="pending", label=None, shape_reduced_volume=None, k_t1=0.0,
+                 refine_level=1)]
+    assert phase_table.grid(pd.DataFrame(rows), level=0).splitlines()[0] == "| beta \\ alpha | 0.5 |"
+    assert phase_table.grid(pd.DataFrame(rows), level=1).splitlines()[2] == "| 0.5 | pending |"
