@@ -184,7 +184,8 @@ class Integrator:
         tis, b = self.tissue, self.buf
         return kd.LoopState(tis.pos, tis.n_verts, tis.rings, tis.n_sides, tis.junctions, tis.v0_cell, tis.alias,
                             tis.in_rosette, self.cell_ros, self.ros_e, self.ros_cells, self.ros_t, self.prev_len,
-                            self.free_at, self.grow_cells, self.divide_at, b["fptr"], b["fidx"], b["fown"], b["batches"], self.fpar, self.ipar, self.rng_state,
+                            self.free_at, self.grow_cells, self.divide_at, b["fptr"], b["fidx"], b["fown"],
+                            b["batches"], self.fpar, self.ipar, self.rng_state,
                             self.dstate, self.counts, b["grad"], b["cell_vol"], b["terms"], self.work, self.trial)
 
     @property

@@ -27,7 +27,8 @@ class SimulationResult:
 
 
 TRACE_COLUMNS = (
-    "t", "phase", "energy", "force_max", *ENERGY_COLUMNS, "v_lumen", "cell_volume_mean", "cell_volume_std", "reduced_volume",
+    "t", "phase", "energy", "force_max", *ENERGY_COLUMNS, "v_lumen", "cell_volume_mean", "cell_volume_std",
+    "reduced_volume",
     "k_t1", "t1_passive", "t1_active", "t1_refused", "t1_active_lost", "n_rosettes", "t1_held", "t1_reverted",
     "n_cells", *[f"cells_n{n}" for n in SIDE_CLASSES], "cells_n13plus",
 )
@@ -132,13 +133,19 @@ def model_rules(spec, flips: int) -> dict[str, str]:
                         f"of the main phase when, over the window since the last one, k_T1 = 0, no T1, no open "
                         f"rosette, |dw| <= {spec.protocol.converge_energy:g} |w| and no vertex moved more than "
                         f"{spec.protocol.converge_displacement:g}"
-                        if spec.protocol.stop_when_converged and not spec.growth.enabled else
+                        if stops_early(spec) else
                         "off (a growing run stops at its target N_c or at t_max)" if spec.growth.enabled else
                         "off (run to t_max)"),
         "instability": (f"stop when energy/gradient non-finite, dt*|grad| > {spec.protocol.max_step}, "
                         f"energy rising in over 1/4 of a {spec.protocol.rise_window}-step window, or a T1 storm "
                         f"(more than one T1 per step averaged over that window)"),
     }
+
+
+def stops_early(spec) -> bool:
+    """Whether the main phase may end early with status converged: protocol.stop_when_converged,
+    except in a growing run (it ends at its target N_c or at t_max)."""
+    return spec.protocol.stop_when_converged and not spec.growth.enabled
 
 
 def convergence_rows(spec) -> int:
@@ -291,7 +298,7 @@ def simulate(spec, progress=None) -> SimulationResult:
                 integ.resolve_rosettes()
             if k % trace_steps == 0 or k == n_phase:
                 rec.trace(t, phase, integ)
-                if p.stop_when_converged and not spec.growth.enabled and phase == PHASE_MAIN and k % window_steps == 0 and k < n_phase:
+                if stops_early(spec) and phase == PHASE_MAIN and k % window_steps == 0 and k < n_phase:
                     moved = (np.inf if window_start_pos is None
                              else float(np.sqrt(((integ.tissue.pos - window_start_pos) ** 2).sum(axis=1).max())))
                     window_start_pos = integ.tissue.pos.copy()

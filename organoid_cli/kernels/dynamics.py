@@ -38,9 +38,9 @@ One call advances ``n_steps`` steps without returning to Python.  Each step
    the growing list rises by dt/tau_g (to 2 at most; the step that brings it within half
    an increment of 2 sets it to 2), and the energy the rise test compares the next step
    with is corrected by what that rise alone changes (K_cell [(V - V0')^2 - (V - V0)^2]
-   at this step's start), so that a growing cell does not look like an instability; then, in the main phase (t >= 0), growth onsets: a
-   Poisson process of total rate (non-growing cells)/tau_d, drawn by next-event sampling
-   on the run's stream like the active T1s, each onset a uniformly random non-growing
+   at this step's start), so that a growing cell does not look like an instability;
+   then, in the main phase (t >= 0), growth onsets: a Poisson process of total rate
+   (non-growing cells)/tau_d, drawn by next-event sampling on the run's stream like the active T1s, each onset a uniformly random non-growing
    cell (drawn uniformly over all cells and redrawn while it is growing: exact, about one
    draw per onset) appended to the list with V0 = 1.  The loop costs O(growing cells)
    per step, never O(N_c).  After the step, the first cell of the list with V0 = 2
@@ -149,8 +149,8 @@ def run_steps(st, n_steps):
     ``counts`` the T1 counters, the number of open rosettes and of faces (and, with growth,
     the growth onset process's (integrated rate, threshold) and the growing list's
     length, the onsets and the cell to divide).  A refused step is not applied; the step
-    after which STEP_DIVIDE is returned is applied and counted.  Besides the mechanical checks, a T1 storm -- more than one T1 per step
-    averaged over the rise window, the signature of an organoid shaken by an unstable
+    after which STEP_DIVIDE is returned is applied and counted.  Besides the mechanical
+    checks, a T1 storm -- more than one T1 per step averaged over the rise window, the signature of an organoid shaken by an unstable
     mode (a paper run at k_T1 = 200 makes about 0.1 per step) -- stops the run with
     STEP_T1_STORM after the step that crossed the limit.
     """
