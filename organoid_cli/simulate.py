@@ -7,6 +7,7 @@ import numpy as np
 
 from .energy import ENERGY_COLUMNS, ENERGY_TERMS, tissue_energy
 from .geometry import SIDE_CLASSES, polygon_counts, reduced_volume, tissue_midplane_area_volume
+from .store import PHASE_MAIN, PHASE_PRE
 
 
 @dataclass
@@ -32,7 +33,6 @@ TRACE_COLUMNS = (
     "k_t1", "t1_passive", "t1_active", "t1_refused", "t1_active_lost", "n_rosettes", "t1_held", "t1_reverted",
     "n_cells", *[f"cells_n{n}" for n in SIDE_CLASSES], "cells_n13plus",
 )
-PHASE_PRE, PHASE_MAIN = 0, 1
 INT_COLUMNS = ("phase", "t1_passive", "t1_active", "t1_refused", "t1_active_lost", "n_rosettes", "t1_held",
                "t1_reverted", "n_cells",
                *[f"cells_n{n}" for n in SIDE_CLASSES], "cells_n13plus")

@@ -40,6 +40,10 @@ FORMAT_VERSION = 1
 #: raised; no /final, see write_failure).
 SHAPE_STATUSES = ("finished", "converged")
 
+#: Values of the trace column ``phase``: pre-relaxation (t < 0, no activity, no growth)
+#: and the main phase.
+PHASE_PRE, PHASE_MAIN = 0, 1
+
 #: The four topology/position arrays of /final and of every snapshot.
 SHAPE_KEYS = ("apical", "basal", "cell_ptr", "cell_verts")
 

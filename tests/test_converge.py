@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from organoid_cli.dynamics import T1Rule
-from organoid_cli.simulate import PHASE_MAIN, PHASE_PRE, converged, simulate
-from organoid_cli.store import SHAPE_STATUSES
+from organoid_cli.simulate import converged, simulate
+from organoid_cli.store import PHASE_MAIN, PHASE_PRE, SHAPE_STATUSES
 from organoid_cli.spec import spec_from_dict
 from organoid_cli.results_dir import needs_run
 

@@ -64,14 +64,19 @@ def run_files_of(path: str | Path) -> list[Path]:
     return files
 
 
-def read_final_run(path: str | Path) -> dict[str, Any]:
-    """read_run of a file that has a final shape; PlotError (one line) otherwise."""
+def read_run_file(path: str | Path) -> dict[str, Any]:
+    """store.read_run; PlotError (one line) when the file cannot be read."""
     from ..store import StoreError, read_run
 
     try:
-        run = read_run(path)
+        return read_run(path)
     except StoreError as err:
         raise PlotError(str(err)) from None
+
+
+def read_final_run(path: str | Path) -> dict[str, Any]:
+    """read_run of a file that has a final shape; PlotError (one line) otherwise."""
+    run = read_run_file(path)
     if run.get("final") is None:
         raise PlotError(f"{path}: no final shape (status {run.get('status')}: {run.get('message') or 'no message'})")
     return run

@@ -17,8 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..simulate import PHASE_MAIN
-from .data import PlotError
+from ..store import PHASE_MAIN
+from .data import PlotError, read_run_file
 from .options import Options
 from .selection import catalog_rows, select, select_points, with_keys
 from .style import KT1, NC, OKABE_ITO, SYMBOLS, check_output, fmt, n_runs, new_figure, outside_legend, save
@@ -51,12 +51,7 @@ def growth_curve(traces: list[dict]) -> tuple[np.ndarray, np.ndarray, np.ndarray
 
 
 def _read_trace(path: str, what: str) -> dict:
-    from ..store import StoreError, read_run
-
-    try:
-        trace = read_run(path)["trace"]
-    except StoreError as err:
-        raise PlotError(str(err)) from None
+    trace = read_run_file(path)["trace"]
     if "n_cells" not in trace or "reduced_volume" not in trace:
         raise PlotError(f"{what}: {path} has no trace column n_cells (a run file from before growth was built)")
     return trace
