@@ -13,7 +13,10 @@ the schemes.  With ``growth_tau_d`` > 0 every configuration is also timed with g
 (dynamics.Growth: onsets at rate 1/tau_d per non-growing cell, tau_g = 1, no target): the
 timed calls include the divisions (Python, ``Integrator.divide``), so a small tau_d
 (e.g. 20 at Nc = 100: a few divisions per benchmark) shows their cost amortised, the
-paper's 2000 the loop's own overhead.
+paper's 2000 the loop's own overhead.  With ``ou_sigma`` > 0 every configuration is
+also timed with the OU line-tension scheme (constant sigma = ou_sigma, exact updates
+every ``ou_dt``, passive T1s at the scheme's dl = 0.01, no active T1s): the line-tension
+term, the OU updates and the T1s they cause.
 """
 from __future__ import annotations
 
@@ -42,13 +45,20 @@ def bench_tissue(n_cells: int, seed: int = 0) -> tuple[Tissue, float]:
 
 
 def bench_integrator(n_cells: int, k_t1: float = 0.0, seed: int = 0, scheme: str = "euler",
-                     dt: float = BENCH_DT, growth_tau_d: float = 0.0) -> Integrator:
-    """Integrator of the benchmark: no T1s at all when k_t1 = 0, else passive T1s and a
-    constant active rate k_t1; time step ``dt`` with ``scheme`` (dynamics.Integrator);
-    growth at ``growth_tau_d`` (tau_g = 1, no target) when it is > 0."""
+                     dt: float = BENCH_DT, growth_tau_d: float = 0.0, ou_sigma: float = 0.0,
+                     ou_dt: float = 1e-3) -> Integrator:
+    """Integrator of the benchmark: no T1s at all when k_t1 = 0 and ou_sigma = 0; passive
+    T1s and a constant active rate k_t1 when k_t1 > 0; the OU scheme at constant sigma =
+    ou_sigma (updates every ou_dt, passive T1s at dl = 0.01) when ou_sigma > 0; time step
+    ``dt`` with ``scheme`` (dynamics.Integrator); growth at ``growth_tau_d`` (tau_g = 1,
+    no target) when it is > 0."""
     tissue, v_lumen = bench_tissue(n_cells, seed)
-    rule = (T1Rule(passive=True, profile="constant", k0=k_t1) if k_t1 > 0
-            else T1Rule(passive=False, profile="none"))
+    if ou_sigma > 0:
+        rule = T1Rule(passive=True, dl=0.01, profile="constant", activity="ou", sigma0=ou_sigma, ou_dt=ou_dt)
+    elif k_t1 > 0:
+        rule = T1Rule(passive=True, profile="constant", k0=k_t1)
+    else:
+        rule = T1Rule(passive=False, profile="none")
     growth = Growth(tau_d=growth_tau_d, tau_g=1.0, target_n_cells=10**9) if growth_tau_d > 0 else None
     return Integrator(tissue, Mechanics(BENCH_ALPHA, BENCH_BETA, v_lumen=v_lumen), rule, dt, seed, scheme=scheme,
                       growth=growth)
@@ -56,27 +66,29 @@ def bench_integrator(n_cells: int, k_t1: float = 0.0, seed: int = 0, scheme: str
 
 def run_benchmarks(n_cells: list[int], steps: int = 2000, repeats: int = 7, k_t1: float = 0.0,
                    relax_steps: int = 2000, scheme: str = "euler", dt: float = BENCH_DT,
-                   growth_tau_d: float = 0.0) -> list[dict]:
+                   growth_tau_d: float = 0.0, ou_sigma: float = 0.0, ou_dt: float = 1e-3) -> list[dict]:
     """Median steps/s of the full time step (one thread), one row per cell number -- and,
-    when k_t1 > 0, a second row per cell number with T1s at rate k_t1; when growth_tau_d
-    > 0, each of those again with growth (``growth_tau_d`` in the row, 0 without).
+    when k_t1 > 0, a second row per cell number with T1s at rate k_t1; when ou_sigma > 0,
+    a row with the OU scheme at sigma = ou_sigma (``ou_sigma`` in the row, 0 without);
+    when growth_tau_d > 0, each of those again with growth (``growth_tau_d`` in the row,
+    0 without).
 
     All configurations are built and relaxed first, then timed in interleaved rounds
     (each round times every configuration once), so that a noisy, shared machine slows
     them alike and the rows stay comparable with each other.
     """
-    rates = [0.0] + ([k_t1] if k_t1 > 0 else [])
+    activities = [(0.0, 0.0)] + ([(k_t1, 0.0)] if k_t1 > 0 else []) + ([(0.0, ou_sigma)] if ou_sigma > 0 else [])
     configs = []
     growths = [0.0] + ([growth_tau_d] if growth_tau_d > 0 else [])
-    for n, k, g in ((n, k, g) for n in n_cells for k in rates for g in growths):
-        integ = bench_integrator(n, k, scheme=scheme, dt=dt, growth_tau_d=g)
+    for n, (k, sig), g in ((n, a, g) for n in n_cells for a in activities for g in growths):
+        integ = bench_integrator(n, k, scheme=scheme, dt=dt, growth_tau_d=g, ou_sigma=sig, ou_dt=ou_dt)
         t0 = time.perf_counter()
         integ.advance(1)
         first_call = time.perf_counter() - t0
         code, _ = integ.advance(relax_steps)
         if code != 0:
             raise RuntimeError(f"benchmark shell at Nc = {n} went unstable while relaxing")
-        configs.append(dict(integ=integ, n_cells=n, k_t1=k, compile_s=first_call, times=[],
+        configs.append(dict(integ=integ, n_cells=n, k_t1=k, ou_sigma=sig, compile_s=first_call, times=[],
                             t1_start=integ.t1_counts(), growth_tau_d=g,
                             div_start=integ.growth_counts()["divisions"]))
     for _ in range(repeats):
@@ -96,6 +108,24 @@ def run_benchmarks(n_cells: list[int], steps: int = 2000, repeats: int = 7, k_t1
                          time_per_s=steps / med * dt, us_per_step=med / steps * 1e6,
                          best_us_per_step=min(times) / steps * 1e6,
                          t1_per_1000_steps=1000.0 * n_t1 / (steps * repeats), growth_tau_d=c["growth_tau_d"],
+                         ou_sigma=c["ou_sigma"], ou_dt=ou_dt if c["ou_sigma"] > 0 else 0.0,
                          divisions=integ.growth_counts()["divisions"] - c["div_start"],
                          n_cells_end=integ.tissue.n_cells))
     return rows
+
+
+def bench_table(rows: list[dict]) -> str:
+    """The rows of :func:`run_benchmarks` as the text table ``organoid bench`` prints."""
+    header = (f"{'Nc':>6}  {'k_T1':>6}  {'OU sigma':>11}  {'scheme':>14}  {'dt':>7}  {'steps':>8}  {'steps/s (median)':>16}  "
+              f"{'us/step':>9}  {'tau_0/s':>8}  {'T1/1000 steps':>13}  {'compile s':>9}  {'growth tau_d':>12}  "
+              f"{'divisions':>9}  {'Nc end':>6}")
+    lines = [header, "-" * len(header)]
+    for r in rows:
+        dt = r.get("dt", 1e-4)
+        ou = f"{r['ou_sigma']:g}/{r['ou_dt']:g}" if r.get("ou_sigma") else "-"
+        lines.append(f"{r['n_cells']:>6}  {r.get('k_t1', 0.0):>6g}  {ou:>11}  {r.get('scheme', 'euler'):>14}  {dt:>7.1e}  "
+                     f"{r['steps']:>8}  {r['steps_per_s']:>16,.0f}  {r['us_per_step']:>9.2f}  "
+                     f"{r.get('time_per_s', r['steps_per_s'] * dt):>8.2f}  {r.get('t1_per_1000_steps', 0.0):>13.2f}  "
+                     f"{r['compile_s']:>9.2f}  {(format(r['growth_tau_d'], 'g') if r.get('growth_tau_d') else '-'):>12}  "
+                     f"{r.get('divisions', 0):>9}  {r.get('n_cells_end', r['n_cells']):>6}")
+    return "\n".join(lines)

@@ -134,21 +134,6 @@ def run(
 # ----------------------------------------------------------------------------- bench
 
 
-def _bench_table(rows: list[dict]) -> str:
-    header = (f"{'Nc':>6}  {'k_T1':>6}  {'scheme':>14}  {'dt':>7}  {'steps':>8}  {'steps/s (median)':>16}  "
-              f"{'us/step':>9}  {'tau_0/s':>8}  {'T1/1000 steps':>13}  {'compile s':>9}  {'growth tau_d':>12}  "
-              f"{'divisions':>9}  {'Nc end':>6}")
-    lines = [header, "-" * len(header)]
-    for r in rows:
-        dt = r.get("dt", 1e-4)
-        lines.append(f"{r['n_cells']:>6}  {r.get('k_t1', 0.0):>6g}  {r.get('scheme', 'euler'):>14}  {dt:>7.1e}  "
-                     f"{r['steps']:>8}  {r['steps_per_s']:>16,.0f}  {r['us_per_step']:>9.2f}  "
-                     f"{r.get('time_per_s', r['steps_per_s'] * dt):>8.2f}  {r.get('t1_per_1000_steps', 0.0):>13.2f}  "
-                     f"{r['compile_s']:>9.2f}  {(format(r['growth_tau_d'], 'g') if r.get('growth_tau_d') else '-'):>12}  "
-                     f"{r.get('divisions', 0):>9}  {r.get('n_cells_end', r['n_cells']):>6}")
-    return "\n".join(lines)
-
-
 @app.command()
 def bench(
     nc: Annotated[Optional[list[int]], typer.Option(
@@ -163,6 +148,11 @@ def bench(
     growth: Annotated[float, typer.Option(
         "--growth", min=0.0, metavar="TAU_D", help="Also time with growth on (growth.tau_d = TAU_D, tau_g = 1; "
                                                    "divisions included).")] = 0.0,
+    ou: Annotated[float, typer.Option(
+        "--ou", min=0.0, metavar="SIGMA", help="Also time the OU line-tension scheme at constant sigma = SIGMA "
+                                               "(passive T1s at dl = 0.01; column 'OU sigma' = sigma/ou_dt).")] = 0.0,
+    ou_dt: Annotated[float, typer.Option(
+        "--ou-dt", min=1e-7, max=1.0, help="Time between exact OU updates with --ou (activity.ou_dt).")] = 1e-3,
     as_json: Annotated[bool, typer.Option("--json", help="Print JSON instead of a table.")] = False,
 ) -> None:
     """Time the compiled time loop: steps/s and us/step per Nc (compile time apart)."""
@@ -174,11 +164,13 @@ def bench(
         raise _fail(f"--integrator {integrator}: euler or lumen_implicit")
     bench_mod = importlib.import_module("organoid_cli.bench")
     extra = {"growth_tau_d": growth} if growth > 0 else {}
+    if ou > 0:
+        extra.update(ou_sigma=ou, ou_dt=ou_dt)
     rows = bench_mod.run_benchmarks(cells, steps, repeats=repeats, k_t1=k_t1, scheme=integrator, dt=dt, **extra)
     if as_json:
         typer.echo(json.dumps(rows, indent=2))
     else:
-        typer.echo(_bench_table(rows))
+        typer.echo(bench_mod.bench_table(rows))
 
 
 # ----------------------------------------------------------------------------- sweep

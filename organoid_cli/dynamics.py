@@ -85,13 +85,27 @@ class T1Rule:
     flip_back: str = "decreased"  # decreased: l decreased over the last step; hysteresis: also exempt until
     # once >= dl; refractory: also exempt for refractory_time after it formed
     refractory_time: float = 0.1  # [tau_0], the refractory rule only
-    profile: str = "none"  # none | constant | linear | step
+    profile: str = "none"  # none | constant | linear | step: k_T1(t) (rate scheme) or sigma(t) (OU scheme)
     k0: float = 0.0  # k_T1^(0), already rescaled with N_c if asked [1/tau_0]
     t_max: float = 0.0  # T of the linear and step profiles (activity.duration, else protocol.t_max)
+    activity: str = "rate"  # rate: active T1s at k_T1(t); ou: fluctuating line tensions of s.d. sigma(t)
+    sigma0: float = 0.0  # sigma^(0) of the OU scheme [Gamma_l V_cell^(1/3)]
+    tau_ou: float = 1.0  # OU correlation time tau [tau_0]
+    ou_dt: float = 1e-3  # time between exact OU updates [tau_0]
+
+    @property
+    def amplitude(self) -> float:
+        """The profile's value at t = 0: k_T1^(0) (rate scheme) or sigma^(0) (OU scheme)."""
+        return self.sigma0 if self.activity == "ou" else self.k0
+
+    def level(self, t: float) -> float:
+        """k_T1(t) (rate scheme) or sigma(t) (OU scheme): kernels.dynamics.activity_level."""
+        return float(kd.activity_level(t, kp.PROFILES[self.profile], self.amplitude, self.t_max))
 
     def activity_over(self, t: float) -> bool:
-        """True when k_T1 is zero from time t to the end of the run (the profile cannot rise again)."""
-        if self.profile == "none" or self.k0 <= 0.0:
+        """True when the activity (k_T1, or sigma of the OU scheme) is zero from time t to the
+        end of the run (the profile cannot rise again)."""
+        if self.profile == "none" or self.amplitude <= 0.0:
             return True
         if self.profile == "linear":
             return t >= self.t_max
@@ -117,8 +131,16 @@ class T1Rule:
                       "the T1) if its rate is")
             end = (f"then the forces decide: the pair is split by {self.split_length:g} in the new and in the old "
                    f"topology (trial); {choice}; else the rosette is held for another {self.rosette_time:g}")
-        return (f"threshold scheme: {passive}; active T1s as a Poisson process of rate k_T1(t) "
-                f"(profile {self.profile}, k0 = {self.k0:g}, next-event sampling, uniform junction); "
+        if self.activity == "ou":
+            activity = (f"no active T1s; fluctuating line tensions w_gamma = sum_i gamma_i (l_a,i + l_b,i), each "
+                        f"gamma_i an Ornstein-Uhlenbeck process of tau = {self.tau_ou:g} and long-time s.d. "
+                        f"sigma(t) (profile {self.profile}, sigma0 = {self.sigma0:g}), drawn from N(0, sigma(0)^2) "
+                        f"at t = 0, then the exact transition every {self.ou_dt:g} (sigma at the interval's "
+                        f"midpoint); a junction a rosette leaves draws gamma from N(0, sigma(t)^2)")
+        else:
+            activity = (f"active T1s as a Poisson process of rate k_T1(t) (profile {self.profile}, "
+                        f"k0 = {self.k0:g}, next-event sampling, uniform junction)")
+        return (f"threshold scheme: {passive}; {activity}; "
                 f"refused if a cell losing a side has 3 sides or a cell is in a rosette; rosette "
                 f"(merged 4-fold vertex) for {self.rosette_time:g}, {end}")
 
@@ -147,6 +169,7 @@ class Integrator:
         self.ros_t = np.zeros(n_e)
         self.prev_len = junction_lengths(tissue, rule.length)
         self.free_at = np.full(n_e, -np.inf)  # refractory rule: no junction of the start is fresh
+        self.gamma = np.zeros(n_e)  # OU line tensions: zero until the main phase draws them
         self.grow_cells = np.zeros(tissue.n_cells, dtype=np.int32)
         self.divide_at = np.full(tissue.n_cells, np.inf)  # nobody grows at the start
         self.work = np.zeros((4, 3))
@@ -158,12 +181,15 @@ class Integrator:
         self.fpar[[kp.F_DT, kp.F_MAX_STEP, kp.F_RISE_WINDOW]] = dt, max_step, rise_window
         self.fpar[[kp.F_DL, kp.F_ROSETTE_TIME, kp.F_SPLIT, kp.F_K0, kp.F_T_MAX, kp.F_REFRACTORY]] = (
             rule.dl, rule.rosette_time, rule.split_length, rule.k0, rule.t_max, rule.refractory_time)
+        self.fpar[[kp.F_SIGMA0, kp.F_TAU_OU, kp.F_OU_DT]] = rule.sigma0, rule.tau_ou, rule.ou_dt
         self.ipar = np.array([int(rule.passive), kp.PROFILES[rule.profile], kp.SCHEMES[scheme],
                               kp.LENGTHS[rule.length], kp.RESOLUTIONS[rule.resolution],
-                              kp.FLIP_BACKS[rule.flip_back], int(growth is not None)], dtype=np.int64)
+                              kp.FLIP_BACKS[rule.flip_back], int(growth is not None),
+                              kp.ACTIVITY_SCHEMES[rule.activity]], dtype=np.int64)
         self.dstate = np.zeros(kp.N_DSTATE)
         self.dstate[kp.D_T] = t0
         self.dstate[kp.D_ENERGY] = np.inf
+        self.dstate[kp.D_OU_NEXT] = np.inf  # the OU tensions are drawn at the main phase's first step
         self.dstate[kp.D_TAU] = rng.exponential(self.rng_state)
         if growth is not None:  # drawn after the T1 threshold, and only with growth: other runs keep their stream
             self.fpar[[kp.F_TAU_D, kp.F_TAU_G]] = growth.tau_d, growth.tau_g
@@ -184,7 +210,7 @@ class Integrator:
         tis, b = self.tissue, self.buf
         return kd.LoopState(tis.pos, tis.n_verts, tis.rings, tis.n_sides, tis.junctions, tis.v0_cell, tis.alias,
                             tis.in_rosette, self.cell_ros, self.ros_e, self.ros_cells, self.ros_t, self.prev_len,
-                            self.free_at, self.grow_cells, self.divide_at, b["fptr"], b["fidx"], b["fown"],
+                            self.free_at, self.gamma, self.grow_cells, self.divide_at, b["fptr"], b["fidx"], b["fown"],
                             b["batches"], self.fpar, self.ipar, self.rng_state,
                             self.dstate, self.counts, b["grad"], b["cell_vol"], b["terms"], self.work, self.trial)
 
@@ -247,7 +273,8 @@ class Integrator:
         previous lengths, refractory times and the rosette table (its junction rows) by
         junction identity; the two halves of each cut junction and the new junction
         between the daughters are fresh junctions (previous length 0, or the hysteresis
-        mark; refractory until t + refractory_time); the cell arrays get a row for
+        mark; refractory until t + refractory_time; with the OU scheme a line tension
+        drawn from N(0, sigma(t)^2), the others keep theirs); the cell arrays get a row for
         daughter B; neither daughter grows (both V0 = 1).  Buffers and the rosette-trial
         scratch are rebuilt for the new sizes (a division is rare: a few hundred per run,
         each far cheaper than the ~10^5 steps between them), and the next step's energy is
@@ -300,6 +327,10 @@ class Integrator:
         self.prev_len = per_junction(self.prev_len, kp.EXEMPT if rule.flip_back == "hysteresis" else 0.0)
         self.free_at = per_junction(self.free_at, t + rule.refractory_time if rule.flip_back == "refractory"
                                     else -np.inf)
+        self.gamma = per_junction(self.gamma, 0.0)
+        if rule.activity == "ou" and self.dstate[kp.D_OU_NEXT] < np.inf:  # fresh junctions: the stationary law
+            for e in np.sort(fresh_rows):
+                kd.draw_line_tensions(self.gamma, int(e), int(e) + 1, rule.level(t), self.rng_state)
         n_ros = self.n_rosettes
         ros_e = np.zeros(n_e, dtype=np.int32)
         ros_e[:n_ros] = dmap.junction_map[self.ros_e[:n_ros]]
@@ -353,10 +384,14 @@ class Integrator:
     def resolve_rosettes(self) -> None:
         """Split every open rosette now (used at the end of a run) and rebuild the faces."""
         tis = self.tissue
+        fresh = self.ros_e[: self.n_rosettes].copy()
         if self.n_rosettes:
             kr.resolve_all(tis.pos, tis.n_verts, tis.rings, tis.n_sides, tis.junctions, tis.alias,
                            tis.in_rosette, self.cell_ros, self.ros_e, self.ros_cells, self.ros_t,
                            self.counts, self.rule.split_length, self.work, self.prev_len)
+            if self.rule.activity == "ou" and self.dstate[kp.D_OU_NEXT] < np.inf:  # new junctions, as in the loop
+                for e in fresh:
+                    kd.draw_line_tensions(self.gamma, int(e), int(e) + 1, self.rule.level(self.t), self.rng_state)
             tis.topology_changed()
             self.buf = tis.buffers()
             self.counts[kp.C_N_FACES] = self.buf["n_faces"]

@@ -2,6 +2,7 @@
 
 w = sum_cells (alpha A_a + beta A_b) + sum_junctions A_l
     + K_cell sum_cells (V_c - V0)^2 + K_lumen (V_lumen - v_lumen)^2      (MODEL.md "Energy")
+    [+ sum_junctions gamma_i (l_a,i + l_b,i)   with the OU activity scheme]
 
 Units: energy in Gamma_l V_cell^(2/3), gradient in Gamma_l V_cell^(1/3).
 """
@@ -38,18 +39,27 @@ ENERGY_TERMS = (
                "Gamma_l V_cell^(2/3)"),
     EnergyTerm("lumen_volume", "e_lumen_volume", mk.T_LUMEN_VOLUME, "K_lumen (V_lumen - v_lumen)^2",
                "Gamma_l V_cell^(2/3)"),
+    EnergyTerm("line_tension", "e_line_tension", mk.T_LINE_TENSION,
+               "sum_junctions gamma_i (l_apical,i + l_basal,i) (OU scheme; 0 otherwise)", "Gamma_l V_cell^(2/3)"),
 )
 #: trace / catalog columns of the terms, e_apical .. e_lumen_volume
 ENERGY_COLUMNS = tuple(term.column for term in ENERGY_TERMS)
 
 
 def tissue_energy(tissue: Tissue, alpha: float, beta: float, k_cell: float = 100.0,
-                  k_lumen: float = 100.0, v_lumen: float = 100.0):
-    """(w, terms, grad (2V,3)) of a Tissue; ``terms`` as in :func:`energy_and_gradient`."""
+                  k_lumen: float = 100.0, v_lumen: float = 100.0, line_tension: np.ndarray | None = None):
+    """(w, terms, grad (2V,3)) of a Tissue; ``terms`` as in :func:`energy_and_gradient`.
+
+    ``line_tension``: the OU scheme's gamma per junction (E,) [Gamma_l V_cell^(1/3)], or
+    None (no line-tension term)."""
     b = tissue.buffers()
     w = mk.energy_gradient(tissue.pos, tissue.n_cells, float(alpha), float(beta), float(k_cell),
                            tissue.v0_cell, float(k_lumen), float(v_lumen), b["grad"], b["cell_vol"],
                            b["terms"], b["batches"])
+    if line_tension is not None:
+        w += mk.line_tension_energy_gradient(tissue.pos, tissue.n_verts, tissue.junctions, tissue.alias,
+                                             tissue.in_rosette, np.asarray(line_tension, dtype=np.float64),
+                                             b["grad"], b["terms"])
     t = b["terms"]
     terms = {term.name: float(t[term.slot]) for term in ENERGY_TERMS}
     terms["v_lumen"] = float(t[mk.T_V_LUMEN])

@@ -30,7 +30,7 @@ class SimulationResult:
 TRACE_COLUMNS = (
     "t", "phase", "energy", "force_max", *ENERGY_COLUMNS, "v_lumen", "cell_volume_mean", "cell_volume_std",
     "reduced_volume",
-    "k_t1", "t1_passive", "t1_active", "t1_refused", "t1_active_lost", "n_rosettes", "t1_held", "t1_reverted",
+    "k_t1", "sigma", "gamma_sd", "t1_passive", "t1_active", "t1_refused", "t1_active_lost", "n_rosettes", "t1_held", "t1_reverted",
     "n_cells", *[f"cells_n{n}" for n in SIDE_CLASSES], "cells_n13plus",
 )
 INT_COLUMNS = ("phase", "t1_passive", "t1_active", "t1_refused", "t1_active_lost", "n_rosettes", "t1_held",
@@ -91,7 +91,8 @@ def t1_rule(spec):
                   resolution=spec.t1.resolution, flip_back=spec.t1.flip_back,
                   refractory_time=spec.t1.refractory_time, profile=act.profile,
                   k0=act.k_t1 * act.rate_scale(spec.model.n_cells),
-                  t_max=act.duration if act.duration is not None else spec.protocol.t_max)
+                  t_max=act.duration if act.duration is not None else spec.protocol.t_max,
+                  activity=act.scheme, sigma0=act.sigma, tau_ou=act.tau, ou_dt=act.ou_dt)
 
 
 def growth_rule(spec):
@@ -109,7 +110,9 @@ def growth_rule(spec):
 def model_rules(spec, flips: int) -> dict[str, str]:
     """The rule choices in force, recorded in every output (MODEL.md)."""
     return {
-        "energy": "sum alpha*A_a + beta*A_b + sum_junctions A_l + K_cell*sum (V-V0)^2 + K_lumen*(V_l-v_l)^2 (no 1/2)",
+        "energy": ("sum alpha*A_a + beta*A_b + sum_junctions A_l + K_cell*sum (V-V0)^2 + K_lumen*(V_l-v_l)^2 (no 1/2)"
+                   + (" + sum_junctions gamma_i (l_a,i + l_b,i) (OU line tensions)"
+                      if spec.activity.scheme == "ou" else "")),
         "faces": "fan of triangles around the vertex mean (mean moves with the vertices)",
         "lumen_volume": "volume enclosed by the apical surface",
         "integrator": ("explicit Euler r <- r - dt grad w, mobility 1" if spec.protocol.integrator == "euler" else
@@ -191,14 +194,13 @@ class _Recorder:
         self.snapshots: list[dict] = []
 
     def trace(self, t: float, phase: int, integrator, replace_last: bool = False) -> float:
-        from .kernels.dynamics import k_t1
-        from .kernels.params import PROFILES
-
         m = self.spec.model
         tissue = integrator.tissue  # the current one: a division replaces it
-        w, terms, _ = tissue_energy(tissue, m.alpha, m.beta, m.k_cell, m.k_lumen, integrator.mechanics.v_lumen)
-        vols = terms["cell_volumes"]
         rule = integrator.rule
+        ou = rule.activity == "ou"
+        w, terms, _ = tissue_energy(tissue, m.alpha, m.beta, m.k_cell, m.k_lumen, integrator.mechanics.v_lumen,
+                                    line_tension=integrator.gamma if ou else None)
+        vols = terms["cell_volumes"]
         c = integrator.t1_counts()
         if replace_last and self.rows:
             self.rows.pop()
@@ -206,7 +208,8 @@ class _Recorder:
         self.rows.append((t, phase, w, terms["force_max"], *[terms[term.name] for term in ENERGY_TERMS],
                           terms["v_lumen"],
                           float(vols.mean()), float(vols.std()), reduced_volume(*tissue_midplane_area_volume(tissue)),
-                          k_t1(t, PROFILES[rule.profile], rule.k0, rule.t_max),
+                          0.0 if ou else rule.level(t), rule.level(t) if ou else 0.0,
+                          float(integrator.gamma[tissue.in_rosette == 0].std()) if ou else 0.0,
                           c["t1_passive"], c["t1_active"], c["t1_refused"], c["t1_active_lost"],
                           c["n_rosettes"], c["t1_held"], c["t1_reverted"], tissue.n_cells, *census.values()))
         return w

@@ -139,11 +139,23 @@ class T1Params(StrictModel):
 
 
 class ActivityParams(StrictModel):
-    """Active T1 rate k_T1(t) of the main phase (Results, Methods)."""
+    """Junctional activity of the main phase (Results, Methods): an active T1 rate k_T1(t)
+    (scheme ``rate``) or fluctuating line tensions of s.d. sigma(t) (scheme ``ou``), with
+    one temporal profile for either."""
 
+    scheme: Literal["rate", "ou"] = Field(
+        "rate", description="rate: active T1s at rate k_T1(t); ou: Ornstein-Uhlenbeck line tensions gamma_i on "
+                            "every junction's apical and basal edges, no active T1s (MODEL.md \"OU line-tension "
+                            "scheme\"; the paper's T1 threshold there is t1.dl = 0.01)")
     profile: Literal["none", "constant", "linear", "step"] = Field(
-        "none", description="linear: k0 (T - t)/T; step: k0 then 0 at T/2; constant: k0; T = duration")
-    k_t1: float = Field(0.0, ge=0.0, description="k_T1^(0), the rate at t = 0 [1/tau_0]")
+        "none", description="of k_T1(t) or sigma(t): linear: a0 (T - t)/T; step: a0 then 0 at T/2; constant: a0; "
+                            "T = duration")
+    k_t1: float = Field(0.0, ge=0.0, description="k_T1^(0), the rate at t = 0 [1/tau_0] (scheme rate)")
+    sigma: float = Field(0.0, ge=0.0, description="sigma^(0), the long-time s.d. of the line tensions at t = 0 "
+                                                  "[Gamma_l V_cell^(1/3)] (scheme ou)")
+    tau: float = Field(1.0, gt=0.0, description="OU correlation time tau of the line tensions [tau_0] (scheme ou)")
+    ou_dt: float = Field(1e-3, gt=0.0, description="time between exact OU updates of the line tensions, a "
+                                                   "multiple of protocol.dt [tau_0] (scheme ou)")
     rescale_with_n_cells: bool = Field(
         False, description="k_T1 -> k_T1 E(N_c)/E(300), E = 3 N_c - 6 junctions (Methods)")
     duration: Optional[float] = Field(
@@ -152,8 +164,16 @@ class ActivityParams(StrictModel):
 
     @model_validator(mode="after")
     def _profile(self) -> "ActivityParams":
-        if self.profile == "none" and self.k_t1 > 0.0:
-            raise ValueError(f"activity.profile: 'none' with k_t1 = {self.k_t1:g}; choose constant, linear or step")
+        amplitude, name = (self.sigma, "sigma") if self.scheme == "ou" else (self.k_t1, "k_t1")
+        if self.profile == "none" and amplitude > 0.0:
+            raise ValueError(f"activity.profile: 'none' with {name} = {amplitude:g}; choose constant, linear or step")
+        if self.scheme == "ou" and self.k_t1 > 0.0:
+            raise ValueError(f"activity.k_t1 = {self.k_t1:g} with scheme 'ou': the OU scheme has no active T1 "
+                             f"rate (its T1s come from the line tensions); set k_t1: 0")
+        if self.scheme == "rate" and self.sigma > 0.0:
+            raise ValueError(f"activity.sigma = {self.sigma:g} with scheme 'rate': line tensions need scheme: ou")
+        if self.scheme == "ou" and self.rescale_with_n_cells:
+            raise ValueError("activity.rescale_with_n_cells rescales the active T1 rate, which scheme 'ou' has not")
         return self
 
     def rate_scale(self, n_cells: int) -> float:
@@ -214,6 +234,16 @@ class RunSpec(StrictModel):
                              f"cell's V0 rises from 1 to 2 and both daughters start at 1")
         if g.tau_g < self.protocol.dt:
             raise ValueError(f"growth.tau_g: {g.tau_g:g} is shorter than one time step dt = {self.protocol.dt:g}")
+        return self
+
+    @model_validator(mode="after")
+    def _ou(self) -> "RunSpec":
+        if self.activity.scheme != "ou":
+            return self
+        check_multiple(self.activity.ou_dt, self.protocol.dt, "activity.ou_dt")
+        if self.t1.resolution != "split":
+            raise ValueError(f"t1.resolution: '{self.t1.resolution}' weighs the rosette's ways without the line "
+                             f"tensions; with activity.scheme 'ou' use 'split' (the paper's)")
         return self
 
     def resolved(self) -> dict[str, Any]:

@@ -235,14 +235,21 @@ def test_run_fake_unstable_exit_1_file_written(tiny, outdir, fake_simulate):
 def fake_bench(monkeypatch):
     calls = []
 
-    def run_benchmarks(n_cells, steps, repeats=5, k_t1=0.0, scheme="euler", dt=1e-4, growth_tau_d=0.0):
-        calls.append((list(n_cells), steps, repeats, scheme, dt) + ((growth_tau_d,) if growth_tau_d else ()))
+    from organoid_cli.bench import bench_table
+
+    def run_benchmarks(n_cells, steps, repeats=5, k_t1=0.0, scheme="euler", dt=1e-4, growth_tau_d=0.0,
+                       ou_sigma=0.0, ou_dt=1e-3):
+        calls.append((list(n_cells), steps, repeats, scheme, dt) + ((growth_tau_d,) if growth_tau_d else ())
+                     + ((ou_sigma, ou_dt) if ou_sigma else ()))
         return [dict(n_cells=n, steps=steps, repeats=repeats, compile_s=1.5, scheme=scheme, dt=dt,
-                     steps_per_s=1e6 / n, us_per_step=n / 1.0, growth_tau_d=g, divisions=3 if g else 0)
-                for n in n_cells for g in [0.0] + ([growth_tau_d] if growth_tau_d else [])]
+                     steps_per_s=1e6 / n, us_per_step=n / 1.0, growth_tau_d=g, divisions=3 if g else 0,
+                     ou_sigma=sig, ou_dt=ou_dt if sig else 0.0)
+                for n in n_cells for sig in [0.0] + ([ou_sigma] if ou_sigma else [])
+                for g in [0.0] + ([growth_tau_d] if growth_tau_d else [])]
 
     mod = types.ModuleType("organoid_cli.bench")
     mod.run_benchmarks = run_benchmarks
+    mod.bench_table = bench_table
     monkeypatch.setitem(sys.modules, "organoid_cli.bench", mod)
     return calls
 
@@ -268,8 +275,8 @@ def test_bench_fake_integrator(fake_bench):
     assert res.exit_code == 0, res.stderr
     assert fake_bench == [([100], 2000, 7, "lumen_implicit", 5e-4)]
     row = res.stdout.strip().splitlines()[2].split()
-    assert row[2] == "lumen_implicit" and float(row[3]) == 5e-4
-    assert float(row[7]) == pytest.approx(1e6 / 100 * 5e-4, abs=0.01)  # tau_0 per second = steps/s x dt
+    assert row[3] == "lumen_implicit" and float(row[4]) == 5e-4
+    assert float(row[8]) == pytest.approx(1e6 / 100 * 5e-4, abs=0.01)  # tau_0 per second = steps/s x dt
     bad = invoke("bench", "--integrator", "rk4")
     assert bad.exit_code == 2 and bad.stderr.strip() == "organoid: error: --integrator rk4: euler or lumen_implicit"
 
@@ -281,6 +288,16 @@ def test_bench_fake_growth(fake_bench):
     lines = res.stdout.strip().splitlines()
     assert "growth tau_d" in lines[0] and "divisions" in lines[0]
     assert lines[2].split()[-3:] == ["-", "0", "100"] and lines[3].split()[-3:] == ["20", "3", "100"]
+
+
+def test_bench_fake_ou(fake_bench):
+    """--ou SIGMA adds a row with the OU scheme; its 'OU sigma' column reads sigma/ou_dt."""
+    res = invoke("bench", "--nc", "100", "--ou", "0.35", "--ou-dt", "1e-4")
+    assert res.exit_code == 0, res.stderr
+    assert fake_bench == [([100], 2000, 7, "euler", 1e-4, 0.35, 1e-4)]
+    lines = res.stdout.strip().splitlines()
+    assert "OU sigma" in lines[0]
+    assert lines[2].split()[2] == "-" and lines[3].split()[2] == "0.35/0.0001"
 
 
 def test_bench_bad_nc():

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from organoid_cli.kernels.dynamics import k_t1
+from organoid_cli.kernels.dynamics import activity_level
 from organoid_cli.kernels.params import PROFILES
 from organoid_cli.protocol import rescaled_lumen_volume
 from organoid_cli.simulate import t1_rule
@@ -37,7 +37,8 @@ RUN_COUNTS = {
     "dt_study_nc300": 4 * 2 * 5,
     "suppfig4b": 5 * 3,
     "t1_rules": 14 * 4,
-    "fig4a": 4 * 10,  # the Fig. 1d pairs x 10 growing instances (the paper: 25; see its header)
+    "fig4a": 4 * 10,
+    "fig2_ou": 2 * 4,  # profiles x sigma^(0)  # the Fig. 1d pairs x 10 growing instances (the paper: 25; see its header)
 }
 #: the growing-organoid run specs of Fig. 4 -> (alpha, beta), activity (profile, k_T1^(0)), t_max
 FIG4_RUNS = {
@@ -199,7 +200,8 @@ def test_fig2e_step_profile():
         assert pair(r) == (0.7, 0.5) and s.model.n_cells == 300 and s.model.resolved_v_lumen() == 100.0
         assert (s.activity.profile, s.protocol.t_max) == ("step", 1000.0)
         rule = t1_rule(s)
-        rate = functools.partial(k_t1.py_func, profile=PROFILES[rule.profile], k0=rule.k0, t_max=rule.t_max)
+        rate = functools.partial(activity_level.py_func, profile=PROFILES[rule.profile], amplitude=rule.k0,
+                                 t_max=rule.t_max)
         assert rate(0.0) == rate(499.9) == s.activity.k_t1  # k0 for t < 500 ...
         assert rate(500.0) == rate(999.0) == 0.0  # ... then none
 
@@ -397,3 +399,33 @@ def test_fig4a_four_pairs_of_growing_replicas():
         for section, field in (("model", "alpha"), ("model", "beta"), ("output", "snapshot_dt")):
             d[section].pop(field), base[section].pop(field, None)
         assert d == {k: v for k, v in base.items() if k not in ("name", "seed")}  # the rest is fig4e's
+
+
+#: the OU-scheme run specs of Fig. 2h-m -> (profile, sigma^(0))
+FIG2_OU_RUNS = {"fig2i": ("linear", 0.15), "fig2j": ("linear", 0.35), "fig2l": ("step", 0.15),
+                "fig2m": ("step", 0.25)}
+
+
+@pytest.mark.parametrize("name", sorted(FIG2_OU_RUNS))
+def test_fig2_ou_run_specs(name):
+    """Fig. 2i, j, l, m: the OU scheme at (0.7, 0.5), N_c = 300, v_lumen = 100, t_max = 1000,
+    the paper's T1 threshold 0.01 and tau = 1, no active rate; sigma(t) of the panel."""
+    path = CONFIGS / f"{name}.yaml"
+    s = load_spec(path)
+    assert (s.model.alpha, s.model.beta, s.model.n_cells, s.model.v_lumen) == (0.7, 0.5, 300, 100.0)
+    assert (s.protocol.dt, s.protocol.t_max, s.t1.dl, s.t1.resolution) == (1e-4, 1000.0, 0.01, "split")
+    a = s.activity
+    assert (a.scheme, a.profile, a.sigma, a.tau, a.k_t1) == ("ou", *FIG2_OU_RUNS[name], 1.0, 0.0)
+    rule = t1_rule(s)
+    assert rule.level(0.0) == a.sigma and rule.level(999.0) == (pytest.approx(a.sigma * 1e-3)
+                                                                  if a.profile == "linear" else 0.0)
+    text = path.read_text()
+    assert "core-hours" in text and "What the paper says" in text and "What we chose" in text
+
+
+def test_fig2_ou_sweep_covers_both_profiles_and_the_paper_sigmas():
+    _, runs = expand("fig2_ou")
+    got = {(r.spec.activity.profile, r.spec.activity.sigma) for r in runs}
+    assert got == {(p, s) for p in ("linear", "step") for s in (0.05, 0.15, 0.25, 0.35)}
+    assert {(p, s) for p, s in FIG2_OU_RUNS.values()} <= got
+    assert all(r.spec.activity.scheme == "ou" and r.spec.t1.dl == 0.01 for r in runs)

@@ -389,6 +389,49 @@ def open_rosettes(relaxed):
     return tis, pairs
 
 
+def test_line_tension_gradient_with_open_rosettes_matches_central_differences(open_rosettes, geom):
+    """The OU scheme's w_gamma = sum gamma_i (l_a,i + l_b,i) (seeded gamma ~ N(0, 0.3^2) on
+    every junction, rosette junctions included) with 3 rosettes open: the gradient of the
+    whole energy with the term minus the one without it against central differences of
+    ``terms["line_tension"]`` (h = 1e-6, |fd - analytic| <= 1e-6 max|analytic|) on every
+    coordinate of the merged vertices and of their neighbours along a junction, and 60
+    random ones (seed 5); a collapsed junction adds nothing (its pair is one vertex), the
+    hidden partner rows get no gradient and moving them changes nothing."""
+    tis0, pairs = open_rosettes
+    tis = _clone(tis0)
+    nv = tis.n_verts
+    gamma = 0.3 * np.random.default_rng(5).standard_normal(tis.n_junctions)
+
+    def with_line(tissue):
+        return tissue_energy(tissue, ALPHA, BETA, K_CELL, K_LUMEN, V_LUMEN, line_tension=gamma)
+
+    w, terms, g = with_line(tis)
+    w0, _, g0 = _energy(tis)
+    g = g - g0
+    assert terms["line_tension"] != 0.0 and w == pytest.approx(w0 + terms["line_tension"], rel=1e-14)
+    hidden = [k for _, k in pairs] + [k + nv for _, k in pairs]
+    assert np.all(g[hidden] == 0.0)
+    rows = set()
+    for j, _ in pairs:
+        rows.update([j, j + nv])
+        for e in np.flatnonzero((tis.alias[tis.junctions[:, :2]] == j).any(axis=1)):
+            for v in tis.junctions[e, :2]:
+                rows.update([int(tis.alias[v]), int(tis.alias[v]) + nv])
+    coords = {3 * r + d for r in rows for d in range(3)}
+    visible = np.setdiff1d(np.arange(tis.pos.size), [3 * r + d for r in hidden for d in range(3)])
+    coords.update(np.random.default_rng(5).choice(visible, 60, replace=False).tolist())
+    coords = np.array(sorted(coords))
+    fd = geom.central_differences(tis, lambda t: with_line(t)[1]["line_tension"], coords, 1e-6)
+    scale = np.abs(g).max()
+    err = np.abs(fd - g.ravel()[coords])
+    assert err.max() <= 1e-6 * scale, (err.max(), scale, coords[np.argmax(err)])
+    for r in hidden:
+        x0 = tis.pos.copy()
+        tis.pos[r, 0] += 1e-3
+        assert with_line(tis)[1]["line_tension"] == terms["line_tension"]
+        tis.pos[:] = x0
+
+
 @pytest.mark.parametrize("term", list(TERM_PARAMS))
 def test_gradient_with_open_rosettes_matches_central_differences(open_rosettes, term):
     """Per term (isolated as in test_energy.py), |fd - analytic| <= 1e-6 max|analytic|,
@@ -754,16 +797,16 @@ def test_t1_refused_when_a_cell_is_already_in_a_rosette(shell):
 def test_activity_profiles():
     k0, t_max = 200.0, 10.0
     for t in (0.0, 1.0, 4.999, 5.0, 9.0, 10.0, 12.0):
-        assert kd.k_t1(t, kp.PROFILE_NONE, k0, t_max) == 0.0
-        assert kd.k_t1(t, kp.PROFILE_CONSTANT, k0, t_max) == k0
-        assert kd.k_t1(t, kp.PROFILE_LINEAR, k0, t_max) == pytest.approx(max(0.0, k0 * (t_max - t) / t_max),
+        assert kd.activity_level(t, kp.PROFILE_NONE, k0, t_max) == 0.0
+        assert kd.activity_level(t, kp.PROFILE_CONSTANT, k0, t_max) == k0
+        assert kd.activity_level(t, kp.PROFILE_LINEAR, k0, t_max) == pytest.approx(max(0.0, k0 * (t_max - t) / t_max),
                                                                        rel=1e-14, abs=0)
-        assert kd.k_t1(t, kp.PROFILE_STEP, k0, t_max) == (k0 if t < t_max / 2 else 0.0)
-    assert kd.k_t1(t_max, kp.PROFILE_LINEAR, k0, t_max) == 0.0
-    assert kd.k_t1(0.0, kp.PROFILE_LINEAR, k0, t_max) == k0
+        assert kd.activity_level(t, kp.PROFILE_STEP, k0, t_max) == (k0 if t < t_max / 2 else 0.0)
+    assert kd.activity_level(t_max, kp.PROFILE_LINEAR, k0, t_max) == 0.0
+    assert kd.activity_level(0.0, kp.PROFILE_LINEAR, k0, t_max) == k0
     for profile in (kp.PROFILE_NONE, kp.PROFILE_CONSTANT, kp.PROFILE_LINEAR, kp.PROFILE_STEP):
-        assert kd.k_t1(-1e-9, profile, k0, t_max) == 0.0  # pre-relaxation
-        assert kd.k_t1(-3.0, profile, k0, t_max) == 0.0
+        assert kd.activity_level(-1e-9, profile, k0, t_max) == 0.0  # pre-relaxation
+        assert kd.activity_level(-3.0, profile, k0, t_max) == 0.0
     # every profile a run spec accepts has its own kernel code
     from typing import get_args
 

@@ -3,7 +3,17 @@
 One call advances ``n_steps`` steps without returning to Python.  Each step
 (MODEL.md "Dynamics", "T1 transitions"):
 
-1. energy and exact gradient (``mechanics.energy_gradient``) on the face list;
+0. with the OU activity scheme (``ipar[I_ACTIVITY]``, MODEL.md "OU line-tension
+   scheme"), in the main phase: at its first step every junction's line tension is drawn
+   from the stationary law N(0, sigma(0)^2); then every ``ou_dt`` (a time, so the
+   statistics do not depend on dt) the exact OU transition over ou_dt with sigma at the
+   interval's midpoint (``ou_update``), and the energy the rise test compares the next
+   step with is corrected by what the new tensions alone change; a junction that a
+   rosette leaves (a new junction) draws a fresh tension from N(0, sigma(t)^2); there are
+   no active T1s in this scheme (the passive threshold, dl = 0.01 in the paper, makes
+   the T1s);
+1. energy and exact gradient (``mechanics.energy_gradient``) on the face list, plus the
+   line-tension term w_gamma = sum gamma_i (l_a,i + l_b,i) with the OU scheme;
 2. stability checks -- the step is refused, not applied, when the energy or gradient is
    not finite, when a vertex would move more than ``max_step``, or when the energy keeps
    rising: a stable explicit-Euler step never raises the energy of a gradient flow, so
@@ -65,33 +75,83 @@ from . import mechanics as mk
 from . import rng
 from . import t1 as kt
 from .params import (
-    C_ACTIVE, C_ACTIVE_LOST, C_DIVIDE_CELL, C_HELD, C_N_FACES, C_N_GROWING, C_N_ROSETTES, C_ONSETS,
+    ACTIVITY_OU, C_ACTIVE, C_ACTIVE_LOST, C_DIVIDE_CELL, C_HELD, C_N_FACES, C_N_GROWING, C_N_ROSETTES, C_ONSETS,
     C_PASSIVE, C_REFUSED, C_REVERTED, D_ENERGY, D_GROW_LAMBDA, D_GROW_TAU, D_LAMBDA, D_RISING,
     D_STEPS, D_T, D_T1_RATE, D_TAU, EXEMPT, FLIP_BACK_HYSTERESIS, FLIP_BACK_REFRACTORY, F_ALPHA,
     F_BETA, F_DL, F_DT, F_K0, F_K_CELL, F_K_LUMEN, F_MAX_STEP, F_REFRACTORY, F_RISE_WINDOW,
     F_ROSETTE_TIME, F_SPLIT, F_TAU_D, F_TAU_G, F_T_MAX, F_V_LUMEN, I_FLIP_BACK, I_GROWTH, I_LENGTH,
     I_PASSIVE, I_PROFILE, I_RESOLUTION, I_SCHEME, LENGTH_MIDPLANE, PROFILE_CONSTANT, PROFILE_LINEAR,
-    PROFILE_NONE, RESOLUTION_FORCES_FASTEST, RESOLUTION_SPLIT, SCHEME_LUMEN_IMPLICIT,
+    PROFILE_NONE, RESOLUTION_FORCES_FASTEST, RESOLUTION_SPLIT, SCHEME_LUMEN_IMPLICIT, D_OU_NEXT, F_OU_DT,
+    F_SIGMA0, F_TAU_OU, I_ACTIVITY,
 )
 from .rosettes import (
-    DECIDE_HOLD, DECIDE_REVERT, RosetteTrial, resolve_rosette, revert_rosette, rosette_decision,
+    DECIDE_HOLD, DECIDE_REVERT, DECIDE_SPLIT, RosetteTrial, resolve_rosette, revert_rosette, rosette_decision,
     start_rosette,
 )
 
 
 @njit(cache=True)
-def k_t1(t, profile, k0, t_max):
-    """Active T1 rate k_T1(t) [1/tau_0] of the main phase (t >= 0); zero before it (t < 0).
+def activity_level(t, profile, amplitude, t_max):
+    """The activity profile of the main phase (t >= 0), zero before it (t < 0): the active
+    T1 rate k_T1(t) [1/tau_0] of the rate scheme (amplitude k_T1^(0)) or the line-tension
+    s.d. sigma(t) [Gamma_l V_cell^(1/3)] of the OU scheme (amplitude sigma^(0)).
 
-    linear: k0 (t_max - t)/t_max;  step: k0 for t < t_max/2, then 0;  constant: k0.
+    linear: amplitude (t_max - t)/t_max;  step: amplitude for t < t_max/2, then 0;
+    constant: amplitude.
     """
     if t < 0.0 or profile == PROFILE_NONE:
         return 0.0
     if profile == PROFILE_CONSTANT:
-        return k0
+        return amplitude
     if profile == PROFILE_LINEAR:
-        return max(0.0, k0 * (t_max - t) / t_max) if t_max > 0.0 else 0.0
-    return k0 if t < 0.5 * t_max else 0.0
+        return max(0.0, amplitude * (t_max - t) / t_max) if t_max > 0.0 else 0.0
+    return amplitude if t < 0.5 * t_max else 0.0
+
+
+@njit(cache=True)
+def draw_line_tensions(gamma, first, last, sigma, rng_state):
+    """gamma[first:last] <- sigma N(0, 1): the stationary law of the OU process at s.d.
+    sigma (the start of the main phase, a fresh junction); pairs of normals, in order."""
+    e = first
+    while e < last:
+        z1, z2 = rng.normal_pair(rng_state)
+        gamma[e] = sigma * z1
+        if e + 1 < last:
+            gamma[e + 1] = sigma * z2
+        e += 2
+
+
+@njit(cache=True, fastmath=mk.FASTMATH, error_model="numpy")
+def ou_update(gamma, interval, tau, sigma, rng_state, pos, n_verts, junctions):
+    """The exact Ornstein--Uhlenbeck transition of every junction's line tension over
+    ``interval`` (d gamma = -gamma/tau dt + xi, <xi xi'> = (2 sigma^2/tau) delta):
+
+        gamma <- gamma e^(-interval/tau) + sigma sqrt(1 - e^(-2 interval/tau)) N(0, 1),
+
+    exact in law for any interval at constant sigma (sigma passed at the interval's
+    midpoint for a varying profile).  Returns sum_i (gamma_new - gamma_old)(l_a + l_b) at
+    ``pos``: what the update alone changes in w_gamma (the rise test compares with it)."""
+    decay = np.exp(-interval / tau)
+    kick = sigma * np.sqrt(1.0 - decay * decay)
+    dw = 0.0
+    n = gamma.shape[0]
+    e = 0
+    while e < n:
+        if kick > 0.0:
+            z1, z2 = rng.normal_pair(rng_state)
+        else:
+            z1 = 0.0
+            z2 = 0.0
+        for q in range(2):
+            if e + q >= n:
+                break
+            g_old = gamma[e + q]
+            g = g_old * decay + kick * (z1 if q == 0 else z2)
+            gamma[e + q] = g
+            la2, lb2 = kt.junction_squared_lengths(pos, n_verts, junctions[e + q, 0], junctions[e + q, 1])
+            dw += (g - g_old) * (np.sqrt(la2) + np.sqrt(lb2))
+        e += 2
+    return dw
 
 
 class LoopState(NamedTuple):
@@ -115,6 +175,7 @@ class LoopState(NamedTuple):
     ros_t: np.ndarray       # (E,) float64: time rosette r is due
     prev_len: np.ndarray    # (E,) float64: junction length at the previous step (passive rule)
     free_at: np.ndarray     # (E,) float64: time from which a fresh junction may flip passively (refractory rule)
+    gamma: np.ndarray       # (E,) float64: line tension of each junction (the OU scheme; zeros otherwise)
     # growth (ipar[I_GROWTH]); the list is short (about N_c tau_g / tau_d cells plus waiting ones)
     grow_cells: np.ndarray  # (Nc,) int32: the growing cells, first counts[C_N_GROWING] entries
     divide_at: np.ndarray   # (Nc,) float64: +inf not growing; -inf growing (offered for division as soon
@@ -157,7 +218,7 @@ def run_steps(st, n_steps):
     pos, n_verts, rings, n_sides, junctions = st.pos, st.n_verts, st.rings, st.n_sides, st.junctions
     v0_cell, alias, in_rosette = st.v0_cell, st.alias, st.in_rosette
     cell_ros, ros_e, ros_cells, ros_t, prev_len = st.cell_ros, st.ros_e, st.ros_cells, st.ros_t, st.prev_len
-    free_at = st.free_at
+    free_at, gamma = st.free_at, st.gamma
     grow_cells, divide_at = st.grow_cells, st.divide_at
     fptr, fidx, fown, batches = st.fptr, st.fidx, st.fown, st.batches
     fpar, ipar, rng_state, dstate, counts = st.fpar, st.ipar, st.rng_state, st.dstate, st.counts
@@ -199,6 +260,11 @@ def run_steps(st, n_steps):
     tau = dstate[D_TAU]
     t1_rate = dstate[D_T1_RATE]
     growth = ipar[I_GROWTH] != 0
+    ou = ipar[I_ACTIVITY] == ACTIVITY_OU
+    sigma0 = fpar[F_SIGMA0]
+    tau_ou = fpar[F_TAU_OU]
+    ou_dt = fpar[F_OU_DT]
+    ou_next = dstate[D_OU_NEXT]
     onset_rate = dt / fpar[F_TAU_D] if growth else 0.0  # integrated onset rate per non-growing cell and step
     dv_grow = dt / fpar[F_TAU_G] if growth else 0.0
     lam_g = dstate[D_GROW_LAMBDA]
@@ -207,8 +273,21 @@ def run_steps(st, n_steps):
     status = mk.STEP_OK
     done = 0
     for s in range(n_steps):
+        if ou and t >= -0.5 * dt:  # the line tensions of the main phase (zero before it)
+            if ou_next == np.inf:  # its start: the stationary law at sigma(0)
+                draw_line_tensions(gamma, 0, n_junctions, activity_level(0.0, profile, sigma0, t_max), rng_state)
+                ou_next = t + ou_dt
+                w_prev = np.inf
+            elif t >= ou_next - 0.5 * dt:
+                dw = ou_update(gamma, ou_dt, tau_ou, activity_level(t - 0.5 * ou_dt, profile, sigma0, t_max),
+                               rng_state, pos, n_verts, junctions)
+                if w_prev < np.inf:  # compare the next energy with this one at the new tensions
+                    w_prev += dw
+                ou_next += ou_dt
         w = mk.energy_gradient(pos, n_cells, alpha, beta, k_cell, v0_cell, k_lumen, v_lumen, grad,
                                cell_vol, terms, batches)
+        if ou:
+            w += mk.line_tension_energy_gradient(pos, n_verts, junctions, alias, in_rosette, gamma, grad, terms)
         gmax = terms[mk.T_FORCE2]
         if w_prev < np.inf:  # not right after a topology change, which may raise the energy
             rising *= leak
@@ -249,6 +328,7 @@ def run_steps(st, n_steps):
         while r < counts[C_N_ROSETTES]:
             if ros_t[r] <= t + 0.5 * dt:
                 changed = True
+                decision = DECIDE_SPLIT
                 if by_forces:
                     decision = rosette_decision(pos, n_verts, rings, n_sides, junctions, alias, in_rosette,
                                                 v0_cell, ros_e, ros_cells, r, split, work, fptr, fidx, fown,
@@ -263,6 +343,9 @@ def run_steps(st, n_steps):
                         counts[C_REVERTED] += 1
                 if refractory:  # the junction this rosette leaves may not flip before t + t_refractory
                     free_at[ros_e[r]] = t + t_refractory
+                if ou and decision != DECIDE_REVERT:  # a new junction: a fresh tension from the stationary law
+                    draw_line_tensions(gamma, ros_e[r], ros_e[r] + 1, activity_level(t, profile, sigma0, t_max),
+                                       rng_state)
                 resolve_rosette(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, cell_ros,
                                 ros_e, ros_cells, ros_t, counts, r, split, work, prev_len, fresh)
             else:
@@ -301,7 +384,7 @@ def run_steps(st, n_steps):
                     else:
                         counts[C_REFUSED] += 1
                 prev_len[e] = length
-        rate = k_t1(t_step, profile, k0, t_max)
+        rate = activity_level(t_step, profile, k0, t_max) if not ou else 0.0
         if rate > 0.0:
             lam += rate * dt
             while lam >= tau:
@@ -375,4 +458,5 @@ def run_steps(st, n_steps):
     dstate[D_T1_RATE] = t1_rate
     dstate[D_GROW_LAMBDA] = lam_g
     dstate[D_GROW_TAU] = tau_onset
+    dstate[D_OU_NEXT] = ou_next
     return status

@@ -45,7 +45,8 @@ EXACT_LANES = {"nsz", "arcp", "afn"}
 
 #: indices into the ``terms`` output array
 T_APICAL, T_BASAL, T_LATERAL, T_CELL_VOLUME, T_LUMEN_VOLUME, T_V_LUMEN, T_FORCE2 = 0, 1, 2, 3, 4, 5, 6
-N_TERMS = 7
+T_LINE_TENSION = 7  # w_gamma of the OU scheme (line_tension_energy_gradient); 0 from energy_gradient
+N_TERMS = 8
 
 
 
@@ -341,8 +342,62 @@ def energy_gradient(pos, n_cells, alpha, beta, k_cell, v0_cell, k_lumen, v_lumen
     terms[T_LUMEN_VOLUME] = k_lumen * dl * dl
     terms[T_V_LUMEN] = lumen
     terms[T_FORCE2] = force2
+    terms[T_LINE_TENSION] = 0.0
     return (terms[T_APICAL] + terms[T_BASAL] + terms[T_LATERAL]
             + terms[T_CELL_VOLUME] + terms[T_LUMEN_VOLUME])
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+def line_tension_energy_gradient(pos, n_verts, junctions, alias, in_rosette, gamma, grad, terms):
+    """Add the line-tension term of the OU scheme to ``grad`` and return it:
+
+        w_gamma = sum_junctions gamma_i (l_a,i + l_b,i)        [Gamma_l V_cell^(2/3)]
+
+    (paper, "Active cell rearrangements"; gamma_i [Gamma_l V_cell^(1/3)] per junction,
+    ``gamma`` (E,)), with d l / d r_j = (r_j - r_k)/l on each edge.  A junction in a
+    rosette has no edge (its pair is one vertex) and adds nothing; vertices are their
+    representatives (``alias``), so a collapsed partner's row gets no gradient, as in
+    the face list.  Afterwards ``terms[T_LINE_TENSION]`` = w_gamma and
+    ``terms[T_FORCE2]`` is the largest squared vertex force of the whole gradient.
+    No allocation."""
+    w = 0.0
+    for e in range(junctions.shape[0]):
+        if in_rosette[e] != 0:
+            continue
+        g = gamma[e]
+        j = alias[junctions[e, 0]]
+        k = alias[junctions[e, 1]]
+        jb = j + n_verts
+        kb = k + n_verts
+        dx = pos[j, 0] - pos[k, 0]
+        dy = pos[j, 1] - pos[k, 1]
+        dz = pos[j, 2] - pos[k, 2]
+        ex = pos[jb, 0] - pos[kb, 0]
+        ey = pos[jb, 1] - pos[kb, 1]
+        ez = pos[jb, 2] - pos[kb, 2]
+        la = np.sqrt(dx * dx + dy * dy + dz * dz)
+        lb = np.sqrt(ex * ex + ey * ey + ez * ez)
+        w += g * (la + lb)
+        sa = g / la if la > 0.0 else 0.0
+        sb = g / lb if lb > 0.0 else 0.0
+        grad[j, 0] += sa * dx
+        grad[j, 1] += sa * dy
+        grad[j, 2] += sa * dz
+        grad[k, 0] -= sa * dx
+        grad[k, 1] -= sa * dy
+        grad[k, 2] -= sa * dz
+        grad[jb, 0] += sb * ex
+        grad[jb, 1] += sb * ey
+        grad[jb, 2] += sb * ez
+        grad[kb, 0] -= sb * ex
+        grad[kb, 1] -= sb * ey
+        grad[kb, 2] -= sb * ez
+    force2 = 0.0
+    for r in range(grad.shape[0]):
+        force2 = max(force2, grad[r, 0] * grad[r, 0] + grad[r, 1] * grad[r, 1] + grad[r, 2] * grad[r, 2])
+    terms[T_FORCE2] = force2
+    terms[T_LINE_TENSION] = w
+    return w
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")

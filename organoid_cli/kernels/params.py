@@ -8,10 +8,15 @@ from __future__ import annotations
 F_ALPHA, F_BETA, F_K_CELL, F_K_LUMEN, F_V_LUMEN, F_DT, F_MAX_STEP, F_RISE_WINDOW = 0, 1, 2, 3, 4, 5, 6, 7
 F_DL, F_ROSETTE_TIME, F_SPLIT, F_K0, F_T_MAX, F_REFRACTORY = 8, 9, 10, 11, 12, 13
 F_TAU_D, F_TAU_G = 14, 15  # growth (ipar[I_GROWTH] != 0): onset time scale and growth time
-N_FPAR = 16
+# OU line tensions (ipar[I_ACTIVITY] == ACTIVITY_OU): sigma^(0), tau, time between exact OU updates
+F_SIGMA0, F_TAU_OU, F_OU_DT = 16, 17, 18
+N_FPAR = 19
 # integer parameters (ipar)
-I_PASSIVE, I_PROFILE, I_SCHEME, I_LENGTH, I_RESOLUTION, I_FLIP_BACK, I_GROWTH = 0, 1, 2, 3, 4, 5, 6
-N_IPAR = 7
+I_PASSIVE, I_PROFILE, I_SCHEME, I_LENGTH, I_RESOLUTION, I_FLIP_BACK, I_GROWTH, I_ACTIVITY = 0, 1, 2, 3, 4, 5, 6, 7
+N_IPAR = 8
+# activity scheme (ipar[I_ACTIVITY]): active T1 rate k_T1(t), or fluctuating (OU) line tensions sigma(t)
+ACTIVITY_RATE, ACTIVITY_OU = 0, 1
+ACTIVITY_SCHEMES = {"rate": ACTIVITY_RATE, "ou": ACTIVITY_OU}
 # rule against flip-back of fresh junctions (ipar[I_FLIP_BACK])
 FLIP_BACK_DECREASED, FLIP_BACK_HYSTERESIS, FLIP_BACK_REFRACTORY = 0, 1, 2
 FLIP_BACKS = {"decreased": FLIP_BACK_DECREASED, "hysteresis": FLIP_BACK_HYSTERESIS,
@@ -27,13 +32,14 @@ LENGTHS = {"mean": LENGTH_MEAN, "midplane": LENGTH_MIDPLANE}
 # time-step schemes (ipar[I_SCHEME]; MODEL.md "Time-step stability")
 SCHEME_EULER, SCHEME_LUMEN_IMPLICIT = 0, 1
 SCHEMES = {"euler": SCHEME_EULER, "lumen_implicit": SCHEME_LUMEN_IMPLICIT}
-# activity profiles k_T1(t)
+# activity profiles: k_T1(t) of the rate scheme, sigma(t) of the OU scheme
 PROFILE_NONE, PROFILE_CONSTANT, PROFILE_LINEAR, PROFILE_STEP = 0, 1, 2, 3
 PROFILES = {"none": PROFILE_NONE, "constant": PROFILE_CONSTANT, "linear": PROFILE_LINEAR, "step": PROFILE_STEP}
 # dynamic state (dstate, float64), kept between calls
 D_T, D_ENERGY, D_RISING, D_LAMBDA, D_TAU, D_STEPS, D_T1_RATE = 0, 1, 2, 3, 4, 5, 6
 D_GROW_LAMBDA, D_GROW_TAU = 7, 8  # growth onsets: integrated rate since the last onset, next Exp(1) threshold
-N_DSTATE = 9
+D_OU_NEXT = 9  # OU line tensions: time of the next exact update (+inf before the main phase drew them)
+N_DSTATE = 10
 # counters (counts, int64), kept between calls
 C_PASSIVE, C_ACTIVE, C_REFUSED, C_N_ROSETTES, C_N_FACES, C_ACTIVE_LOST, C_HELD, C_REVERTED = 0, 1, 2, 3, 4, 5, 6, 7
 # growth: cells in the growing list, growth onsets so far, the cell the loop returned for (STEP_DIVIDE),

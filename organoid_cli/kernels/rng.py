@@ -68,6 +68,15 @@ def exponential(state):
 
 
 @njit(cache=True)
+def normal_pair(state):
+    """Two independent N(0, 1) variates (Box--Muller on two uniforms; 1 - U keeps the
+    logarithm finite)."""
+    r = np.sqrt(-2.0 * np.log(1.0 - uniform(state)))
+    phi = 2.0 * np.pi * uniform(state)
+    return r * np.cos(phi), r * np.sin(phi)
+
+
+@njit(cache=True)
 def below(state, n):
     """Uniform integer in [0, n) (Lemire's multiply-shift; negligible bias for n << 2^32)."""
     return int((next_u64(state) >> uint64(32)) * uint64(n) >> uint64(32))
