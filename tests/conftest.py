@@ -1,5 +1,6 @@
 """Shared fixtures: the independent geometry of test_energy.py, test_tissue.py and
-test_simulate.py, the plot fixture results, and the session's own Thomson cache.
+test_simulate.py, the plot fixture results, the growing fixture results, and the
+session's own Thomson cache.
 
 The helpers are exposed as fixtures (session scope) so that the test modules do not
 import this file.  Geometry here is written independently of ``organoid_cli.kernels``:
@@ -132,7 +133,8 @@ def sides_balance(n_sides):
 
 #: modules whose tests share session fixtures: one xdist group, so the fixture runs are
 #: simulated once (make test runs pytest-xdist with --dist loadgroup)
-SHARED_FIXTURE_GROUPS = {"test_plot_diagrams": "plot_results", "test_plot_render": "plot_results"}
+SHARED_FIXTURE_GROUPS = {"test_plot_diagrams": "plot_results", "test_plot_render": "plot_results",
+                         "test_plot_growth": "growing_results"}
 
 
 def pytest_collection_modifyitems(config, items):
@@ -191,3 +193,13 @@ def plot_results(tmp_path_factory, plot_results_raw):
     out = tmp_path_factory.mktemp("plot_results") / "res"
     shutil.copytree(plot_results_raw, out)
     return analyse_results(out)
+
+
+@pytest.fixture(scope="session")
+def growing_results(tmp_path_factory):
+    """A small results directory of growing runs whose snapshots have different cell
+    counts, not analysed (tests/plot_fixtures.py, GROWING).  Tests must not change it:
+    copy it to analyse it."""
+    from plot_fixtures import build_growing
+
+    return build_growing(tmp_path_factory.mktemp("growing_results") / "res")

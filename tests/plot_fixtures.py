@@ -1,8 +1,15 @@
-"""A small results directory for the figure tests, built once per test session from
-short runs (N_c = 100, rescaled lumen): a 2x2 (alpha, beta) grid at k_T1^(0) = 0 and
-100 (linear profile), 2 replicas each, snapshots every 0.5, then analysed and
-classified.  Use it through the ``plot_results`` (analysed) and ``plot_results_raw``
-(not analysed) fixtures of conftest.py: the runs are simulated once for both."""
+"""Small results directories for the figure tests, built once per test session from
+short runs and used through the fixtures of conftest.py (the runs are simulated once).
+
+``SWEEP`` (fixtures ``plot_results``, analysed and classified, and ``plot_results_raw``,
+not analysed): N_c = 100, rescaled lumen, a 2x2 (alpha, beta) grid at k_T1^(0) = 0 and
+100 (linear profile), 2 replicas each, snapshots every 0.5.
+
+``GROWING`` (fixture ``growing_results``, not analysed): a tiny growing sweep, (alpha,
+beta) in {(1.2, 1.2), (0.7, 0.5)} x 2 replicas, N_c = 50 (rescaled lumen 0.943), tau_d =
+10, tau_g = 0.2, t_max = 1.5 (about 7 onsets per run, so the runs reach different cell
+counts at different times), trace every 0.05, snapshots every 0.5 (at t = -0.1, 0, 0.5,
+1, 1.5: snapshots of different cell counts in one file)."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -21,15 +28,38 @@ SWEEP = {
 }
 
 
-def build_results(out: Path) -> Path:
-    """Run the sweep into ``out`` (12 runs of ~1 s each), not analysed."""
+GROWING = {
+    "name": "growing",
+    "base": str(ROOT / "configs" / "demo.yaml"),
+    "set": {"name": "growing", "model.n_cells": 50, "model.lumen_rescaling": True, "model.v_lumen": None,
+            "protocol.t_pre": 0.1, "protocol.t_max": 1.5, "protocol.dt": 1e-4,
+            "activity.profile": "none", "activity.k_t1": 0.0, "activity.rescale_with_n_cells": False,
+            "growth.enabled": True, "growth.tau_d": 10.0, "growth.tau_g": 0.2, "growth.target_n_cells": 80,
+            "output.trace_dt": 0.05, "output.snapshot_dt": 0.5},
+    "axes": {"model.alpha, model.beta": [[1.2, 1.2], [0.7, 0.5]]},
+    "replicas": 2,
+}
+
+
+def run_sweep(data: dict, out: Path) -> Path:
+    """Run the sweep of the mapping ``data`` (a sweep file's content) into ``out``
+    (one process); asserts that no run failed."""
     from organoid_cli import sweep as sw
     from organoid_cli.sweepspec import SweepSpec
 
-    plan = sw.plan_sweep(SweepSpec.model_validate(SWEEP), ROOT, out)
-    report = sw.run_sweep(plan, jobs=1)
+    report = sw.run_sweep(sw.plan_sweep(SweepSpec.model_validate(data), ROOT, out), jobs=1)
     assert not report.failures, report.failures
     return out
+
+
+def build_results(out: Path) -> Path:
+    """Run the sweep SWEEP into ``out`` (12 runs of ~1 s each), not analysed."""
+    return run_sweep(SWEEP, out)
+
+
+def build_growing(out: Path) -> Path:
+    """Run the growing sweep GROWING into ``out`` (4 runs of ~1 s each), not analysed."""
+    return run_sweep(GROWING, out)
 
 
 def analyse_results(out: Path) -> Path:

@@ -1,8 +1,9 @@
 """Kind ``growth`` (plot/growth.py: reduced volume against N_c of growing runs, Fig. 4a)
-and the ``movie`` of a growing run, on a tiny growing sweep of its own: (alpha, beta) in
-{(1.2, 1.2), (0.7, 0.5)} x 2 replicas, N_c = 50 (rescaled lumen 0.943), tau_d = 10,
-tau_g = 0.2, t_max = 1.5 (about 7 onsets per run, so the runs reach different cell
-counts at different times), trace every 0.05, snapshots every 0.5."""
+and the ``movie`` of a growing run, on the tiny growing sweep of the session fixture
+``growing_results`` (tests/plot_fixtures.py, GROWING: (alpha, beta) in {(1.2, 1.2),
+(0.7, 0.5)} x 2 replicas, N_c = 50 (rescaled lumen 0.943), tau_d = 10, tau_g = 0.2, t_max
+= 1.5 (about 7 onsets per run, so the runs reach different cell counts at different
+times), trace every 0.05, snapshots every 0.5)."""
 from __future__ import annotations
 
 from importlib import import_module
@@ -10,38 +11,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from plot_fixtures import GROWING, run_sweep
 
 from organoid_cli.plot import PlotError, kinds
 from organoid_cli.store import read_run
 
-ROOT = Path(__file__).resolve().parents[1]
 KINDS = kinds()
-
-GROWING = {
-    "name": "growing",
-    "base": str(ROOT / "configs" / "demo.yaml"),
-    "set": {"name": "growing", "model.n_cells": 50, "model.lumen_rescaling": True, "model.v_lumen": None,
-            "protocol.t_pre": 0.1, "protocol.t_max": 1.5, "protocol.dt": 1e-4,
-            "activity.profile": "none", "activity.k_t1": 0.0, "activity.rescale_with_n_cells": False,
-            "growth.enabled": True, "growth.tau_d": 10.0, "growth.tau_g": 0.2, "growth.target_n_cells": 80,
-            "output.trace_dt": 0.05, "output.snapshot_dt": 0.5},
-    "axes": {"model.alpha, model.beta": [[1.2, 1.2], [0.7, 0.5]]},
-    "replicas": 2,
-}
-
-
-def run_sweep(data, out: Path) -> Path:
-    from organoid_cli import sweep as sw
-    from organoid_cli.sweepspec import SweepSpec
-
-    report = sw.run_sweep(sw.plan_sweep(SweepSpec.model_validate(data), ROOT, out), jobs=1)
-    assert not report.failures, report.failures
-    return out
-
-
-@pytest.fixture(scope="module")
-def growing(tmp_path_factory):
-    return run_sweep(GROWING, tmp_path_factory.mktemp("growing") / "res")
 
 
 @pytest.fixture
@@ -76,18 +51,18 @@ def expected_curves(results: Path) -> dict:
     return out
 
 
-def test_the_runs_grow(growing):
-    finals = [read_run(f)["trace"]["n_cells"][-1] for f in (growing / "runs").glob("*.h5")]
+def test_the_runs_grow(growing_results):
+    finals = [read_run(f)["trace"]["n_cells"][-1] for f in (growing_results / "runs").glob("*.h5")]
     assert len(finals) == 4 and all(n > 50 for n in finals)
 
 
-def test_growth_curves_are_the_replica_means_at_each_cell_count(growing, tmp_path, figures):
+def test_growth_curves_are_the_replica_means_at_each_cell_count(growing_results, tmp_path, figures):
     out = tmp_path / "g.png"
-    assert KINDS["growth"](growing, out, {}) == out
+    assert KINDS["growth"](growing_results, out, {}) == out
     assert out.stat().st_size > 5000
     (fig,) = figures
     ax = fig.axes[0]
-    want = expected_curves(growing)
+    want = expected_curves(growing_results)
     lines = ax.get_lines()
     assert len(lines) == 2
     bands = ax.collections
@@ -115,11 +90,11 @@ def test_growth_curves_are_the_replica_means_at_each_cell_count(growing, tmp_pat
     assert seen == set(want)
 
 
-def test_growth_selects_a_point(growing, tmp_path, figures):
-    KINDS["growth"](growing, tmp_path / "one.png", {"alpha": "0.7", "beta": "0.5"})
+def test_growth_selects_a_point(growing_results, tmp_path, figures):
+    KINDS["growth"](growing_results, tmp_path / "one.png", {"alpha": "0.7", "beta": "0.5"})
     assert len(figures[0].axes[0].get_lines()) == 1
     with pytest.raises(PlotError, match="growth: unknown option 'bins'"):
-        KINDS["growth"](growing, tmp_path / "x.png", {"bins": "3"})
+        KINDS["growth"](growing_results, tmp_path / "x.png", {"bins": "3"})
 
 
 def test_growth_refuses_results_without_growing_runs(tmp_path):
@@ -133,14 +108,14 @@ def test_growth_refuses_results_without_growing_runs(tmp_path):
     assert not (tmp_path / "g.png").exists()
 
 
-def test_movie_of_a_growing_run_has_one_frame_per_snapshot(growing, tmp_path):
+def test_movie_of_a_growing_run_has_one_frame_per_snapshot(growing_results, tmp_path):
     """Snapshots of different cell counts: one frame each, the canvas fixed, the frame's N_c
     in the title."""
     from PIL import Image, ImageSequence
 
     import organoid_cli.plot.movie as movie
 
-    run_file = sorted((growing / "runs").glob("*.h5"))[0]
+    run_file = sorted((growing_results / "runs").glob("*.h5"))[0]
     snaps = read_run(run_file)["snapshots"]
     counts = [len(s["cell_ptr"]) - 1 for s in snaps]
     assert len(snaps) == 5 and counts[0] == 50 and len(set(counts)) > 1  # t = -0.1, 0, 0.5, 1, 1.5
