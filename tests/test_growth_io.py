@@ -169,6 +169,39 @@ def test_final_shape_export_of_a_grown_run(analysed, tmp_path):
 # ------------------------------------------------------------------------------ analysis
 
 
+def test_analysis_of_a_grown_run_is_of_its_final_cells(analysed):
+    """/analysis/shape counts the final cells (one row per cell), its reduced volume and
+    energy terms are those of the run's last trace row (the final shape, with the
+    preferred volumes the run had at its end), and /analysis/overlap finds a clean shape."""
+    from organoid_cli.energy import ENERGY_COLUMNS
+
+    for f in _runs(analysed):
+        run = read_run(f)
+        nc, last = _n_cells(run["final"]), {name: col[-1] for name, col in run["trace"].items()}
+        shape, overlap = run["analysis"]["shape"], run["analysis"]["overlap"]
+        assert shape["n_cells"] == nc == last["n_cells"]
+        assert {name: len(v) for name, v in shape["cells"].items()} == {name: nc for name in shape["cells"]}
+        np.testing.assert_array_equal(shape["cells"]["n_sides"], np.diff(run["final"]["cell_ptr"]))
+        assert shape["topological_charge"] == 12
+        assert shape["reduced_volume"] == pytest.approx(last["reduced_volume"], rel=1e-12)
+        for name in ("energy", *ENERGY_COLUMNS, "v_lumen"):
+            assert shape[name] == pytest.approx(last[name], rel=1e-9), name
+        assert not overlap["self_overlap"] and not overlap["nonphysical"]
+
+
+def test_a_grown_run_without_its_last_trace_row_is_refused(growing_results):
+    """The final preferred volumes of a growing run are only in its trace: without a last
+    row of the final shape (no trace, or one of another cell count) the analysis says
+    so (one line) instead of an energy with V0 = 1 and the initial lumen target."""
+    from organoid_cli.analysis.runs import AnalysisError, analyze_run
+
+    run = read_run(_runs(growing_results)[0])
+    for trace in ({}, {**run["trace"], "n_cells": run["trace"]["n_cells"] - 1}):
+        with pytest.raises(AnalysisError, match="growing run whose trace has no last row of the final shape") as err:
+            analyze_run({**run, "trace": trace})
+        assert "\n" not in str(err.value)
+
+
 def test_classification_of_a_grown_run_labels_its_final_cells(analysed):
     """A label for every grown run, per-cell flags of the final cell count, and the
     catalog rows of the analysis count the final cells (not the spec's initial N_c)."""

@@ -8,7 +8,8 @@ their scalar attributes as columns.
 Layout::
 
     /analysis/shape            attrs: the scalars of shape.observe, the energy terms of
-                               the final shape (energy, e_apical, ...), analysis_version
+                               the final shape (energy, e_apical, ...; final_energy),
+                               analysis_version
     /analysis/shape/cells/...  per-cell arrays (height, curvature, areas, n_sides,
                                anisometries, long axes, center)
     /analysis/shape/correlations/{d, g5, g7}
@@ -66,20 +67,44 @@ def _read_finished(path: Path) -> tuple[dict, dict | None]:
     return run, None
 
 
-def analyze_run(run: dict) -> dict[str, dict[str, Any]]:
-    """The ``shape`` and ``overlap`` sections of one run (read_run dict), not written."""
-    from ..energy import ENERGY_TERMS, tissue_energy
+def final_energy(run: dict) -> dict[str, float]:
+    """The energy of the final shape of one run (read_run dict): ``energy``, its terms
+    (the ENERGY_TERMS columns) and the lumen volume ``v_lumen``.
+
+    With a fixed N_c they are recomputed from /final with the spec's preferred volumes
+    (V0 = model.v0_cell for every cell, the resolved model.v_lumen), which hold for the
+    whole run.  A growing run changes its preferred volumes as it goes (a growing cell's
+    V0 rises from 1 to 2; with lumen rescaling v_lumen follows sum V0 after each division)
+    and /final does not keep their values at the end, so its energy is that of the last
+    trace row, which the run computed on this same final shape with its own preferred
+    volumes.  AnalysisError when a growing run's trace lacks that row."""
+    from ..energy import ENERGY_COLUMNS, ENERGY_TERMS, tissue_energy
     from ..tissue import Tissue
+
+    apical, basal, cell_ptr, cell_verts = _final(run)
+    names = ("energy", *ENERGY_COLUMNS, "v_lumen")
+    if run["spec"].get("growth", {}).get("enabled", False):
+        last = {name: col[-1] for name, col in (run.get("trace") or {}).items() if len(col)}
+        if any(name not in last for name in (*names, "n_cells")) or int(last["n_cells"]) != len(cell_ptr) - 1:
+            raise AnalysisError(f"{run['path']}: a growing run whose trace has no last row of the final shape "
+                                f"(n_cells and the energy columns): its energy cannot be known")
+        return {name: float(last[name]) for name in names}
+    m = run["spec"]["model"]
+    tissue = Tissue.from_csr(apical, basal, cell_ptr, cell_verts, v0_cell=m["v0_cell"])
+    w, terms, _ = tissue_energy(tissue, m["alpha"], m["beta"], m["k_cell"], m["k_lumen"], m["v_lumen"])
+    return {"energy": float(w), **{term.column: float(terms[term.name]) for term in ENERGY_TERMS},
+            "v_lumen": float(terms["v_lumen"])}
+
+
+def analyze_run(run: dict) -> dict[str, dict[str, Any]]:
+    """The ``shape`` and ``overlap`` sections of one run (read_run dict), not written;
+    the energy terms of ``shape`` are :func:`final_energy`."""
     from .overlap import check_shape
     from .shape import observe
 
     apical, basal, cell_ptr, cell_verts = _final(run)
     obs = observe(apical, basal, cell_ptr, cell_verts)
-    m = run["spec"]["model"]
-    tissue = Tissue.from_csr(apical, basal, cell_ptr, cell_verts, v0_cell=m["v0_cell"])
-    w, terms, _ = tissue_energy(tissue, m["alpha"], m["beta"], m["k_cell"], m["k_lumen"], m["v_lumen"])
-    energy = {"energy": float(w), **{term.column: float(terms[term.name]) for term in ENERGY_TERMS},
-              "v_lumen": float(terms["v_lumen"])}
+    energy = final_energy(run)
     shape = {**obs["scalars"], **energy, "analysis_version": ANALYSIS_VERSION,
              "cells": obs["cells"], "correlations": obs["correlations"]}
     overlap = {**check_shape(apical, basal, cell_ptr, cell_verts), "analysis_version": ANALYSIS_VERSION}
