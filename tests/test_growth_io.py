@@ -197,7 +197,7 @@ def test_a_grown_run_without_its_last_trace_row_is_refused(growing_results):
 
     run = read_run(_runs(growing_results)[0])
     for trace in ({}, {**run["trace"], "n_cells": run["trace"]["n_cells"] - 1}):
-        with pytest.raises(AnalysisError, match="growing run whose trace has no last row of the final shape") as err:
+        with pytest.raises(AnalysisError, match="run whose trace has no last row of the final shape") as err:
             analyze_run({**run, "trace": trace})
         assert "\n" not in str(err.value)
 

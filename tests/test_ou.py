@@ -235,3 +235,23 @@ def test_bench_times_the_ou_scheme_beside_the_plain_step():
     rows = run_benchmarks([30], steps=200, repeats=2, relax_steps=200, ou_sigma=0.3, ou_dt=1e-3)
     assert [(r["n_cells"], r["ou_sigma"], r["ou_dt"]) for r in rows] == [(30, 0.0, 0.0), (30, 0.3, 1e-3)]
     assert all(np.isfinite(r["steps_per_s"]) and r["steps_per_s"] > 0 for r in rows)
+
+
+def test_analysis_energy_of_an_ou_run_is_its_last_trace_row(tmp_path):
+    """/final keeps no line tensions, so the analysis takes an OU run's energy and terms
+    (e_line_tension included, non-zero at constant sigma) from its last trace row, which
+    the run computed on that final shape; the run file stores the scheme in its spec and
+    its rules."""
+    from organoid_cli.analysis.runs import analyze_file
+    from organoid_cli.store import read_run, write_run
+
+    spec = _ou_spec(profile="constant", sigma=0.3).model_copy(
+        update={"protocol": _ou_spec().protocol.model_copy(update={"t_max": 0.4})})
+    res = simulate(spec)
+    path = write_run(tmp_path / "ou.h5", spec, res)
+    analyze_file(path)
+    run = read_run(path)
+    shape = run["analysis"]["shape"]
+    assert run["spec"]["activity"]["scheme"] == "ou" and "Ornstein-Uhlenbeck" in run["rules"]["t1"]
+    assert shape["e_line_tension"] == res.trace["e_line_tension"][-1] != 0.0
+    assert shape["energy"] == res.trace["energy"][-1]

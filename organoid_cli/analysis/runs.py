@@ -77,16 +77,21 @@ def final_energy(run: dict) -> dict[str, float]:
     V0 rises from 1 to 2; with lumen rescaling v_lumen follows sum V0 after each division)
     and /final does not keep their values at the end, so its energy is that of the last
     trace row, which the run computed on this same final shape with its own preferred
-    volumes.  AnalysisError when a growing run's trace lacks that row."""
+    volumes.  The same holds for a run with the OU line tensions (activity.scheme ou):
+    /final does not keep the tensions, so the line-tension term comes from that row too.
+    (A trace from before the OU scheme has no e_line_tension column: 0 there.)
+    AnalysisError when such a run's trace lacks that row."""
     from ..energy import ENERGY_COLUMNS, ENERGY_TERMS, tissue_energy
     from ..tissue import Tissue
 
     apical, basal, cell_ptr, cell_verts = _final(run)
     names = ("energy", *ENERGY_COLUMNS, "v_lumen")
-    if run["spec"].get("growth", {}).get("enabled", False):
+    spec = run["spec"]
+    if spec.get("growth", {}).get("enabled", False) or spec.get("activity", {}).get("scheme") == "ou":
         last = {name: col[-1] for name, col in (run.get("trace") or {}).items() if len(col)}
+        last.setdefault("e_line_tension", 0.0)
         if any(name not in last for name in (*names, "n_cells")) or int(last["n_cells"]) != len(cell_ptr) - 1:
-            raise AnalysisError(f"{run['path']}: a growing run whose trace has no last row of the final shape "
+            raise AnalysisError(f"{run['path']}: a growing or OU run whose trace has no last row of the final shape "
                                 f"(n_cells and the energy columns): its energy cannot be known")
         return {name: float(last[name]) for name in names}
     m = run["spec"]["model"]
