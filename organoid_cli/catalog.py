@@ -14,7 +14,7 @@ from .energy import ENERGY_COLUMNS
 from .results_dir import CATALOG, RUNS_DIR, read_manifest, write_text_atomically
 
 #: Catalog columns taken from the resolved spec of each run file (column -> dotted field).
-SPEC_COLUMNS = {"n_cells": "model.n_cells", "alpha": "model.alpha", "beta": "model.beta",
+SPEC_COLUMNS = {"name": "name", "n_cells": "model.n_cells", "alpha": "model.alpha", "beta": "model.beta",
                 "v_lumen_target": "model.v_lumen", "k_t1": "activity.k_t1", "profile": "activity.profile",
                 "activity_scheme": "activity.scheme", "sigma0": "activity.sigma",
                 "t_max": "protocol.t_max", "dt": "protocol.dt", "integrator": "protocol.integrator",
