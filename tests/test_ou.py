@@ -255,3 +255,15 @@ def test_analysis_energy_of_an_ou_run_is_its_last_trace_row(tmp_path):
     assert run["spec"]["activity"]["scheme"] == "ou" and "Ornstein-Uhlenbeck" in run["rules"]["t1"]
     assert shape["e_line_tension"] == res.trace["e_line_tension"][-1] != 0.0
     assert shape["energy"] == res.trace["energy"][-1]
+
+
+def test_render_title_names_the_ou_activity():
+    """A run of the OU scheme is titled with sigma^(0) and its profile, not k_T1^(0)."""
+    from organoid_cli.plot.render import run_title
+
+    run = {"spec": {"model": {"alpha": 0.7, "beta": 0.5, "n_cells": 300},
+                    "activity": {"scheme": "ou", "profile": "step", "sigma": 0.25, "k_t1": 0.0}}}
+    title = run_title(run)
+    assert r"$\sigma^{(0)}$ = 0.25 (step)" in title and "k_{\\rm T1}" not in title
+    rate = run_title({"spec": {"model": run["spec"]["model"], "activity": {"k_t1": 200.0}}})
+    assert r"$k_{\rm T1}^{(0)}$ = 200" in rate

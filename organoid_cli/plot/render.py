@@ -131,7 +131,8 @@ def _label(run: dict) -> str | None:
 
 
 def run_title(run: dict, short: bool = False, t: float | None = None, n_cells: int | None = None) -> str:
-    """alpha, beta, k_T1^(0), N_c, v (and t) of a run, with its label when classified;
+    """alpha, beta, k_T1^(0) (sigma^(0) and its profile with the OU scheme), N_c, v (and t)
+    of a run, with its label when classified;
     N_c is ``n_cells`` when given (a snapshot's, in a growing run), else the final shape's."""
     spec = run.get("spec", {})
     model, activity = spec.get("model", {}), spec.get("activity", {})
@@ -139,7 +140,9 @@ def run_title(run: dict, short: bool = False, t: float | None = None, n_cells: i
         n_cells = len(run["final"]["cell_ptr"]) - 1 if run.get("final") else model.get("n_cells")
     sep = ", " if not short else "  "
     parts = [rf"$\alpha$ = {fmt(model.get('alpha'), '.4g')}", rf"$\beta$ = {fmt(model.get('beta'), '.4g')}",
-             rf"$k_{{\rm T1}}^{{(0)}}$ = {fmt(activity.get('k_t1', 0.0), '.4g')}", rf"$N_c$ = {n_cells}"]
+             (rf"$\sigma^{{(0)}}$ = {fmt(activity.get('sigma', 0.0), '.4g')} ({activity.get('profile')})"
+              if activity.get("scheme") == "ou" else
+              rf"$k_{{\rm T1}}^{{(0)}}$ = {fmt(activity.get('k_t1', 0.0), '.4g')}"), rf"$N_c$ = {n_cells}"]
     v = _stored_reduced_volume(run) if t is None else None
     line2 = []
     if v is not None:
