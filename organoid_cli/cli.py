@@ -4,7 +4,7 @@ Exit codes (docs/DESIGN.md "CLI contract"): 0 ok, 1 a run failed (the run file i
 records status and message), 2 bad input (one line ``organoid: error: ...`` on
 stderr, nothing written).  Typer's own usage errors also exit with 2.
 
-Commands: run, sweep, catalog, status, analyze, classify, plot, export, bench.
+Commands: run, sweep, catalog, status, analyze, classify, plot, export, report, bench.
 """
 from __future__ import annotations
 
@@ -483,6 +483,32 @@ def export(
     except PlotError as err:
         raise _fail(str(err)) from None
     typer.echo(f"wrote {written}")
+
+
+# ---------------------------------------------------------------------------- report
+
+
+@app.command()
+def report(
+    results: Annotated[Path, typer.Argument(metavar="RESULTS", help="Results directory.", show_default=False)],
+    output: Annotated[Optional[Path], typer.Option("--output", "-o", metavar="DIR",
+                                                   help="Report directory (default RESULTS/report).",
+                                                   show_default=False)] = None,
+    open_browser: Annotated[bool, typer.Option("--open", help="Open the index page in a web browser.")] = False,
+) -> None:
+    """Write the campaign report: a static site (index, one page per run) that opens from file://."""
+    from .report import ReportError, build_report
+
+    try:
+        result = build_report(results, output, log=lambda text: typer.echo(text, err=True))
+    except ReportError as err:
+        raise _fail(str(err)) from None
+    typer.echo(result.summary())
+    typer.echo(f"report: {result.index.resolve()}")
+    if open_browser:
+        import webbrowser
+
+        webbrowser.open(result.index.resolve().as_uri())
 
 
 if __name__ == "__main__":  # pragma: no cover
