@@ -2,7 +2,8 @@
 #
 #   make demo    create .venv (if missing), install the package, run the demo campaign
 #                configs/demo_sweep.yaml into results/demo (about 10 min on 2 cores; rerun resumes),
-#                analyse and classify it, print the catalog, draw the phase diagram and the shapes
+#                analyse and classify it, print the catalog, draw the phase diagram and the shapes,
+#                write the campaign report results/demo/report/ and print its path
 #   make smoke   the 2x2 smoke sweep configs/smoke.yaml into results/smoke (under a minute)
 #   make test    install the test extra into .venv, run the whole test suite (what CI runs)
 #                on TEST_WORKERS processes (pytest-xdist; default 2)
@@ -33,7 +34,7 @@ $(VPY):
 	$(PYTHON) -m venv $(VENV)
 
 $(STAMP): pyproject.toml | $(VPY)
-	$(VPY) -m pip install $(PIP_FLAGS) -e .
+	$(VPY) -m pip install $(PIP_FLAGS) -e '.[report]'
 	@touch $@
 
 $(TESTSTAMP): pyproject.toml | $(VPY)
@@ -49,7 +50,9 @@ demo: $(STAMP)
 	$(ORGANOID) plot gallery $(DEMO_OUT) -o $(DEMO_OUT)/shapes.png
 	@echo "demo results: $(abspath $(DEMO_OUT))"
 	@echo "phase diagram: $(abspath $(DEMO_OUT))/phase_diagram.png"
+	$(ORGANOID) report $(DEMO_OUT)
 	@echo "shapes:        $(abspath $(DEMO_OUT))/shapes.png"
+	@echo "report:        $(abspath $(DEMO_OUT))/report/index.html"
 
 smoke: $(STAMP)
 	$(ORGANOID) sweep configs/smoke.yaml -o $(SMOKE_OUT) --jobs 2
