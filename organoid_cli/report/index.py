@@ -139,7 +139,7 @@ def _runs_html(df) -> str:
     return "".join(parts)
 
 
-def _paper_html(comps: list[dict], index_path: Path, report_dir: Path) -> str:
+def _paper_html(comps: list[dict], index_path: Path, report_dir: Path, rows_of: dict) -> str:
     if not comps:
         return ('<p class="note">No run of this campaign matches a statement of the paper (organoid_cli/report/'
                 "paper.py: the statements are about N_c = 300, v_lumen = 100, or the rescaled lumen, at fixed "
@@ -155,7 +155,7 @@ def _paper_html(comps: list[dict], index_path: Path, report_dir: Path) -> str:
     return ("<ul>" + "".join(lines) + "</ul>"
             + table(["statement", "tolerance", "agree / compared (scope)"], stmt_rows, raw=True)
             + "<details open><summary>Run by run</summary>"
-            + comparison_table(comps, index_path, report_dir) + "</details>")
+            + comparison_table(comps, index_path, report_dir, rows_of) + "</details>")
 
 
 def _all_runs_html(df, has_page: set[str], index_path: Path, report_dir: Path) -> str:
@@ -200,7 +200,8 @@ def write_index(results: Path, report_dir: Path, df, manifest: dict | None, has_
         if figures.get(section):
             body.append(f"<h2>{esc(section.capitalize())}</h2>" + _figure_html(figures[section], index_path))
     comps = paper.compare_catalog(df[df["run_id"].isin(has_page)])
-    body.append("<h2>Compared with the paper</h2>" + _paper_html(comps, index_path, report_dir))
+    rows_of = {r["run_id"]: r for r in records}
+    body.append("<h2>Compared with the paper</h2>" + _paper_html(comps, index_path, report_dir, rows_of))
     body.append("<h2>All runs</h2>" + _all_runs_html(df, has_page, index_path, report_dir))
     text = page(f"Campaign report: {name}", "\n".join(body), index_path, report_dir / "assets")
     return write_page(index_path, text)

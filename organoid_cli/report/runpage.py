@@ -172,22 +172,28 @@ def _observables_html(run: dict) -> str:
     return key_values(pairs)
 
 
-def comparison_table(comps: list[dict], page_file: Path | None = None, report_dir: Path | None = None) -> str:
-    """The paper's expectations beside ours (HTML table); with ``page_file`` a column
-    links each run to its page."""
+def comparison_table(comps: list[dict], page_file: Path | None = None, report_dir: Path | None = None,
+                     rows_of: dict | None = None) -> str:
+    """The paper's expectations beside ours (HTML table).  With ``page_file`` (the index)
+    a column links each run to its page, another gives its (alpha, beta) from ``rows_of``
+    (run id -> catalog row), and the statements are named, not quoted (the index quotes
+    them once)."""
     rows = []
     for c in comps:
         cls = "agree" if c["agrees"] else "disagree"
-        cells = [f"{esc(c['where'])}<blockquote>{esc(c['sentence'])}</blockquote>", esc(c["scope"]),
-                 esc(c["expected"]), esc(c["ours"]),
+        where = esc(c["where"]) if page_file is not None else \
+            f"{esc(c['where'])}<blockquote>{esc(c['sentence'])}</blockquote>"
+        cells = [where, esc(c["scope"]), esc(c["expected"]), esc(c["ours"]),
                  f'<span class="{cls}">{"agrees" if c["agrees"] else "differs"}</span>'
                  + (f"<br><span class=note>{esc(c['tolerance'])}</span>" if c["tolerance"] else "")]
         if page_file is not None:
-            cells.insert(0, link(rel(page_path(report_dir, c["run_id"]), page_file), c["run_id"]))
+            r = (rows_of or {}).get(c["run_id"], {})
+            cells[:0] = [link(rel(page_path(report_dir, c["run_id"]), page_file), c["run_id"][:8]),
+                         esc(f"({number(r.get('alpha'))}, {number(r.get('beta'))})")]
         rows.append(cells)
     header = ["statement of the paper", "scope", "paper", "ours", ""]
     if page_file is not None:
-        header.insert(0, "run")
+        header[:0] = ["run", "(\u03b1, \u03b2)"]
     return table(header, rows, raw=True)
 
 
