@@ -132,6 +132,16 @@ def _view_traces(faces, colors: dict[str, list[str]], visible: bool, name: str):
     return mesh, edges, cell
 
 
+def camera(cut: str, distance: float = 2.0) -> dict:
+    """plotly's scene camera looking from the default view of a cut (plot/mesh3d.py
+    DEFAULT_VIEW, the static renders' view: the cutaway faces the camera)."""
+    from ..plot.mesh3d import DEFAULT_VIEW, view_vectors
+
+    d, _, _ = view_vectors(*DEFAULT_VIEW[cut])
+    return dict(eye=dict(x=float(distance * d[0]), y=float(distance * d[1]), z=float(distance * d[2])),
+                up=dict(x=0, y=0, z=1))
+
+
 def shape_figure(run: dict, title: str = ""):
     """The plotly figure of the 3D view of a run's final shape (see the module docstring)."""
     import plotly.graph_objects as go
@@ -148,14 +158,16 @@ def shape_figure(run: dict, title: str = ""):
                           args=[{"facecolor": [[colors[mode][c] for c in cells0], [colors[mode][c] for c in cells1]]},
                                 [0, 2]])
                      for mode in COLOR_MODES if mode in colors]
-    view_buttons = [dict(label="whole shape", method="restyle", args=[{"visible": [True, True, False, False]}]),
-                    dict(label="cutaway", method="restyle", args=[{"visible": [False, False, True, True]}])]
+    view_buttons = [dict(label="whole shape", method="update",
+                         args=[{"visible": [True, True, False, False]}, {"scene.camera": camera("none")}]),
+                    dict(label="cutaway", method="update",
+                         args=[{"visible": [False, False, True, True]}, {"scene.camera": camera("auto")}])]
     axis = dict(visible=False, showbackground=False)
     fig.update_layout(
         title=dict(text=title, x=0.01, font=dict(size=13)), height=620, margin=dict(l=0, r=0, t=40, b=0),
         paper_bgcolor="white", showlegend=False,
         scene=dict(xaxis=axis, yaxis=axis, zaxis=axis, aspectmode="data", bgcolor="white",
-                   camera=dict(eye=dict(x=1.5, y=-1.5, z=0.9))),
+                   camera=camera("none")),
         updatemenus=[dict(type="buttons", direction="right", buttons=view_buttons, x=0.0, y=1.0, xanchor="left",
                           yanchor="top", showactive=True, pad=dict(r=4, t=4)),
                      dict(type="buttons", direction="right", buttons=color_buttons, x=0.0, y=0.93,
