@@ -267,3 +267,12 @@ def test_render_title_names_the_ou_activity():
     assert r"$\sigma^{(0)}$ = 0.25 (step)" in title and "k_{\\rm T1}" not in title
     rate = run_title({"spec": {"model": run["spec"]["model"], "activity": {"k_t1": 200.0}}})
     assert r"$k_{\rm T1}^{(0)}$ = 200" in rate
+
+
+def test_report_heading_names_the_ou_activity():
+    """The report's run heading shows sigma^(0) and the profile for an OU run."""
+    from organoid_cli.report.runpage import run_heading
+
+    spec = {"model": {"alpha": 0.7, "beta": 0.5, "n_cells": 300},
+            "activity": {"scheme": "ou", "profile": "linear", "sigma": 0.35, "k_t1": 0.0}}
+    assert run_heading({"spec": spec}) == "\u03b1 = 0.7, \u03b2 = 0.5, \u03c3\u207d\u2070\u207e = 0.35 (linear), N_c = 300"

@@ -50,11 +50,14 @@ def swatch(color: str) -> str:
 
 
 def run_heading(run: dict) -> str:
-    """'alpha = 0.7, beta = 0.5, k_T1^(0) = 200, N_c = 300' of a run."""
+    """'alpha = 0.7, beta = 0.5, k_T1^(0) = 200, N_c = 300' of a run ('sigma^(0) = 0.25
+    (step)' in place of k_T1^(0) for the OU scheme)."""
     spec = run.get("spec", {})
     m, a = spec.get("model", {}), spec.get("activity", {})
-    return (f"\u03b1 = {number(m.get('alpha'))}, \u03b2 = {number(m.get('beta'))}, "
-            f"k_T1\u207d\u2070\u207e = {number(a.get('k_t1', 0))}, N_c = {number(m.get('n_cells'))}")
+    activity = (f"\u03c3\u207d\u2070\u207e = {number(a.get('sigma', 0))} ({a.get('profile')})"
+                if a.get("scheme") == "ou" else f"k_T1\u207d\u2070\u207e = {number(a.get('k_t1', 0))}")
+    return (f"\u03b1 = {number(m.get('alpha'))}, \u03b2 = {number(m.get('beta'))}, {activity}, "
+            f"N_c = {number(m.get('n_cells'))}")
 
 
 # ----------------------------------------------------------------------------- figures
