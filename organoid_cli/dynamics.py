@@ -150,11 +150,16 @@ class Integrator:
 
     ``scheme``: "euler" (explicit Euler, the paper's) or "lumen_implicit" (the lumen
     volume term linearly implicit, the rest explicit; kernels.dynamics).
+    Raises ValueError for an active rate the next-event sampling cannot draw in bounded
+    time (protocol.check_active_rate: at most one active T1 per junction and step).
     """
 
     def __init__(self, tissue, mechanics: Mechanics, rule: T1Rule, dt: float, seed: int,
                  t0: float = 0.0, max_step: float = 0.5, rise_window: int = 100, scheme: str = "euler",
                  growth: Growth | None = None):
+        from .protocol import check_active_rate
+
+        check_active_rate(rule.k0 if rule.activity == "rate" else 0.0, dt, tissue.n_junctions, "k_T1")
         self.tissue = tissue
         self.growth = growth
         self.mechanics = mechanics

@@ -50,3 +50,29 @@ def n_junctions(n_cells: int) -> int:
 def junction_rate_scale(n_cells: int, n_ref: int = REFERENCE_N_CELLS) -> float:
     """Active-rate rescaling E(N_c)/E(300) (Methods): equal per-junction T1 probability."""
     return n_junctions(n_cells) / n_junctions(n_ref)
+
+
+#: Most active T1s a junction may be asked for per time step on average (k_T1 dt / E).
+#: Next-event sampling draws k_T1 dt events per step, so a rate above this makes one
+#: step loop over more events than there are junctions (k_T1 = inf: for ever); a real
+#: rate is below 1e-3 (k_T1 = 1000 at dt = 1e-4 and N_c = 300 gives 1.1e-4).
+MAX_ACTIVE_T1_PER_JUNCTION_STEP = 1.0
+
+
+def active_rate_per_junction_step(k_t1: float, dt: float, n_junctions_: int) -> float:
+    """Expected active T1s per junction and time step: k_T1 dt / E."""
+    return k_t1 * dt / max(1, n_junctions_)
+
+
+def check_active_rate(k_t1: float, dt: float, n_junctions_: int, name: str = "activity.k_t1") -> None:
+    """ValueError (one line naming ``name``) unless k_T1 is finite, >= 0 and asks at most
+    MAX_ACTIVE_T1_PER_JUNCTION_STEP active T1s per junction and step."""
+    import math
+
+    if not (math.isfinite(k_t1) and k_t1 >= 0.0):
+        raise ValueError(f"{name}: {k_t1:g} is not a finite rate >= 0")
+    per = active_rate_per_junction_step(k_t1, dt, n_junctions_)
+    if per > MAX_ACTIVE_T1_PER_JUNCTION_STEP:
+        raise ValueError(f"{name}: {k_t1:g} asks {per:.3g} active T1s per junction and time step (k_T1 dt / E, "
+                         f"dt = {dt:g}, E = {n_junctions_} junctions); at most "
+                         f"{MAX_ACTIVE_T1_PER_JUNCTION_STEP:g}")

@@ -9,11 +9,18 @@ from __future__ import annotations
 
 import json
 import re
+import types
+import typing
 from pathlib import Path
 from typing import Any, Literal, Optional
 
-import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from .yamlio import MAX_BYTES as MAX_YAML_CHARS
+from .yamlio import YamlError, load_yaml
+
+#: Largest seed (seed, initial.shell_seed, sweep_seed): run files store it as int64.
+MAX_SEED = 2**63 - 1
 
 
 class SpecError(ValueError):
@@ -27,10 +34,30 @@ def check_multiple(value: float, dt: float, name: str) -> None:
         raise ValueError(f"{name}: {value:g} is not a whole number of time steps dt = {dt:g}")
 
 
-class StrictModel(BaseModel):
-    """Base of every spec model: unknown keys refused, assignments validated."""
+def _is_number_field(annotation: Any) -> bool:
+    """Whether a field annotation takes numbers but not booleans (int, float, Optional[...], unions)."""
+    if annotation in (int, float):
+        return True
+    if typing.get_origin(annotation) in (typing.Union, types.UnionType):
+        args = typing.get_args(annotation)
+        return bool not in args and any(_is_number_field(a) for a in args)
+    return False
 
-    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+
+class StrictModel(BaseModel):
+    """Base of every spec model: unknown keys refused, assignments validated, numbers
+    finite (no inf or nan), and no boolean where a number is asked (pydantic would take
+    ``true`` as 1)."""
+
+    model_config = ConfigDict(extra="forbid", validate_assignment=True, allow_inf_nan=False)
+
+    @field_validator("*", mode="before")
+    @classmethod
+    def _no_bool_numbers(cls, value: Any, info) -> Any:
+        field = cls.model_fields.get(info.field_name) if info.field_name else None
+        if isinstance(value, bool) and field is not None and _is_number_field(field.annotation):
+            raise ValueError(f"expected a number, got {str(value).lower()}")
+        return value
 
 
 class ModelParams(StrictModel):
@@ -78,7 +105,7 @@ class ProtocolParams(StrictModel):
         0.5, gt=0.0, description="largest vertex displacement per step before the run is declared unstable"
     )
     rise_window: int = Field(
-        100, ge=4, description="window (steps) of the rising-energy test: unstable when over a quarter of it rose"
+        100, ge=4, le=10**9, description="window (steps) of the rising-energy test: unstable when over a quarter of it rose"
     )
     stop_when_converged: bool = Field(
         True, description="end the main phase early (status converged) once the activity is over and the shape "
@@ -103,7 +130,7 @@ class ProtocolParams(StrictModel):
 class InitialParams(StrictModel):
     """Initial spherical shell (MODEL.md "Initial shell")."""
 
-    shell_seed: int = Field(0, ge=0, description="seed of the Thomson multi-starts")
+    shell_seed: int = Field(0, ge=0, le=MAX_SEED, description="seed of the Thomson multi-starts")
     thomson_starts: int = Field(8, ge=1, description="number of seeded Thomson starts")
     min_junction: float = Field(
         0.05, ge=0.0, description="junctions of the initial shell shorter than this are flipped before the run"
@@ -201,11 +228,29 @@ class OutputParams(StrictModel):
     snapshot_dt: Optional[float] = Field(None, gt=0.0, description="time between stored snapshots (null: none)")
 
 
+class Limits(StrictModel):
+    """What one run may ask for at most: bounds against a typo that would exhaust memory or
+    run for ever (N_c = 10^7 needs about 2 GB; t_max = 1e300 never ends).  Raise one in the
+    spec (``limits.max_cells: 20000``, or ``--set limits.max_cells=20000``) to allow more;
+    the limits are no part of the run's identity (not stored, not in the run id)."""
+
+    max_cells: int = Field(5000, ge=12, description="most cells (model.n_cells, growth.target_n_cells)")
+    max_steps: int = Field(10**9, ge=1, description="most time steps of a run, (t_pre + t_max)/dt, and of "
+                                                    "any interval given in steps (trace_dt, snapshot_dt, ou_dt)")
+    max_thomson_starts: int = Field(256, ge=1, description="most Thomson starts of the initial shell")
+
+
+def _over_limit(field: str, value: float, limit_name: str, limit: float, what: str = "") -> ValueError:
+    """The one-line refusal of a value above a limit, naming how to raise it."""
+    return ValueError(f"{field}: {value:.6g}{what} is above {limit_name} = {limit:g}; raise {limit_name} "
+                      f"in the spec (or --set {limit_name}=N) if you mean it")
+
+
 class RunSpec(StrictModel):
-    """One simulation: model + protocol + initial shell + output."""
+    """One simulation: model + protocol + initial shell + output (+ limits, not stored)."""
 
     name: str = Field("run", description="free label")
-    seed: int = Field(0, ge=0, description="seed of every random draw of the run")
+    seed: int = Field(0, ge=0, le=MAX_SEED, description="seed of every random draw of the run")
     model: ModelParams = Field(default_factory=ModelParams)
     protocol: ProtocolParams = Field(default_factory=ProtocolParams)
     initial: InitialParams = Field(default_factory=InitialParams)
@@ -213,6 +258,33 @@ class RunSpec(StrictModel):
     activity: ActivityParams = Field(default_factory=ActivityParams)
     growth: GrowthParams = Field(default_factory=GrowthParams)
     output: OutputParams = Field(default_factory=OutputParams)
+    limits: Limits = Field(default_factory=Limits, exclude=True,
+                           description="bounds on the size of the run (not stored, not in the run id)")
+
+    @model_validator(mode="after")
+    def _within_limits(self) -> "RunSpec":
+        from .protocol import check_active_rate, n_junctions
+
+        lim, p = self.limits, self.protocol
+        cells = [("model.n_cells", self.model.n_cells)]
+        if self.growth.enabled:
+            cells.append(("growth.target_n_cells", self.growth.target_n_cells))
+        for name, n in cells:
+            if n > lim.max_cells:
+                raise _over_limit(name, n, "limits.max_cells", lim.max_cells)
+        if self.initial.thomson_starts > lim.max_thomson_starts:
+            raise _over_limit("initial.thomson_starts", self.initial.thomson_starts, "limits.max_thomson_starts",
+                              lim.max_thomson_starts)
+        intervals = [("protocol.t_max", p.t_pre + p.t_max, " (t_pre + t_max)"), ("output.trace_dt", self.output.trace_dt, ""),
+                     ("output.snapshot_dt", self.output.snapshot_dt or 0.0, ""), ("activity.ou_dt", self.activity.ou_dt, "")]
+        for name, interval, what in intervals:
+            if interval / p.dt > lim.max_steps:
+                raise _over_limit(name, interval / p.dt, "limits.max_steps", lim.max_steps,
+                                  f" time steps{what} at dt = {p.dt:g}")
+        if self.activity.scheme == "rate":
+            a = self.activity
+            check_active_rate(a.k_t1 * a.rate_scale(self.model.n_cells), p.dt, n_junctions(self.model.n_cells))
+        return self
 
     @model_validator(mode="after")
     def _output_on_steps(self) -> "RunSpec":
@@ -266,38 +338,63 @@ def first_error_line(err: ValidationError) -> str:
     if e["type"] == "value_error":
         # our validators name the full dotted field themselves
         text = str(e.get("ctx", {}).get("error", msg))
-        if re.match(r"^[a-z_][a-z_0-9]*(\.[a-z_0-9]+)+: ", text):
+        named = r"^[a-z_][a-z_0-9]*(\.[a-z_0-9]+)*: " if not e["loc"] else r"^[a-z_][a-z_0-9]*(\.[a-z_0-9]+)+: "
+        if re.match(named, text):  # a whole-model validator names its field, a dotted one the full path
             return text
         msg = text
     return f"{loc}: {msg}"
 
 
-def parse_value(text: str) -> Any:
-    """Parse the value of a --set override as YAML (numbers, booleans, null, strings)."""
+def parse_value(text: str, where: str = "--set") -> Any:
+    """Parse the value of a --set override as YAML (numbers, booleans, null, strings, and
+    lists or mappings in flow style); text that is not YAML stays a string.  SpecError
+    (naming ``where``) for a value the YAML reader's limits refuse (yamlio)."""
     try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError:
-        return text
+        return load_yaml(text)
+    except YamlError as err:
+        if str(err).startswith("unreadable YAML"):
+            return text
+        raise SpecError(f"{where}: {err}") from None
+
+
+def deep_merge(under: dict, over: dict) -> dict:
+    """``over`` on top of ``under``, recursively (new dict; inputs untouched)."""
+    out = dict(under)
+    for key, value in over.items():
+        out[key] = deep_merge(out[key], value) if isinstance(value, dict) and isinstance(out.get(key), dict) else value
+    return out
+
+
+def set_dotted(data: dict, key: str, value: Any) -> dict:
+    """Set ``a.b.c`` in a nested dict (in place; returns it).  A mapping given for a section
+    is merged into the section (``model={alpha: 0.9}`` changes alpha only), never replaces it."""
+    parts = key.strip().split(".")
+    if not all(parts):
+        raise SpecError(f"{key}: empty key")
+    node = data
+    for p in parts[:-1]:
+        child = node.get(p)
+        if child is None:
+            child = node[p] = {}
+        if not isinstance(child, dict):
+            raise SpecError(f"{key}: {p} is not a section")
+        node = child
+    leaf = parts[-1]
+    old = node.get(leaf)
+    node[leaf] = deep_merge(old, value) if isinstance(value, dict) and isinstance(old, dict) else value
+    return data
 
 
 def apply_overrides(data: dict, overrides: list[str]) -> dict:
-    """Apply ``dotted.key=value`` overrides to a nested dict (in place; returns it)."""
+    """Apply ``dotted.key=value`` overrides (the value parsed by :func:`parse_value`) to a
+    nested dict, in place (returns it); see :func:`set_dotted`."""
     for item in overrides:
         if "=" not in item:
             raise SpecError(f"--set {item!r}: expected dotted.key=value")
         key, value = item.split("=", 1)
-        parts = key.strip().split(".")
-        if not all(parts):
+        if not all(key.strip().split(".")):
             raise SpecError(f"--set {item!r}: empty key")
-        node = data
-        for p in parts[:-1]:
-            child = node.get(p)
-            if child is None:
-                child = node[p] = {}
-            if not isinstance(child, dict):
-                raise SpecError(f"{key}: {p} is not a section")
-            node = child
-        node[parts[-1]] = parse_value(value)
+        set_dotted(data, key, parse_value(value, f"--set {key.strip()}"))
     return data
 
 
@@ -325,10 +422,15 @@ def read_yaml(path: str | Path, what: str = "spec") -> Any:
     if not path.is_file():
         raise SpecError(f"{path}: no such {what} file")
     try:
-        return yaml.safe_load(path.read_text())
-    except (yaml.YAMLError, UnicodeDecodeError) as err:
-        first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
-        raise SpecError(f"{path}: unreadable YAML ({first})") from None
+        with open(path, encoding="utf-8") as fh:
+            text = fh.read(MAX_YAML_CHARS + 1)
+        return load_yaml(text)
+    except YamlError as err:
+        raise SpecError(f"{path}: {err}") from None
+    except UnicodeDecodeError as err:
+        raise SpecError(f"{path}: unreadable YAML (not UTF-8 text: {err.reason})") from None
+    except OSError as err:
+        raise SpecError(f"{path}: cannot read ({err.strerror or err})") from None
 
 
 def load_spec(path: str | Path, overrides: list[str] | None = None) -> RunSpec:

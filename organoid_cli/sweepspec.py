@@ -7,16 +7,16 @@ running the expanded runs is :mod:`organoid_cli.sweep`.
 """
 from __future__ import annotations
 
-import json
+import copy
 import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Optional
 
-from pydantic import Field, ValidationError, model_validator
+from pydantic import Field, ValidationError, field_validator, model_validator
 
-from .spec import (RunSpec, SpecError, StrictModel, apply_overrides, first_error_line, read_yaml, run_id,
-                   spec_from_dict)
+from .spec import (MAX_SEED, RunSpec, SpecError, StrictModel, deep_merge, first_error_line, read_yaml, run_id,
+                   set_dotted, spec_from_dict)
 
 
 class Range(StrictModel):
@@ -26,8 +26,12 @@ class Range(StrictModel):
     stop: float
     step: float = Field(gt=0.0)
 
+    def count(self) -> int:
+        """Number of values, without making them (0 for an empty range)."""
+        return max(0, int(math.floor((self.stop - self.start) / self.step + 1e-9)) + 1)
+
     def values(self) -> list[float]:
-        n = int(math.floor((self.stop - self.start) / self.step + 1e-9)) + 1
+        n = self.count()
         if n < 1:
             raise ValueError(f"empty range {self.start:g}..{self.stop:g}")
         return [round(self.start + i * self.step, 10) for i in range(n)]
@@ -53,6 +57,20 @@ class Refine(StrictModel):
                                          description="classification threshold overrides for the labels")
 
 
+class SweepLimits(StrictModel):
+    """What one sweep may expand to at most; raise in the sweep file (``limits: {max_runs:
+    200000}``) to allow more.  The runs' own limits are the run spec's ``limits``."""
+
+    max_runs: int = Field(50_000, ge=1, description="most runs of the expansion (grid points x replicas), "
+                                                    "counted before anything is expanded")
+    max_refine_levels: int = Field(10, ge=0, description="most halvings of a refined sweep's steps")
+
+
+def axis_length(vals: Any) -> int:
+    """Number of values of one axis (a list or a Range), without expanding a range."""
+    return vals.count() if isinstance(vals, Range) else len(vals)
+
+
 class SweepSpec(StrictModel):
     """A campaign: a base run spec, axes over any run-spec field, replicas, constraints."""
 
@@ -61,10 +79,44 @@ class SweepSpec(StrictModel):
     set: dict[str, Any] = Field(default_factory=dict, description="dotted overrides applied to the base")
     axes: dict[str, list[Any] | Range] = Field(default_factory=dict, description="dotted field (or \"f1, f2\" zipped) -> values")
     replicas: int = Field(1, ge=1, description="runs per grid point, each with its own seed")
-    sweep_seed: int = Field(0, ge=0, description="seed from which the replica seeds are derived")
+    sweep_seed: int = Field(0, ge=0, le=MAX_SEED, description="seed from which the replica seeds are derived")
     constraints: list[str] = Field(default_factory=list, description="expressions every run must satisfy")
     overrides: list[Override] = Field(default_factory=list, description="conditional overrides, in order")
     refine: Optional[Refine] = Field(None, description="add points between neighbours whose labels differ")
+    limits: SweepLimits = Field(default_factory=SweepLimits, description="bounds on the size of the sweep")
+
+    @field_validator("axes", mode="before")
+    @classmethod
+    def _axes_kinds(cls, axes: Any) -> Any:
+        """Each axis is a list of values or a {start, stop, step} range: a mapping is checked
+        as a range here, so that its error names the range's field (not the list form)."""
+        if not isinstance(axes, dict):
+            return axes
+        out = {}
+        for key, vals in axes.items():
+            if isinstance(vals, dict):
+                try:
+                    vals = Range.model_validate(vals)
+                except ValidationError as err:
+                    raise ValueError(f"axes.{key}.{first_error_line(err)}") from None
+            elif not isinstance(vals, (list, tuple, Range)):
+                raise ValueError(f"axes.{key}: expected a list of values or {{start, stop, step}}, "
+                                 f"got {type(vals).__name__}")
+            out[key] = vals
+        return out
+
+    @model_validator(mode="after")
+    def _size(self) -> "SweepSpec":
+        """Count the runs before anything is expanded; refuse above limits.max_runs."""
+        n = self.replicas
+        for vals in self.axes.values():
+            n *= axis_length(vals)
+        if n > self.limits.max_runs:
+            sizes = " x ".join(f"{axis_length(v):,}" for v in self.axes.values()) or "1"
+            raise ValueError(f"axes: {n:,} runs ({sizes} points x {self.replicas:,} replicas) is above "
+                             f"limits.max_runs = {self.limits.max_runs:,}; raise limits.max_runs in the sweep "
+                             f"file if you mean it")
+        return self
 
     @model_validator(mode="after")
     def _refine_axes(self) -> "SweepSpec":
@@ -85,6 +137,9 @@ class SweepSpec(StrictModel):
             from .refine import levels_for
 
             levels.append(levels_for(axis.step, res, name))
+        if levels[0] > self.limits.max_refine_levels:
+            raise ValueError(f"refine.resolution: {levels[0]} halvings is above limits.max_refine_levels = "
+                             f"{self.limits.max_refine_levels}; raise it in the sweep file if you mean it")
         if levels[0] != levels[1]:
             raise ValueError(f"refine.resolution: {a} needs {levels[0]} halvings, {b} {levels[1]}; "
                              f"make them equal")
@@ -114,14 +169,6 @@ class SweepRun:
     replica: int
     seed: int
     spec: "RunSpec"
-
-
-def _deep_merge(under: dict, over: dict) -> dict:
-    """``over`` on top of ``under``, recursively (new dict; inputs untouched)."""
-    out = dict(under)
-    for key, value in over.items():
-        out[key] = _deep_merge(out[key], value) if isinstance(value, dict) and isinstance(out.get(key), dict) else value
-    return out
 
 
 def replica_seed(sweep_seed: int, replica: int) -> int:
@@ -188,8 +235,6 @@ def expand_points(sweep: SweepSpec, base_dir: str | Path, points: list[dict], fi
     """The runs of the given grid points (field -> value), replicas innermost, indexed
     from ``first_index``; the rules of :func:`expand_sweep`.  ``known_ids``: run ids that
     already exist elsewhere in the sweep (a repeat is an error)."""
-    import copy
-
     from .expressions import Expression, ExpressionError
 
     if isinstance(sweep.base, str):
@@ -200,7 +245,9 @@ def expand_points(sweep: SweepSpec, base_dir: str | Path, points: list[dict], fi
             raise SpecError(f"base: {err}") from None
     else:
         base = copy.deepcopy(sweep.base)
-    base = apply_overrides(base, [f"{k}={json.dumps(v)}" for k, v in sweep.set.items()])
+    if not isinstance(base, dict):
+        raise SpecError("base: expected a run spec mapping")
+    base = set_all(base, sweep.set)
     try:
         constraints = [Expression(c) for c in sweep.constraints]
     except ExpressionError as err:
@@ -214,16 +261,16 @@ def expand_points(sweep: SweepSpec, base_dir: str | Path, points: list[dict], fi
     for point in points:
         where = ", ".join(f"{k}={v}" for k, v in point.items()) or "base"
         for r in range(sweep.replicas):
-            data = apply_overrides(copy.deepcopy(base), [f"{k}={json.dumps(v)}" for k, v in point.items()])
+            data = set_all(copy.deepcopy(base), point)
             if "seed" not in point:
                 data["seed"] = replica_seed(sweep.sweep_seed, r)
             for when, changes in whens:  # conditions see the spec with defaults filled in
                 try:
-                    hit = when.evaluate(_deep_merge(defaults, data))
+                    hit = when.evaluate(deep_merge(defaults, data))
                 except ExpressionError as err:
                     raise SpecError(f"overrides: {err}") from None
                 if hit:
-                    data = apply_overrides(data, [f"{k}={json.dumps(v)}" for k, v in changes.items()])
+                    data = set_all(data, changes)
             try:
                 spec = spec_from_dict(data)
             except SpecError as err:
@@ -239,6 +286,13 @@ def expand_points(sweep: SweepSpec, base_dir: str | Path, points: list[dict], fi
     if len(set(ids)) != len(ids) or known_ids.intersection(ids):
         raise SpecError("axes: two runs of the sweep resolve to the same spec (repeated axis values?)")
     return runs
+
+
+def set_all(data: dict, values: dict[str, Any]) -> dict:
+    """Set every ``dotted.key: value`` of ``values`` in ``data`` (spec.set_dotted, in place)."""
+    for key, value in values.items():
+        set_dotted(data, key, copy.deepcopy(value))
+    return data
 
 
 def parse_shard(text: str) -> tuple[int, int]:
