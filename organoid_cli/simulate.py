@@ -38,17 +38,39 @@ INT_COLUMNS = ("phase", "t1_passive", "t1_active", "t1_refused", "t1_active_lost
                *[f"cells_n{n}" for n in SIDE_CLASSES], "cells_n13plus")
 
 
+#: Cell-steps of one compiled chunk at most (about 0.4 s at the measured 0.19 us per
+#: cell-step): the loop returns to Python at least this often, for progress and Ctrl-C,
+#: whatever output.trace_dt and snapshot_dt ask.
+CHUNK_CELL_STEPS = 2_000_000
+#: Bounds on the steps of one chunk (the lower one keeps the per-call overhead small).
+CHUNK_STEPS_MIN, CHUNK_STEPS_MAX = 100, 20_000
+
+
+def chunk_steps(n_cells: int) -> int:
+    """Most time steps of one compiled call at ``n_cells`` cells (see CHUNK_CELL_STEPS).
+    The results do not depend on it: the loop state carries across calls."""
+    return int(min(CHUNK_STEPS_MAX, max(CHUNK_STEPS_MIN, CHUNK_CELL_STEPS // max(1, n_cells))))
+
+
 def unstable_hint(code: int, dt: float, integrator: str) -> str:
     """What an instability stop (kernels.mechanics.STEP_*) most likely means, for the run message."""
     from .kernels import mechanics as mk
 
     if code == mk.STEP_T1_STORM:
         return (f"the T1 guard fired (flip-flops or a mode shaking the shell; at dt = {dt:g} the limit is "
-                f"{1.0 / dt:g} T1s per unit time): see the T1 rules, or lower protocol.dt")
+                f"{1.0 / dt:g} T1s per unit time): see the T1 rules and activity.k_t1, or lower protocol.dt")
+    if code == mk.STEP_NONFINITE:
+        return ("the numbers overflowed: look for an extreme model parameter (alpha, beta, k_cell, k_lumen, "
+                "v_lumen) or activity amplitude first; a far too large protocol.dt does it too")
+    if code == mk.STEP_ENERGY_RISING:
+        return ("the energy rose on most steps: the activity (activity.k_t1 or sigma) or growth may pump it "
+                f"faster than it relaxes, or dt = {dt:g} makes the step oscillate (then lower protocol.dt); "
+                "protocol.rise_window sets the test")
     limit = ("explicit Euler needs dt < 2/lambda_max; protocol.integrator lumen_implicit lifts the lumen "
              "mode's limit" if integrator == "euler" else
              "the lumen mode is implicit, the cell-volume and tension modes are not")
-    return f"dt = {dt:g} is likely too large for this organoid ({limit}): lower protocol.dt"
+    return (f"dt = {dt:g} is likely too large for this organoid ({limit}): lower protocol.dt, or raise "
+            f"protocol.max_step if the forces are meant to be this strong")
 
 
 def initial_noise(seed: int, shape) -> np.ndarray:
@@ -235,7 +257,8 @@ class _Recorder:
 def simulate(spec, progress=None) -> SimulationResult:
     """Run one spec: initial shell -> pre-relaxation (k_T1 = 0) -> main phase.
 
-    ``progress(t_done, t_total)`` is called after every compiled chunk.  The run stops
+    ``progress(t_done, t_total)`` is called after every compiled chunk (at most
+    :func:`chunk_steps` steps, so also between trace rows far apart).  The run stops
     with status "unstable" (message naming dt) when the energy or the positions stop
     being finite, a vertex would move more than ``protocol.max_step`` in one step, or
     the energy keeps rising (``protocol.rise_window``).  With
@@ -275,6 +298,7 @@ def simulate(spec, progress=None) -> SimulationResult:
             nxt = min(n_phase, (k // trace_steps + 1) * trace_steps)
             if snap_steps:
                 nxt = min(nxt, (k // snap_steps + 1) * snap_steps)
+            nxt = min(nxt, k + chunk_steps(integ.tissue.n_cells))
             code, applied = integ.advance(nxt - k)
             k += applied
             done += applied

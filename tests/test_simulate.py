@@ -291,10 +291,17 @@ def test_unstable_messages_name_the_guard():
     storm = unstable_hint(mk.STEP_T1_STORM, 5e-4, "lumen_implicit")
     assert "T1 guard" in storm and "2000 T1s per unit time" in storm and "T1 rules" in storm
     assert "T1 storm" in STEP_MESSAGES[mk.STEP_T1_STORM]
-    for code in (mk.STEP_NONFINITE, mk.STEP_TOO_LARGE, mk.STEP_ENERGY_RISING):
-        euler = unstable_hint(code, 1e-3, "euler")
-        assert "dt = 0.001" in euler and "lumen_implicit" in euler
-        assert "lumen mode is implicit" in unstable_hint(code, 1e-3, "lumen_implicit")
+    euler = unstable_hint(mk.STEP_TOO_LARGE, 1e-3, "euler")
+    assert "dt = 0.001" in euler and "lumen_implicit" in euler
+    assert "lumen mode is implicit" in unstable_hint(mk.STEP_TOO_LARGE, 1e-3, "lumen_implicit")
+    # the other guards name their own likely causes first, not dt alone (issue 16, item 12)
+    overflow = unstable_hint(mk.STEP_NONFINITE, 1e-3, "euler")
+    assert "overflowed" in overflow and "alpha" in overflow and "likely too large" not in overflow
+    rising = unstable_hint(mk.STEP_ENERGY_RISING, 1e-3, "euler")
+    assert "activity" in rising and "rise_window" in rising and "likely too large" not in rising
+    hints = [unstable_hint(c, 1e-3, "euler") for c in (mk.STEP_NONFINITE, mk.STEP_TOO_LARGE,
+                                                        mk.STEP_ENERGY_RISING, mk.STEP_T1_STORM)]
+    assert len(set(hints)) == 4
     assert "max_step" in STEP_MESSAGES[mk.STEP_TOO_LARGE] and "rising" in STEP_MESSAGES[mk.STEP_ENERGY_RISING]
 
 
