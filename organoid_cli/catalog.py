@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Any, Iterable
 
 from .energy import ENERGY_COLUMNS
-from .results_dir import CATALOG, RUNS_DIR, read_manifest, write_text_atomically
+from .results_dir import CATALOG, RUNS_DIR, read_manifest, read_run_file, write_text_atomically
 
 #: Catalog columns taken from the resolved spec of each run file (column -> dotted field).
 SPEC_COLUMNS = {"n_cells": "model.n_cells", "alpha": "model.alpha", "beta": "model.beta",
@@ -48,11 +48,14 @@ def _axis_column(dotted: str, taken: set[str]) -> str:
     return leaf if leaf not in taken or SPEC_COLUMNS.get(leaf) == dotted else dotted
 
 
-def build_catalog(files: Iterable[str | Path], manifest: dict | None = None, root: str | Path | None = None):
+def build_catalog(files: Iterable[str | Path], manifest: dict | None = None, root: str | Path | None = None,
+                  named_by_id: bool = False):
     """One row per run (pandas DataFrame), from the run files ``files``.
 
-    Rows: every file (status from the file; ``damaged`` when it cannot be read; its run
-    id is then the file name's stem) and every run of ``manifest`` (the sweep.json of a
+    Rows: every file (status from the file; ``damaged`` when it cannot be read, or, with
+    ``named_by_id`` (the files of a results directory, runs/<id>.h5), when it holds
+    another run than its name says (results_dir.read_run_file); its run id is then the
+    file name's stem) and every run of ``manifest`` (the sweep.json of a
     results directory, :func:`organoid_cli.results_dir.read_manifest`) without a file
     among ``files`` (``pending``).  Columns: run_id, status, message, the swept fields
     (from the manifest), replica, the SPEC_COLUMNS, k_t1_effective (k_T1^(0) times the
@@ -66,8 +69,6 @@ def build_catalog(files: Iterable[str | Path], manifest: dict | None = None, roo
 
     from .expressions import lookup
     from .spec import ActivityParams
-    from .store import StoreError, read_summary
-
     files = [Path(f) for f in files]
     manifest = manifest or {}
     axes = list(manifest.get("axes", []))
@@ -95,10 +96,9 @@ def build_catalog(files: Iterable[str | Path], manifest: dict | None = None, roo
                                "index": index_of.get(rid), "replica": replica_of.get(rid)}
         if level_of:
             row["refine_level"] = level_of.get(rid)
-        try:
-            s = read_summary(path)
-        except StoreError as err:
-            row.update(status="damaged", message=str(err))
+        s, state, message = read_run_file(path, rid if named_by_id else None)
+        if s is None:
+            row.update(status=state, message=message)
             rows.append(row)
             continue
         found.add(s["run_id"])
@@ -151,7 +151,7 @@ def build_results_catalog(out_dir: str | Path):
     runs/, the runs of its manifest, ``file`` relative to ``out_dir``."""
     out_dir = Path(out_dir)
     files = sorted((out_dir / RUNS_DIR).glob("*.h5"))
-    return build_catalog(files, read_manifest(out_dir), root=out_dir)
+    return build_catalog(files, read_manifest(out_dir), root=out_dir, named_by_id=True)
 
 
 def write_catalog(out_dir: str | Path) -> Path:

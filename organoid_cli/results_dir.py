@@ -58,20 +58,30 @@ def check_results_dir(path: str | Path) -> Path:
 # ----------------------------------------------------------------------------- state
 
 
-def run_state(path: Path, rid: str | None = None) -> tuple[str, str]:
-    """(state, message) of a run file: its status, ``pending`` (no file) or ``damaged``
-    (unreadable, incomplete, or the file of another run)."""
+def read_run_file(path: Path, rid: str | None = None) -> tuple[dict | None, str, str]:
+    """(summary, state, message) of the file that should hold run ``rid`` -- the one
+    notion of "this file is run X" of sweeps, the catalog and ``organoid status``.
+
+    state: the file's status; ``pending`` (no file); ``damaged`` (unreadable,
+    incomplete, or holding another run than ``rid``: a foreign file under this name).
+    summary: store.read_summary of a file that is run ``rid`` (None otherwise)."""
     from .store import StoreError, read_summary
 
     if not path.is_file():
-        return "pending", ""
+        return None, "pending", ""
     try:
         attrs = read_summary(path)
     except StoreError as err:
-        return "damaged", str(err)
+        return None, "damaged", str(err)
     if rid is not None and attrs.get("run_id") != rid:
-        return "damaged", f"{path}: holds run {attrs.get('run_id')}, not {rid}"
-    return str(attrs["status"]), str(attrs.get("message", ""))
+        return None, "damaged", f"{path}: holds run {attrs.get('run_id')}, not {rid} (a foreign file under this name)"
+    return attrs, str(attrs["status"]), str(attrs.get("message", ""))
+
+
+def run_state(path: Path, rid: str | None = None) -> tuple[str, str]:
+    """(state, message) of a run file (:func:`read_run_file`)."""
+    _, state, message = read_run_file(path, rid)
+    return state, message
 
 
 def needs_run(state: str, retry_failed: bool = False) -> bool:

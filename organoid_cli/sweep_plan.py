@@ -12,7 +12,7 @@ import statistics
 from dataclasses import dataclass
 from pathlib import Path
 
-from .results_dir import RUNS_DIR, run_path, run_state
+from .results_dir import RUNS_DIR, read_run_file, run_path, run_state
 from .store import SHAPE_STATUSES
 from .sweepspec import SweepRun, SweepSpec, axis_fields, expand_points, expand_sweep
 
@@ -36,13 +36,10 @@ def steps_of(spec) -> int:
 
 def calibrate(out_dir: str | Path) -> float | None:
     """Median measured seconds per cell-step of the finished runs in ``out_dir``, or None."""
-    from .store import StoreError, read_summary
-
     rates = []
     for path in sorted((Path(out_dir) / RUNS_DIR).glob("*.h5")):
-        try:
-            attrs = read_summary(path)
-        except StoreError:
+        attrs, _, _ = read_run_file(path, path.stem)
+        if attrs is None:
             continue
         steps, n_cells = attrs.get("steps", 0), attrs["spec"]["model"]["n_cells"]
         if attrs["status"] in SHAPE_STATUSES and steps > 0 and attrs["wall_s"] > COST_OVERHEAD_S:
