@@ -160,6 +160,12 @@ def status_report(out_dir: str | Path, slowest: int = 5) -> str:
     if temps:
         lines.append(f"  {len(temps)} temporary file(s) in {RUNS_DIR}/: runs being written now, or left by "
                      f"killed writers (removed by the next sweep on their host)")
+    from .claims import claim_files
+
+    claims = claim_files(out_dir / RUNS_DIR) if (out_dir / RUNS_DIR).is_dir() else []
+    if claims:
+        lines.append(f"  {len(claims)} run(s) claimed: being run now by a sweep, or left by a killed one "
+                     f"(taken over by the next sweep on its host)")
     ran = df[df["wall_s"].notna()]
     if len(ran):
         lines.append(f"wall time spent: {ran['wall_s'].sum() / 3600:.2f} core-hours; median run "

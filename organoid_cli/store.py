@@ -170,32 +170,42 @@ def fsync_path(path: Path) -> None:
 TEMP_MARK = ".tmp-"
 
 
-def temp_path_for(path: str | Path) -> Path:
-    """The temporary name a file is written under before it is renamed to ``path``."""
+def this_host() -> str:
+    """This machine's name as written into temporary and claim file names (no '-')."""
     import socket
 
+    return socket.gethostname().replace("-", "_") or "host"
+
+
+def local_writer_dead(host: str, pid: Any) -> bool:
+    """True when a writer recorded as (host, pid) is a process of this host that no longer
+    exists; False for a live process, a process of another host (it cannot be checked
+    from here) or an unreadable pid."""
+    if host != this_host() or not str(pid).isdigit() or int(pid) <= 0:
+        return False
+    try:
+        os.kill(int(pid), 0)
+    except ProcessLookupError:
+        return True
+    except PermissionError:  # alive, owned by someone else
+        pass
+    return False
+
+
+def temp_path_for(path: str | Path) -> Path:
+    """The temporary name a file is written under before it is renamed to ``path``."""
     path = Path(path)
-    host = socket.gethostname().replace("-", "_") or "host"
-    return path.with_name(f".{path.name}{TEMP_MARK}{host}-{os.getpid()}-{secrets.token_hex(3)}")
+    return path.with_name(f".{path.name}{TEMP_MARK}{this_host()}-{os.getpid()}-{secrets.token_hex(3)}")
 
 
 def stale_temp_files(directory: str | Path) -> list[Path]:
     """Temporary files in ``directory`` left by a writer that died: written on this host by
     a process that no longer exists.  Files of live writers, or of other hosts, are kept."""
-    import socket
-
-    host = socket.gethostname().replace("-", "_") or "host"
     stale = []
     for tmp in Path(directory).glob(f".*{TEMP_MARK}*"):
         owner = tmp.name.rsplit(TEMP_MARK, 1)[1].split("-")
-        if len(owner) != 3 or owner[0] != host or not owner[1].isdigit():
-            continue
-        try:
-            os.kill(int(owner[1]), 0)
-        except ProcessLookupError:
+        if len(owner) == 3 and local_writer_dead(owner[0], owner[1]):
             stale.append(tmp)
-        except PermissionError:  # alive, owned by someone else
-            pass
     return sorted(stale)
 
 

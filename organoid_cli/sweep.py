@@ -16,9 +16,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .catalog import write_catalog
+from .claims import claim_path, is_stale, read_claim, stale_claims
 from .results_dir import FAILED, RUNS_DIR, needs_run, run_path, run_state, write_manifest
-from .store import stale_temp_files
-from .sweep_execute import SweepAborted, default_jobs, dispatch
+from .store import stale_temp_files, this_host
+from .sweep_execute import CLAIMED, SweepAborted, default_jobs, dispatch
+
+#: Seconds between looks at the claims of runs that other live sweeps are running.
+CLAIM_POLL_S = 1.0
 from .sweep_plan import Plan, PlannedRun, Refinement, calibrate, estimate_seconds, refine_sweep
 from .sweepspec import SweepSpec, expand_sweep, shard
 
@@ -59,6 +63,7 @@ class SweepReport:
     plan: Plan
     outcomes: list[Outcome] = field(default_factory=list)
     not_run: list[PlannedRun] = field(default_factory=list)  # left pending by an abort
+    elsewhere: list[PlannedRun] = field(default_factory=list)  # claimed by a process of another host
     aborted: str = ""
     wall_s: float = 0.0
     catalog: Path | None = None
@@ -91,9 +96,12 @@ def run_sweep(plan: Plan, jobs: int | None = None, backend: str = "loky", schedu
               events: SweepEvents | None = None, source: str | None = None) -> SweepReport:
     """Run the runs of ``plan`` that are not done; record every outcome; rebuild the catalog.
 
-    Creates the results directory, writes the manifest, removes temporary files of
-    dead writers, dispatches the runs to the backend and, whatever happens (including
-    KeyboardInterrupt, which is re-raised), rebuilds the catalog from the run files.
+    Creates the results directory, writes the manifest, removes temporary files and run
+    claims of dead writers, dispatches the runs to the backend and, whatever happens
+    (including KeyboardInterrupt, which is re-raised), rebuilds the catalog from the run
+    files.  Every run is claimed before it starts (claims.py): a run that another live
+    sweep of this host holds is waited for, and taken over if that sweep dies; one held
+    by another host is left to it (``report.elsewhere``).
     A refined sweep (``plan.refinement``) then plans the next level from the labels of
     the runs just done and goes on until the refinement is complete or waits for runs
     this invocation does not run (other shards; failures already tried once here)."""
@@ -134,6 +142,8 @@ def _run_plan(plan: Plan, jobs: int, backend: str, scheduler: str | None, events
     write_manifest(plan, source)
     for tmp in stale_temp_files(runs_dir) + stale_temp_files(plan.out_dir):
         tmp.unlink(missing_ok=True)
+    for claim in stale_claims(runs_dir):
+        claim.unlink(missing_ok=True)
     report = SweepReport(plan=plan)
     for p in plan.done:
         report.outcomes.append(Outcome(p, p.state, p.message, 0.0, ran=False))
@@ -143,19 +153,53 @@ def _run_plan(plan: Plan, jobs: int, backend: str, scheduler: str | None, events
     events.start(plan, todo)
     seen: set[str] = set()
     try:
-        if todo:
-            for summary in dispatch(backend, todo, min(jobs, len(todo)) if backend == "loky" else jobs,
-                                    scheduler=scheduler, labels=labels):
+        batch = todo
+        while batch:
+            busy = []
+            for summary in dispatch(backend, batch, min(jobs, len(batch)) if backend == "loky" else jobs,
+                                    scheduler=scheduler, labels=labels, retry_failed=plan.retry_failed):
                 p = by_id[summary["run_id"]]
+                if summary["status"] == CLAIMED:
+                    busy.append(p)
+                    continue
                 seen.add(p.run.run_id)
-                outcome = Outcome(p, summary["status"], summary["message"], summary["wall_s"], ran=True)
+                outcome = Outcome(p, summary["status"], summary["message"], summary["wall_s"],
+                                  ran=summary.get("ran", True))
                 report.outcomes.append(outcome)
                 events.done(outcome)
+            batch, elsewhere = wait_for_claims(busy)
+            report.elsewhere.extend(elsewhere)
+            seen.update(p.run.run_id for p in elsewhere)
     except SweepAborted as err:
         report.aborted = str(err)
     finally:
         events.stop()
         report.not_run = [p for p in todo if p.run.run_id not in seen]
+        report.outcomes.extend(Outcome(p, CLAIMED, "run by a sweep on another host", 0.0, ran=False)
+                               for p in report.elsewhere)
         report.wall_s = time.perf_counter() - t0
         report.catalog = write_catalog(plan.out_dir)
     return report
+
+
+def wait_for_claims(busy: list[PlannedRun], poll_s: float | None = None) -> tuple[list[PlannedRun], list[PlannedRun]]:
+    """Wait while runs of ``busy`` are claimed by live processes of this host; return
+    (runs to dispatch again: their claim is gone or stale -- done by their holder, which
+    the worker then sees, or left by a dead one --, runs claimed on other hosts, which
+    are not waited for)."""
+    poll_s = CLAIM_POLL_S if poll_s is None else poll_s
+    again, elsewhere, waiting = [], [], list(busy)
+    while waiting:
+        still = []
+        for p in waiting:
+            holder = read_claim(claim_path(p.path))
+            if holder is None or is_stale(holder, claim_path(p.path)):
+                again.append(p)
+            elif holder and holder.get("host") != this_host():
+                elsewhere.append(p)
+            else:
+                still.append(p)
+        waiting = still
+        if waiting:
+            time.sleep(poll_s)
+    return again, elsewhere

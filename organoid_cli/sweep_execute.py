@@ -42,23 +42,85 @@ def check_backend(backend: str, scheduler: str | None) -> None:
             import dask.distributed  # noqa: F401
         except ImportError:
             raise SpecError("--backend dask needs dask.distributed: pip install 'organoid[dask]'") from None
+    if scheduler is not None:
+        check_scheduler(scheduler)
 
 
-def execute_run(spec, path: str, labels: dict | None = None) -> dict[str, Any]:
-    """Worker entry point: simulate one run and write its run file.
+#: Address schemes of a dask scheduler reached over TCP (the only ones checked and used).
+SCHEDULER_SCHEMES = ("tcp", "tls", "ws", "wss")
 
-    A run that raises is recorded by a failure record (status ``error``) at ``path``;
-    this function itself does not raise for a failing run.  With ``labels`` (the
-    threshold overrides of a refined sweep) a finished run is also analysed and
-    classified in place (:func:`organoid_cli.sweep_plan.point_label`), so that the labels are computed in
-    parallel.  Returns a small summary: run_id, status, message, wall_s, recorded
+
+def check_scheduler(address: str, timeout_s: float = 5.0) -> None:
+    """SpecError (one line) unless a TCP connection to the dask scheduler at ``address``
+    (``[tcp://]HOST:PORT``) opens within ``timeout_s``: checked before the sweep writes
+    anything, so a typo or a cluster that is down costs nothing."""
+    import socket
+
+    scheme, _, rest = address.rpartition("://")
+    scheme = scheme or "tcp"
+    host, _, port = rest.rpartition(":")
+    if scheme not in SCHEDULER_SCHEMES:
+        raise SpecError(f"--scheduler {address!r}: scheme {scheme!r}; use tcp://HOST:PORT")
+    if not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise SpecError(f"--scheduler {address!r}: expected [tcp://]HOST:PORT, e.g. tcp://10.0.0.5:8786")
+    try:
+        with socket.create_connection((host.strip("[]"), int(port)), timeout=timeout_s):
+            pass
+    except OSError as err:
+        reason = err.strerror or type(err).__name__
+        raise SpecError(f"--scheduler {address}: cannot reach the dask scheduler ({reason})") from None
+
+
+#: Status of a run summary whose run another live process holds the claim of (claims.py).
+CLAIMED = "claimed"
+#: Longest failure message kept in a failure record (a compiler error can be pages long).
+MAX_MESSAGE = 500
+
+
+def _one_line(err: BaseException) -> str:
+    """An exception as one line of at most MAX_MESSAGE characters."""
+    text = " ".join(f"{type(err).__name__}: {err}".split())
+    return text if len(text) <= MAX_MESSAGE else text[:MAX_MESSAGE - 3] + "..."
+
+
+def execute_run(spec, path: str, labels: dict | None = None, retry_failed: bool = False) -> dict[str, Any]:
+    """Worker entry point: claim one run, simulate it and write its run file.
+
+    The run is claimed first (claims.take_claim); a run claimed by another live process
+    is left to it (status CLAIMED), and one that another process finished since the plan
+    was made is not run again (its state, ``ran`` False).  A run that raises is recorded
+    by a failure record (status ``error``) at ``path``; this function does not raise for
+    a failing run, whatever fails.  With ``labels`` (the threshold overrides of a
+    refined sweep) a finished run is also analysed and classified in place
+    (:func:`organoid_cli.sweep_plan.point_label`), so that the labels are computed in
+    parallel.  Returns a small summary: run_id, status, message, wall_s, ran, recorded
     (whether a file was written)."""
-    from .simulate import simulate
+    from .claims import claim_path, read_claim, release_claim, take_claim
+    from .results_dir import needs_run, run_state
     from .spec import run_id
-    from .store import StoreError, write_failure, write_run
 
     t0 = time.perf_counter()
     rid = run_id(spec)
+    if not take_claim(path):
+        holder = read_claim(claim_path(path)) or {}
+        return {"run_id": rid, "status": CLAIMED, "ran": False, "recorded": False, "wall_s": 0.0,
+                "message": f"claimed by pid {holder.get('pid', '?')} on {holder.get('host', '?')} since "
+                           f"{holder.get('started', '?')}"}
+    try:
+        state, message = run_state(Path(path), rid)
+        if not needs_run(state, retry_failed):
+            return {"run_id": rid, "status": state, "message": message, "wall_s": 0.0, "ran": False,
+                    "recorded": False}
+        return _simulate_and_write(spec, path, rid, labels, t0)
+    finally:
+        release_claim(path)
+
+
+def _simulate_and_write(spec, path: str, rid: str, labels: dict | None, t0: float) -> dict[str, Any]:
+    """The claimed part of :func:`execute_run`: run, write the run file or a failure record."""
+    from .simulate import simulate
+    from .store import write_failure, write_run
+
     try:
         result = simulate(spec)
         write_run(path, spec, result)
@@ -67,45 +129,52 @@ def execute_run(spec, path: str, labels: dict | None = None) -> dict[str, Any]:
 
             point_label(Path(path), rid, labels)
         return {"run_id": rid, "status": result.status, "message": result.message,
-                "wall_s": result.wall_s, "recorded": True}
-    except Exception as err:  # a failing run must not stop the sweep
-        message = " ".join(f"{type(err).__name__}: {err}".split())
+                "wall_s": result.wall_s, "ran": True, "recorded": True}
+    except Exception as err:  # a failing run must not stop the sweep, whatever failed
+        message = _one_line(err)
         wall = time.perf_counter() - t0
         try:
             write_failure(path, spec, message, wall)
             recorded = True
-        except (StoreError, OSError) as store_err:
-            message += f" (and the failure record could not be written: {store_err})"
+        except Exception as store_err:
+            message += f" (and the failure record could not be written: {_one_line(store_err)})"
             recorded = False
-        return {"run_id": rid, "status": "error", "message": message, "wall_s": wall, "recorded": recorded}
+        return {"run_id": rid, "status": "error", "message": message, "wall_s": wall, "ran": True,
+                "recorded": recorded}
 
 
-def _loky(tasks: list[PlannedRun], jobs: int, labels: dict | None = None, **_: Any) -> Iterator[dict]:
+def _loky(tasks: list[PlannedRun], jobs: int, labels: dict | None = None, retry_failed: bool = False,
+          **_: Any) -> Iterator[dict]:
     from joblib import Parallel, delayed
     from joblib.externals.loky.process_executor import TerminatedWorkerError
 
     par = Parallel(n_jobs=jobs, backend="loky", return_as="generator_unordered", batch_size=1,
                    pre_dispatch="n_jobs")
     try:
-        yield from par(delayed(execute_run)(t.run.spec, str(t.path), labels) for t in tasks)
+        yield from par(delayed(execute_run)(t.run.spec, str(t.path), labels, retry_failed) for t in tasks)
     except TerminatedWorkerError as err:
         raise SweepAborted(f"a worker process died ({' '.join(str(err).split())[:200]})") from None
 
 
 def _dask(tasks: list[PlannedRun], jobs: int, scheduler: str | None = None, labels: dict | None = None,
-          **_: Any) -> Iterator[dict]:
+          retry_failed: bool = False, **_: Any) -> Iterator[dict]:
     from dask.distributed import Client, LocalCluster, as_completed
 
     cluster = None
-    if scheduler:
-        client = Client(scheduler, timeout="30s")
-    else:
-        cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs=40)
-        client = Client(cluster)
     try:
-        futures = [client.submit(execute_run, t.run.spec, str(t.path), labels, key=f"organoid-run-{t.run.run_id}",
-                                 pure=False) for t in tasks]
+        if scheduler:
+            client = Client(scheduler, timeout="30s")
+        else:
+            cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True,
+                                   dashboard_address=None, silence_logs=40)
+            client = Client(cluster)
+    except (OSError, TimeoutError, ValueError) as err:  # gone since check_scheduler, or no local cluster
+        if cluster is not None:
+            cluster.close()
+        raise SweepAborted(f"cannot start the dask client ({' '.join(str(err).split())[:200]})") from None
+    try:
+        futures = [client.submit(execute_run, t.run.spec, str(t.path), labels, retry_failed,
+                                 key=f"organoid-run-{t.run.run_id}", pure=False) for t in tasks]
         for future in as_completed(futures):
             try:
                 yield future.result()
@@ -118,9 +187,9 @@ def _dask(tasks: list[PlannedRun], jobs: int, scheduler: str | None = None, labe
 
 
 def dispatch(backend: str, tasks: list[PlannedRun], jobs: int, scheduler: str | None = None,
-             labels: dict | None = None) -> Iterator[dict]:
+             labels: dict | None = None, retry_failed: bool = False) -> Iterator[dict]:
     """The summaries (:func:`execute_run`) of ``tasks`` run on ``backend`` with ``jobs``
     workers (dask: at ``scheduler`` if given), in the order they finish; SweepAborted
     when the pool itself breaks."""
     run_on = {"loky": _loky, "dask": _dask}[backend]
-    return run_on(tasks, jobs, scheduler=scheduler, labels=labels)
+    return run_on(tasks, jobs, scheduler=scheduler, labels=labels, retry_failed=retry_failed)
