@@ -2,7 +2,9 @@
 
 Exit codes (docs/DESIGN.md "CLI contract"): 0 ok, 1 a run failed (the run file is still written and
 records status and message), 2 bad input (one line ``organoid: error: ...`` on
-stderr, nothing written).  Typer's own usage errors also exit with 2.
+stderr, nothing written).  Typer's and Click's own usage errors (a bad option value, a
+missing option, an unknown command) take the same one-line form and exit 2
+(:class:`OneLineErrors`).
 
 Commands: run, sweep, catalog, status, analyze, classify, plot, export, bench.
 """
@@ -15,26 +17,71 @@ from pathlib import Path
 from typing import Annotated, Any, Optional
 
 import typer
+from typer.core import TyperGroup
+
+try:  # typer >= 0.20 carries its own copy of click
+    from typer._click import exceptions as click_errors
+except ImportError:  # pragma: no cover - older typer on the click package
+    from click import exceptions as click_errors
 
 from . import __version__
 from .store import SHAPE_STATUSES
 
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+EXIT_INTERRUPTED = 130
+
+
+def _error_line(message: str) -> None:
+    """Print exactly one ``organoid: error: ...`` line to stderr."""
+    line = " ".join(str(message).split())
+    typer.echo(f"organoid: error: {line}", err=True)
+
+
+def _fail(message: str, code: int = EXIT_BAD_INPUT) -> typer.Exit:
+    """Print exactly one error line to stderr; return the Exit to raise."""
+    _error_line(message)
+    return typer.Exit(code)
+
+
+class OneLineErrors(TyperGroup):
+    """The ``organoid`` command group, with Click's usage errors (bad option values,
+    missing options or arguments, unknown commands) as the one ``organoid: error:`` line
+    and exit 2 instead of Typer's multi-line box."""
+
+    def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):
+        import sys
+
+        try:
+            rv = super().main(args=args, prog_name=prog_name, complete_var=complete_var,
+                              standalone_mode=False, **extra)
+        except getattr(click_errors, "NoArgsIsHelpError", ()) as err:  # bare `organoid`: the help, as before
+            if err.format_message().strip():  # (with rich, making the message printed it already)
+                typer.echo(err.format_message())
+            rv = EXIT_BAD_INPUT
+        except click_errors.UsageError as err:
+            where = f" (see '{err.ctx.command_path} --help')" if err.ctx is not None else ""
+            _error_line(f"{err.format_message()}{where}")
+            rv = EXIT_BAD_INPUT
+        except click_errors.ClickException as err:
+            _error_line(err.format_message())
+            rv = err.exit_code
+        except typer.Abort:
+            _error_line("aborted")
+            rv = EXIT_INTERRUPTED
+        code = rv if isinstance(rv, int) else EXIT_OK
+        if not standalone_mode:
+            return code
+        sys.exit(code)
+
+
 app = typer.Typer(
     name="organoid",
+    cls=OneLineErrors,
     help="3D surface-tension vertex model of small organoids (Rozman, Krajnc & Ziherl).",
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
 )
-
-EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
-
-
-def _fail(message: str, code: int = EXIT_BAD_INPUT) -> typer.Exit:
-    """Print exactly one error line to stderr; return the Exit to raise."""
-    line = " ".join(str(message).split())
-    typer.echo(f"organoid: error: {line}", err=True)
-    return typer.Exit(code)
 
 
 def _version_callback(value: bool) -> None:
@@ -156,10 +203,21 @@ def bench(
     as_json: Annotated[bool, typer.Option("--json", help="Print JSON instead of a table.")] = False,
 ) -> None:
     """Time the compiled time loop: steps/s and us/step per Nc (compile time apart)."""
+    from .protocol import check_active_rate, n_junctions
+    from .spec import Limits
+
     cells = list(nc or [100, 300, 1000])
     bad = [n for n in cells if n < 22]
     if bad:
         raise _fail(f"--nc {bad[0]}: at least 22 cells (the benchmark shell uses the rescaled lumen)")
+    max_cells = Limits().max_cells
+    if max(cells) > max_cells:
+        raise _fail(f"--nc {max(cells)}: at most {max_cells} cells (the run specs' limits.max_cells)")
+    try:
+        for n in cells:
+            check_active_rate(k_t1, dt, n_junctions(n), "--k-t1")
+    except ValueError as err:
+        raise _fail(str(err)) from None
     if integrator not in ("euler", "lumen_implicit"):
         raise _fail(f"--integrator {integrator}: euler or lumen_implicit")
     bench_mod = importlib.import_module("organoid_cli.bench")
@@ -214,7 +272,7 @@ def sweep(
     from .sweepspec import load_sweep, parse_shard
 
     try:
-        shard_of = parse_shard(shard_text) if shard_text else None
+        shard_of = parse_shard(shard_text) if shard_text is not None else None
         check_backend(backend, scheduler)
         spec, where = load_sweep(sweep_file)
         _check_results_target(output)
@@ -244,6 +302,9 @@ def sweep(
     ran = sum(o.ran for o in report.outcomes)
     typer.echo(f"sweep {spec.name}: {summary} ({ran} run now, {len(plan.done)} skipped) in "
                f"{format_duration(report.wall_s)}; catalog {report.catalog}")
+    if report.elsewhere:
+        typer.echo(f"organoid: {len(report.elsewhere)} run(s) are claimed by a sweep on another host and left "
+                   f"to it; rerun later to pick up any it does not finish", err=True)
     if report.aborted:
         raise _fail(f"sweep aborted: {report.aborted}; {len(report.not_run)} runs not run; rerun to resume",
                     EXIT_FAILED)
