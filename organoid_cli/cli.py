@@ -4,7 +4,7 @@ Exit codes (docs/DESIGN.md "CLI contract"): 0 ok, 1 a run failed (the run file i
 records status and message), 2 bad input (one line ``organoid: error: ...`` on
 stderr, nothing written).  Typer's and Click's own usage errors (a bad option value, a
 missing option, an unknown command) take the same one-line form and exit 2
-(:class:`OneLineErrors`).
+(cli_errors.OneLineErrors); 130 interrupted.
 
 Commands: run, sweep, catalog, status, analyze, classify, plot, export, bench.
 """
@@ -12,66 +12,17 @@ from __future__ import annotations
 
 import importlib
 import json
-import os
 from pathlib import Path
 from typing import Annotated, Any, Optional
 
 import typer
-from typer.core import TyperGroup
-
-try:  # typer >= 0.20 carries its own copy of click
-    from typer._click import exceptions as click_errors
-except ImportError:  # pragma: no cover - older typer on the click package
-    from click import exceptions as click_errors
 
 from . import __version__
+from .cli_errors import EXIT_FAILED, EXIT_OK, OneLineErrors
+from .cli_errors import check_output as _check_output
+from .cli_errors import check_results_target as _check_results_target
+from .cli_errors import fail as _fail
 from .store import SHAPE_STATUSES
-
-EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
-EXIT_INTERRUPTED = 130
-
-
-def _error_line(message: str) -> None:
-    """Print exactly one ``organoid: error: ...`` line to stderr."""
-    line = " ".join(str(message).split())
-    typer.echo(f"organoid: error: {line}", err=True)
-
-
-def _fail(message: str, code: int = EXIT_BAD_INPUT) -> typer.Exit:
-    """Print exactly one error line to stderr; return the Exit to raise."""
-    _error_line(message)
-    return typer.Exit(code)
-
-
-class OneLineErrors(TyperGroup):
-    """The ``organoid`` command group, with Click's usage errors (bad option values,
-    missing options or arguments, unknown commands) as the one ``organoid: error:`` line
-    and exit 2 instead of Typer's multi-line box."""
-
-    def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):
-        import sys
-
-        try:
-            rv = super().main(args=args, prog_name=prog_name, complete_var=complete_var,
-                              standalone_mode=False, **extra)
-        except getattr(click_errors, "NoArgsIsHelpError", ()) as err:  # bare `organoid`: the help, as before
-            if err.format_message().strip():  # (with rich, making the message printed it already)
-                typer.echo(err.format_message())
-            rv = EXIT_BAD_INPUT
-        except click_errors.UsageError as err:
-            where = f" (see '{err.ctx.command_path} --help')" if err.ctx is not None else ""
-            _error_line(f"{err.format_message()}{where}")
-            rv = EXIT_BAD_INPUT
-        except click_errors.ClickException as err:
-            _error_line(err.format_message())
-            rv = err.exit_code
-        except typer.Abort:
-            _error_line("aborted")
-            rv = EXIT_INTERRUPTED
-        code = rv if isinstance(rv, int) else EXIT_OK
-        if not standalone_mode:
-            return code
-        sys.exit(code)
 
 
 app = typer.Typer(
@@ -102,19 +53,6 @@ def main(
 
 
 # ------------------------------------------------------------------------------- run
-
-
-def _check_output(out: Path) -> None:
-    """Refuse an output path before any work is done (exit 2, nothing written)."""
-    if out.suffix.lower() != ".h5":
-        raise _fail(f"{out}: output file must end in .h5")
-    if out.is_dir():
-        raise _fail(f"{out}: is a directory")
-    parent = out.parent if str(out.parent) else Path(".")
-    if not parent.is_dir():
-        raise _fail(f"{out}: directory {parent} does not exist")
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise _fail(f"{out}: directory {parent} is not writable")
 
 
 def _summary(result) -> str:
@@ -232,17 +170,6 @@ def bench(
 
 
 # ----------------------------------------------------------------------------- sweep
-
-
-def _check_results_target(out: Path) -> None:
-    """Refuse a results directory path before any work is done (exit 2, nothing written)."""
-    if out.exists() and not out.is_dir():
-        raise _fail(f"{out}: exists and is not a directory")
-    parent = out
-    while not parent.exists():
-        parent = parent.parent
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise _fail(f"{out}: {parent} is not writable")
 
 
 @app.command()

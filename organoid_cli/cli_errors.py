@@ -1,0 +1,87 @@
+"""The one-line error path of the ``organoid`` command: ``organoid: error: <message>`` on
+stderr and an exit code (cli.py's table), for the commands' own refusals (:func:`fail`)
+and for Click's usage errors (:class:`OneLineErrors`), and the checks that refuse an
+output path before any work is done."""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import typer
+from typer.core import TyperGroup
+
+try:  # typer >= 0.20 carries its own copy of click
+    from typer._click import exceptions as click_errors
+except ImportError:  # pragma: no cover - older typer on the click package
+    from click import exceptions as click_errors
+
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+EXIT_INTERRUPTED = 130
+
+
+def error_line(message: str) -> None:
+    """Print exactly one ``organoid: error: ...`` line to stderr."""
+    line = " ".join(str(message).split())
+    typer.echo(f"organoid: error: {line}", err=True)
+
+
+def fail(message: str, code: int = EXIT_BAD_INPUT) -> typer.Exit:
+    """Print exactly one error line to stderr; return the Exit to raise."""
+    error_line(message)
+    return typer.Exit(code)
+
+
+class OneLineErrors(TyperGroup):
+    """The ``organoid`` command group, with Click's usage errors (bad option values,
+    missing options or arguments, unknown commands) as the one ``organoid: error:`` line
+    and exit 2 instead of Typer's multi-line box."""
+
+    def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):
+        import sys
+
+        try:
+            rv = super().main(args=args, prog_name=prog_name, complete_var=complete_var,
+                              standalone_mode=False, **extra)
+        except getattr(click_errors, "NoArgsIsHelpError", ()) as err:  # bare `organoid`: the help, as before
+            if err.format_message().strip():  # (with rich, making the message printed it already)
+                typer.echo(err.format_message())
+            rv = EXIT_BAD_INPUT
+        except click_errors.UsageError as err:
+            where = f" (see '{err.ctx.command_path} --help')" if err.ctx is not None else ""
+            error_line(f"{err.format_message()}{where}")
+            rv = EXIT_BAD_INPUT
+        except click_errors.ClickException as err:
+            error_line(err.format_message())
+            rv = err.exit_code
+        except typer.Abort:
+            error_line("aborted")
+            rv = EXIT_INTERRUPTED
+        code = rv if isinstance(rv, int) else EXIT_OK
+        if not standalone_mode:
+            return code
+        sys.exit(code)
+
+
+def check_output(out: Path) -> None:
+    """Refuse an output path before any work is done (exit 2, nothing written)."""
+    if out.suffix.lower() != ".h5":
+        raise fail(f"{out}: output file must end in .h5")
+    if out.is_dir():
+        raise fail(f"{out}: is a directory")
+    parent = out.parent if str(out.parent) else Path(".")
+    if not parent.is_dir():
+        raise fail(f"{out}: directory {parent} does not exist")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise fail(f"{out}: directory {parent} is not writable")
+
+
+def check_results_target(out: Path) -> None:
+    """Refuse a results directory path before any work is done (exit 2, nothing written)."""
+    if out.exists() and not out.is_dir():
+        raise fail(f"{out}: exists and is not a directory")
+    parent = out
+    while not parent.exists():
+        parent = parent.parent
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise fail(f"{out}: {parent} is not writable")
