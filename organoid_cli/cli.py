@@ -2,7 +2,9 @@
 
 Exit codes (docs/DESIGN.md "CLI contract"): 0 ok, 1 a run failed (the run file is still written and
 records status and message), 2 bad input (one line ``organoid: error: ...`` on
-stderr, nothing written).  Typer's own usage errors also exit with 2.
+stderr, nothing written).  Typer's and Click's own usage errors (a bad option value, a
+missing option, an unknown command) take the same one-line form and exit 2
+(cli_errors.OneLineErrors); 130 interrupted.
 
 Commands: run, sweep, catalog, status, analyze, classify, plot, export, report, bench.
 """
@@ -10,31 +12,27 @@ from __future__ import annotations
 
 import importlib
 import json
-import os
 from pathlib import Path
 from typing import Annotated, Any, Optional
 
 import typer
 
 from . import __version__
+from .cli_errors import EXIT_FAILED, EXIT_OK, OneLineErrors
+from .cli_errors import check_output as _check_output
+from .cli_errors import check_results_target as _check_results_target
+from .cli_errors import fail as _fail
 from .store import SHAPE_STATUSES
+
 
 app = typer.Typer(
     name="organoid",
+    cls=OneLineErrors,
     help="3D surface-tension vertex model of small organoids (Rozman, Krajnc & Ziherl).",
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
 )
-
-EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
-
-
-def _fail(message: str, code: int = EXIT_BAD_INPUT) -> typer.Exit:
-    """Print exactly one error line to stderr; return the Exit to raise."""
-    line = " ".join(str(message).split())
-    typer.echo(f"organoid: error: {line}", err=True)
-    return typer.Exit(code)
 
 
 def _version_callback(value: bool) -> None:
@@ -55,19 +53,6 @@ def main(
 
 
 # ------------------------------------------------------------------------------- run
-
-
-def _check_output(out: Path) -> None:
-    """Refuse an output path before any work is done (exit 2, nothing written)."""
-    if out.suffix.lower() != ".h5":
-        raise _fail(f"{out}: output file must end in .h5")
-    if out.is_dir():
-        raise _fail(f"{out}: is a directory")
-    parent = out.parent if str(out.parent) else Path(".")
-    if not parent.is_dir():
-        raise _fail(f"{out}: directory {parent} does not exist")
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise _fail(f"{out}: directory {parent} is not writable")
 
 
 def _summary(result) -> str:
@@ -156,10 +141,21 @@ def bench(
     as_json: Annotated[bool, typer.Option("--json", help="Print JSON instead of a table.")] = False,
 ) -> None:
     """Time the compiled time loop: steps/s and us/step per Nc (compile time apart)."""
+    from .protocol import check_active_rate, n_junctions
+    from .spec import Limits
+
     cells = list(nc or [100, 300, 1000])
     bad = [n for n in cells if n < 22]
     if bad:
         raise _fail(f"--nc {bad[0]}: at least 22 cells (the benchmark shell uses the rescaled lumen)")
+    max_cells = Limits().max_cells
+    if max(cells) > max_cells:
+        raise _fail(f"--nc {max(cells)}: at most {max_cells} cells (the run specs' limits.max_cells)")
+    try:
+        for n in cells:
+            check_active_rate(k_t1, dt, n_junctions(n), "--k-t1")
+    except ValueError as err:
+        raise _fail(str(err)) from None
     if integrator not in ("euler", "lumen_implicit"):
         raise _fail(f"--integrator {integrator}: euler or lumen_implicit")
     bench_mod = importlib.import_module("organoid_cli.bench")
@@ -174,17 +170,6 @@ def bench(
 
 
 # ----------------------------------------------------------------------------- sweep
-
-
-def _check_results_target(out: Path) -> None:
-    """Refuse a results directory path before any work is done (exit 2, nothing written)."""
-    if out.exists() and not out.is_dir():
-        raise _fail(f"{out}: exists and is not a directory")
-    parent = out
-    while not parent.exists():
-        parent = parent.parent
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise _fail(f"{out}: {parent} is not writable")
 
 
 @app.command()
@@ -214,7 +199,7 @@ def sweep(
     from .sweepspec import load_sweep, parse_shard
 
     try:
-        shard_of = parse_shard(shard_text) if shard_text else None
+        shard_of = parse_shard(shard_text) if shard_text is not None else None
         check_backend(backend, scheduler)
         spec, where = load_sweep(sweep_file)
         _check_results_target(output)
@@ -244,6 +229,9 @@ def sweep(
     ran = sum(o.ran for o in report.outcomes)
     typer.echo(f"sweep {spec.name}: {summary} ({ran} run now, {len(plan.done)} skipped) in "
                f"{format_duration(report.wall_s)}; catalog {report.catalog}")
+    if report.elsewhere:
+        typer.echo(f"organoid: {len(report.elsewhere)} run(s) are claimed by a sweep on another host and left "
+                   f"to it; rerun later to pick up any it does not finish", err=True)
     if report.aborted:
         raise _fail(f"sweep aborted: {report.aborted}; {len(report.not_run)} runs not run; rerun to resume",
                     EXIT_FAILED)
