@@ -55,19 +55,6 @@ def main(
 # ------------------------------------------------------------------------------- run
 
 
-def _summary(result) -> str:
-    """One line: status, final energy and reduced volume (from the trace), wall time, speed."""
-    trace = result.trace or {}
-
-    def last(name: str) -> str:
-        col = trace.get(name)
-        return f"{float(col[-1]):.6g}" if col is not None and len(col) else "n/a"
-
-    rate = result.steps / result.wall_s if result.wall_s > 0 else float("nan")
-    return (f"{result.status}: energy {last('energy')}, reduced volume {last('reduced_volume')}, "
-            f"wall {result.wall_s:.1f} s, {result.steps} steps, {rate:,.0f} steps/s")
-
-
 @app.command()
 def run(
     spec: Annotated[Path, typer.Argument(help="Run spec (YAML file).", show_default=False)],
@@ -111,7 +98,7 @@ def run(
         raise _fail(str(err), EXIT_FAILED) from None
 
     typer.echo(f"wrote {path}")
-    typer.echo(_summary(result))
+    typer.echo(result.summary())
     if result.status not in SHAPE_STATUSES:
         raise _fail(f"run {result.status}: {result.message} (recorded in {path})", EXIT_FAILED)
 

@@ -26,6 +26,18 @@ class SimulationResult:
     wall_s: float = 0.0
     rules: dict[str, str] = field(default_factory=dict)
 
+    def summary(self) -> str:
+        """One line: status, final energy and reduced volume (from the trace), wall time, speed."""
+        trace = self.trace or {}
+
+        def last(name: str) -> str:
+            col = trace.get(name)
+            return f"{float(col[-1]):.6g}" if col is not None and len(col) else "n/a"
+
+        rate = self.steps / self.wall_s if self.wall_s > 0 else float("nan")
+        return (f"{self.status}: energy {last('energy')}, reduced volume {last('reduced_volume')}, "
+                f"wall {self.wall_s:.1f} s, {self.steps} steps, {rate:,.0f} steps/s")
+
 
 TRACE_COLUMNS = (
     "t", "phase", "energy", "force_max", *ENERGY_COLUMNS, "v_lumen", "cell_volume_mean", "cell_volume_std",
