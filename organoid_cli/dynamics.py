@@ -333,9 +333,7 @@ class Integrator:
         self.free_at = per_junction(self.free_at, t + rule.refractory_time if rule.flip_back == "refractory"
                                     else -np.inf)
         self.gamma = per_junction(self.gamma, 0.0)
-        if rule.activity == "ou" and self.dstate[kp.D_OU_NEXT] < np.inf:  # fresh junctions: the stationary law
-            for e in np.sort(fresh_rows):
-                kd.draw_line_tensions(self.gamma, int(e), int(e) + 1, rule.level(t), self.rng_state)
+        self._fresh_line_tensions(np.sort(fresh_rows))
         n_ros = self.n_rosettes
         ros_e = np.zeros(n_e, dtype=np.int32)
         ros_e[:n_ros] = dmap.junction_map[self.ros_e[:n_ros]]
@@ -370,6 +368,16 @@ class Integrator:
             self.rule = replace(rule, k0=k0)
         return DIVISION_OK
 
+    def _fresh_line_tensions(self, junctions) -> None:
+        """OU scheme, once its tensions are drawn: each of ``junctions`` (new junctions, in
+        this order) draws its tension from N(0, sigma(t)^2), as the loop does for the
+        junction a rosette leaves.  Nothing otherwise."""
+        if self.rule.activity != "ou" or self.dstate[kp.D_OU_NEXT] == np.inf:
+            return
+        sigma = self.rule.level(self.t)
+        for e in junctions:
+            kd.draw_line_tensions(self.gamma, int(e), int(e) + 1, sigma, self.rng_state)
+
     def resolved_csr(self):
         """(apical, basal, cell_ptr, cell_verts) of the current shape with every open rosette
         split, computed on copies: the run itself is not touched (for snapshots)."""
@@ -394,9 +402,7 @@ class Integrator:
             kr.resolve_all(tis.pos, tis.n_verts, tis.rings, tis.n_sides, tis.junctions, tis.alias,
                            tis.in_rosette, self.cell_ros, self.ros_e, self.ros_cells, self.ros_t,
                            self.counts, self.rule.split_length, self.work, self.prev_len)
-            if self.rule.activity == "ou" and self.dstate[kp.D_OU_NEXT] < np.inf:  # new junctions, as in the loop
-                for e in fresh:
-                    kd.draw_line_tensions(self.gamma, int(e), int(e) + 1, self.rule.level(self.t), self.rng_state)
+            self._fresh_line_tensions(fresh)
             tis.topology_changed()
             self.buf = tis.buffers()
             self.counts[kp.C_N_FACES] = self.buf["n_faces"]
