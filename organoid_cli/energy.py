@@ -12,6 +12,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .kernels import faces as kf
 from .kernels import mechanics as mk
 from .tissue import Tissue
 
@@ -53,13 +54,14 @@ def tissue_energy(tissue: Tissue, alpha: float, beta: float, k_cell: float = 100
     ``line_tension``: the OU scheme's gamma per junction (E,) [Gamma_l V_cell^(1/3)], or
     None (no line-tension term)."""
     b = tissue.buffers()
+    if line_tension is not None:
+        kf.set_line_tensions(b["batches"], tissue.n_cells, np.asarray(line_tension, dtype=np.float64),
+                             tissue.in_rosette)
+    else:
+        b["batches"].meta[kf.META_LINE] = 0
     w = mk.energy_gradient(tissue.pos, tissue.n_cells, float(alpha), float(beta), float(k_cell),
                            tissue.v0_cell, float(k_lumen), float(v_lumen), b["grad"], b["cell_vol"],
                            b["terms"], b["batches"])
-    if line_tension is not None:
-        w += mk.line_tension_energy_gradient(tissue.pos, tissue.n_verts, tissue.junctions, tissue.alias,
-                                             tissue.in_rosette, np.asarray(line_tension, dtype=np.float64),
-                                             b["grad"], b["terms"])
     t = b["terms"]
     terms = {term.name: float(t[term.slot]) for term in ENERGY_TERMS}
     terms["v_lumen"] = float(t[mk.T_V_LUMEN])

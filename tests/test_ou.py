@@ -13,6 +13,7 @@ from organoid_cli.dynamics import Integrator, Mechanics, T1Rule
 from organoid_cli.energy import tissue_energy
 from organoid_cli.initial import spherical_shell
 from organoid_cli.kernels import dynamics as kd
+from organoid_cli.kernels import mechanics as mk
 from organoid_cli.kernels import params as kp
 from organoid_cli.kernels import rng
 from organoid_cli.protocol import rescaled_lumen_volume
@@ -163,6 +164,35 @@ def _integrator(sigma=0.3, profile="constant", t_max=1.0, seed=0):
     tis = Tissue.from_csr(a, b, ptr, verts)
     rule = T1Rule(dl=0.01, profile=profile, t_max=t_max, activity="ou", sigma0=sigma, ou_dt=1e-3)
     return Integrator(tis, Mechanics(0.7, 0.5, v_lumen=V100), rule, dt=1e-4, seed=seed, t0=-0.01)
+
+
+def test_loop_keeps_each_tension_on_its_junctions_quad_through_t1s():
+    """The energy kernel carries w_gamma on the lateral quads (faces.set_line_tensions):
+    after 3000 steps at sigma = 0.5 with passive T1s (face lists rebuilt, rosettes
+    opened and resolved, fresh tensions drawn), the kernel's line term on the loop's own
+    batches, as the loop left them, equals sum gamma_i (l_a + l_b) over the junctions not
+    in a rosette at the current positions (to 1e-12), and its gradient is the same as
+    the one tissue_energy builds afresh from the tensions."""
+    integ = _integrator(sigma=0.5)
+    assert integ.advance(3000)[0] == 0
+    assert integ.t1_counts()["t1_passive"] > 0
+    st = integ.loop_state()
+    fp = st.fpar
+    w = mk.energy_gradient(st.pos, st.n_sides.shape[0], fp[kp.F_ALPHA], fp[kp.F_BETA], fp[kp.F_K_CELL],
+                           st.v0_cell, fp[kp.F_K_LUMEN], fp[kp.F_V_LUMEN], st.grad, st.cell_vol, st.terms,
+                           st.batches)
+    grad_loop = st.grad.copy()
+    tis = integ.tissue
+    open_ = tis.in_rosette == 0
+    j, k = tis.junctions[open_, 0], tis.junctions[open_, 1]
+    nv = tis.n_verts
+    length = (np.linalg.norm(tis.pos[j] - tis.pos[k], axis=1)
+              + np.linalg.norm(tis.pos[j + nv] - tis.pos[k + nv], axis=1))
+    expected = float((integ.gamma[open_] * length).sum())
+    assert st.terms[mk.T_LINE_TENSION] == pytest.approx(expected, rel=1e-12)
+    w2, terms, grad = tissue_energy(tis, 0.7, 0.5, 100.0, 100.0, V100, line_tension=integ.gamma)
+    assert w2 == pytest.approx(w, rel=1e-13)
+    np.testing.assert_allclose(grad, grad_loop, rtol=0, atol=1e-12 * np.abs(grad).max())
 
 
 @pytest.mark.parametrize("chunks", [[3000], [1, 99, 7, 893, 2000]])

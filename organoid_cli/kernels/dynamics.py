@@ -12,8 +12,10 @@ One call advances ``n_steps`` steps without returning to Python.  Each step
    rosette leaves (a new junction) draws a fresh tension from N(0, sigma(t)^2); there are
    no active T1s in this scheme (the passive threshold, dl = 0.01 in the paper, makes
    the T1s);
-1. energy and exact gradient (``mechanics.energy_gradient``) on the face list, plus the
-   line-tension term w_gamma = sum gamma_i (l_a,i + l_b,i) with the OU scheme;
+1. energy and exact gradient (``mechanics.energy_gradient``) on the face list, with the OU
+   scheme including the line-tension term w_gamma = sum gamma_i (l_a,i + l_b,i) (each
+   junction's tension sits on its lateral quad in the batches: ``faces.set_line_tensions``
+   after every change of gamma or of the face list);
 2. stability checks -- the step is refused, not applied, when the energy or gradient is
    not finite, when a vertex would move more than ``max_step``, or when the energy keeps
    rising: a stable explicit-Euler step never raises the energy of a gradient flow, so
@@ -270,24 +272,28 @@ def run_steps(st, n_steps):
     lam_g = dstate[D_GROW_LAMBDA]
     tau_onset = dstate[D_GROW_TAU]
     t1_before = counts[C_PASSIVE] + counts[C_ACTIVE]
+    if ou:  # the energy kernel's line-tension term, from gamma (kept between calls)
+        kf.set_line_tensions(batches, n_cells, gamma, in_rosette)
+    else:
+        batches.meta[kf.META_LINE] = 0
     status = mk.STEP_OK
     done = 0
     for s in range(n_steps):
         if ou and t >= -0.5 * dt:  # the line tensions of the main phase (zero before it)
             if ou_next == np.inf:  # its start: the stationary law at sigma(0)
                 draw_line_tensions(gamma, 0, n_junctions, activity_level(0.0, profile, sigma0, t_max), rng_state)
+                kf.set_line_tensions(batches, n_cells, gamma, in_rosette)
                 ou_next = t + ou_dt
                 w_prev = np.inf
             elif t >= ou_next - 0.5 * dt:
                 dw = ou_update(gamma, ou_dt, tau_ou, activity_level(t - 0.5 * ou_dt, profile, sigma0, t_max),
                                rng_state, pos, n_verts, junctions)
+                kf.set_line_tensions(batches, n_cells, gamma, in_rosette)
                 if w_prev < np.inf:  # compare the next energy with this one at the new tensions
                     w_prev += dw
                 ou_next += ou_dt
         w = mk.energy_gradient(pos, n_cells, alpha, beta, k_cell, v0_cell, k_lumen, v_lumen, grad,
-                               cell_vol, terms, batches)
-        if ou:
-            w += mk.line_tension_energy_gradient(pos, n_verts, junctions, alias, in_rosette, gamma, grad, terms)
+                               cell_vol, terms, batches)  # with the line tensions when ou
         gmax = terms[mk.T_FORCE2]
         if w_prev < np.inf:  # not right after a topology change, which may raise the energy
             rising *= leak
@@ -432,6 +438,8 @@ def run_steps(st, n_steps):
             counts[C_N_FACES] = kf.build_faces(n_verts, rings, n_sides, junctions, n_junctions, alias,
                                                in_rosette, fptr, fidx, fown)
             kf.build_face_batches(n_cells, counts[C_N_FACES], fptr, fidx, fown, batches)
+            if ou:
+                kf.set_line_tensions(batches, n_cells, gamma, in_rosette)
             # the rise test skips the next comparison (a T1 may raise the energy); an
             # organoid that flips on most steps is caught by the T1-storm test below
             w_prev = np.inf

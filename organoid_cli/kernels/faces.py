@@ -107,7 +107,7 @@ class FaceBatches(NamedTuple):
     :func:`new_face_batches`, filled from the face list by :func:`build_face_batches`.
     """
 
-    meta: np.ndarray        # (3,) int64: number of groups, of slots, of faces
+    meta: np.ndarray        # (4,) int64: number of groups, of slots, of faces; META_LINE: line tensions on (1) or off
     g_size: np.ndarray      # (MAX_RING + 1,) uint64: ring size m of group g
     g_face0: np.ndarray     # first face (batch order) of group g
     g_nface: np.ndarray     # number of faces of group g
@@ -120,6 +120,7 @@ class FaceBatches(NamedTuple):
     face_kind: np.ndarray   # (faces,) int64: 0 apical, 1 basal, 2 lateral
     face_plus: np.ndarray   # (faces,) uint64: cell whose volume gains the face volume (Nc: none)
     face_minus: np.ndarray  # (faces,) uint64: cell whose volume loses it (Nc: none)
+    face_batch: np.ndarray  # (faces,) uint64: batch position of face f of the face list
     xs: np.ndarray          # (slots,) gathered positions
     ys: np.ndarray
     zs: np.ndarray
@@ -135,9 +136,14 @@ class FaceBatches(NamedTuple):
     area2: np.ndarray       # (faces,) twice the face area, sum_k |m_k|
     pcoef: np.ndarray       # (faces,) P/6: dw/dV_f / 6
     hgam: np.ndarray        # (faces,) gamma/2: half the face tension
+    fgam: np.ndarray        # (faces,) line tension gamma_i of a lateral face's junction (OU scheme; else 0)
+    eline: np.ndarray       # (faces,) gamma_i (l_a + l_b) of a lateral face (when meta[META_LINE] = 1)
     pres: np.ndarray        # (Nc + 1,) 2 K_cell (V_c - V0_c); entry Nc (no cell) is 0
     lumen_grad: np.ndarray  # (2V, 3) gradient of the lumen volume, dV_lumen/dr (apical rows; basal rows 0)
 
+
+#: index of the line-tension flag in ``FaceBatches.meta``
+META_LINE = 3
 
 #: largest face ring the batches take (a cell has at most tissue.MAX_SIDES = 16 sides)
 MAX_RING = 16
@@ -149,10 +155,10 @@ def new_face_batches(n_faces: int, n_slots: int, n_cells: int, n_rows: int) -> F
     groups = [np.zeros(MAX_RING + 1, dtype=np.uint64) for _ in range(6)]
     slots_u = [np.zeros(n_slots, dtype=np.uint64), np.zeros(n_rows + 1, dtype=np.uint64),
                np.zeros(n_slots, dtype=np.uint64)]
-    faces_i = [np.zeros(n_faces, dtype=np.int64)] + [np.zeros(n_faces, dtype=np.uint64) for _ in range(2)]
+    faces_i = [np.zeros(n_faces, dtype=np.int64)] + [np.zeros(n_faces, dtype=np.uint64) for _ in range(3)]
     slots_f = [np.zeros(n_slots) for _ in range(6)]
-    faces_f = [np.zeros(n_faces) for _ in range(9)]
-    return FaceBatches(np.zeros(3, dtype=np.int64), *groups, *slots_u, *faces_i, *slots_f, *faces_f,
+    faces_f = [np.zeros(n_faces) for _ in range(11)]
+    return FaceBatches(np.zeros(4, dtype=np.int64), *groups, *slots_u, *faces_i, *slots_f, *faces_f,
                        np.zeros(n_cells + 1), np.zeros((n_rows, 3)))
 
 
@@ -196,6 +202,7 @@ def build_face_batches(n_cells, n_faces, fptr, fidx, fown, fb):
         count[g] += U1
         nf = fb.g_nface[g]
         bf = fb.g_face0[g] + lane
+        fb.face_batch[f] = bf
         base = fb.g_slot0[g] + lane
         for k in range(m):
             fb.slot_row[base + k * nf] = fidx[s0 + k]
@@ -229,3 +236,22 @@ def build_face_batches(n_cells, n_faces, fptr, fidx, fown, fb):
     for r in range(n_rows, 0, -1):
         ptr[r] = ptr[r - 1]
     ptr[0] = U0
+
+
+@njit(cache=True)
+def set_line_tensions(fb, n_cells, gamma, in_rosette):
+    """Hand the line tension gamma_i of every junction to its lateral face in the batches
+    (``fb.fgam``, batch order) and switch the line-tension term of the energy kernel on
+    (``fb.meta[META_LINE]``; MODEL.md "OU line-tension scheme").  The face list holds
+    the quads of the junctions not in a rosette, in junction order, after the 2 Nc
+    polygons (:func:`build_faces`); a collapsed junction has no edge and no term.  Call
+    after every :func:`build_face_batches` and every change of ``gamma``.  O(E)."""
+    for b in range(np.uint64(fb.meta[2])):
+        fb.fgam[b] = 0.0
+    f = np.uint64(2 * n_cells)
+    for e in range(gamma.shape[0]):
+        if in_rosette[e] != 0:
+            continue
+        fb.fgam[fb.face_batch[f]] = gamma[e]
+        f += U1
+    fb.meta[META_LINE] = 1

@@ -19,6 +19,8 @@ no factor 1/2 on the harmonic terms):
 
     w = sum_cells (alpha A_a + beta A_b) + sum_junctions A_l
         + K_cell sum_cells (V_c - V0_c)^2 + K_lumen (V_lumen - v_lumen)^2
+        [+ sum_junctions gamma_i (l_a,i + l_b,i), the OU scheme's line tensions, on the
+           lateral quads' apical and basal edges]
 
 V_lumen is the volume enclosed by the apical surface; V_c = V(basal) - V(apical) +
 sum of its lateral quads (signed), so sum_c V_c + V_lumen = volume inside the basal
@@ -31,7 +33,7 @@ from __future__ import annotations
 import numpy as np
 from numba import literally, njit
 
-from .faces import U1
+from .faces import META_LINE, U1
 
 # Safe fast-math: contraction and reassociation, but NaN / Inf stay observable so the
 # stability check keeps working.
@@ -45,7 +47,7 @@ EXACT_LANES = {"nsz", "arcp", "afn"}
 
 #: indices into the ``terms`` output array
 T_APICAL, T_BASAL, T_LATERAL, T_CELL_VOLUME, T_LUMEN_VOLUME, T_V_LUMEN, T_FORCE2 = 0, 1, 2, 3, 4, 5, 6
-T_LINE_TENSION = 7  # w_gamma of the OU scheme (line_tension_energy_gradient); 0 from energy_gradient
+T_LINE_TENSION = 7  # w_gamma of the OU scheme (line tensions on in the batches, faces.set_line_tensions); else 0
 N_TERMS = 8
 
 
@@ -95,13 +97,22 @@ def _group_geometry(m, nf, s0, f0, xs, ys, zs, cx, cy, cz, sx, sy, sz):
 
 
 @njit(cache=True, fastmath=EXACT_LANES, error_model="numpy", inline="always")
-def _group_gradient(m, nf, s0, f0, xs, ys, zs, cx, cy, cz, sx, sy, sz, hgam, pcoef, area2, dx, dy, dz):
+def _group_gradient(m, nf, s0, f0, xs, ys, zs, cx, cy, cz, sx, sy, sz, hgam, pcoef, area2, dx, dy, dz,
+                    line, fgam, eline):
     """Twice the area and the gradient of the nf faces of one group, slot by slot.
 
     Triangle k (vertices k, k+1, a = p - c) adds a_{k+1} x W_k to vertex k and W_k x a_k
     to vertex k+1, W_k = gamma m_k / (2|m_k|) + P c / 6; then every vertex gets
     (P S / 6 - sum of those) / m, its share of the centre.  The slot's total goes to
     ``dx``, ``dy``, ``dz``.  ``m`` is a compile-time constant, as in _group_geometry.
+
+    With ``line`` (a constant True, only for the quad group m = 4, whose lateral faces
+    have the ring (a_j, a_k, b_k, b_j)) the OU scheme's line tension of each face's
+    junction, gamma_f = ``fgam[f]`` (0 on the polygons of 4-sided cells), is added in
+    the same lane:  w_gamma,f = gamma_f (l_a + l_b) into ``eline[f]``, l_a = |p_0 - p_1|
+    (the junction's apical edge), l_b = |p_2 - p_3| (its basal edge), and
+    d l/d p_0 = (p_0 - p_1)/l, the opposite on p_1 (and on p_2, p_3 for l_b).
+    [gamma: Gamma_l V_cell^(1/3); w: Gamma_l V_cell^(2/3)]
     """
     mu = np.uint64(m)  # unsigned index arithmetic throughout (no wrap-around checks)
     inv = 1.0 / m
@@ -176,6 +187,48 @@ def _group_gradient(m, nf, s0, f0, xs, ys, zs, cx, cy, cz, sx, sy, sz, hgam, pco
             dx[a] += ox
             dy[a] += oy
             dz[a] += oz
+        if line:
+            g = fgam[f]
+            a0 = s0 + i
+            a1 = a0 + nf
+            a2 = a1 + nf
+            a3 = a2 + nf
+            ux = xs[a0] - xs[a1]
+            uy = ys[a0] - ys[a1]
+            uz = zs[a0] - zs[a1]
+            vx = xs[a2] - xs[a3]
+            vy = ys[a2] - ys[a3]
+            vz = zs[a2] - zs[a3]
+            la = np.sqrt(ux * ux + uy * uy + uz * uz)
+            lb = np.sqrt(vx * vx + vy * vy + vz * vz)
+            eline[f] = g * (la + lb)
+            sa = g / la if la > 0.0 else 0.0
+            sb = g / lb if lb > 0.0 else 0.0
+            dx[a0] += sa * ux
+            dy[a0] += sa * uy
+            dz[a0] += sa * uz
+            dx[a1] -= sa * ux
+            dy[a1] -= sa * uy
+            dz[a1] -= sa * uz
+            dx[a2] += sb * vx
+            dy[a2] += sb * vy
+            dz[a2] += sb * vz
+            dx[a3] -= sb * vx
+            dy[a3] -= sb * vy
+            dz[a3] -= sb * vz
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+def _line_energy(fb):
+    """w_gamma = sum of ``fb.eline`` over the quad group (the lateral faces), after the
+    gradient pass with the line tensions on (:func:`_group_gradient`)."""
+    for g in range(fb.meta[0]):
+        if fb.g_size[g] == 4:
+            w = 0.0
+            for f in range(fb.g_face0[g], fb.g_face0[g] + fb.g_nface[g]):
+                w += fb.eline[f]
+            return w
+    return 0.0
 
 
 @njit(cache=True, fastmath=EXACT_LANES, error_model="numpy")
@@ -183,20 +236,24 @@ def _group(which, m, nf, s0, f0, fb):
     """Pass ``which`` (0 geometry, 1 gradient) on one group, ring size m at run time."""
     if which == 0:
         _group_geometry(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz)
-    else:
+    else:  # the line tensions sit on the quad group only (which 2 there, _every_group)
         _group_gradient(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz, fb.hgam,
-                        fb.pcoef, fb.area2, fb.ax, fb.ay, fb.az)
+                        fb.pcoef, fb.area2, fb.ax, fb.ay, fb.az, False, fb.fgam, fb.eline)
 
 
 @njit(cache=True, fastmath=EXACT_LANES, error_model="numpy")
 def _group_fixed(which, m, nf, s0, f0, fb):
-    """:func:`_group` compiled once per ring size: m is a literal, the ring loops unroll."""
+    """:func:`_group` compiled once per ring size: m is a literal, the ring loops unroll;
+    ``which`` 2 is the gradient pass with the OU line tensions (the quad group)."""
     literally(m)
     if which == 0:
         _group_geometry(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz)
-    else:
+    elif which == 1:
         _group_gradient(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz, fb.hgam,
-                        fb.pcoef, fb.area2, fb.ax, fb.ay, fb.az)
+                        fb.pcoef, fb.area2, fb.ax, fb.ay, fb.az, False, fb.fgam, fb.eline)
+    elif m == 4:  # a literal: the other sizes compile no line-tension variant
+        _group_gradient(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz, fb.hgam,
+                        fb.pcoef, fb.area2, fb.ax, fb.ay, fb.az, True, fb.fgam, fb.eline)
 
 
 @njit(cache=True)
@@ -218,9 +275,13 @@ def _dispatch(which, m, nf, s0, f0, fb):
 
 @njit(cache=True)
 def _every_group(which, fb):
-    """Pass ``which`` (0 geometry, 1 gradient) over every group of the batches."""
+    """Pass ``which`` (0 geometry, 1 gradient) over every group of the batches; the
+    gradient pass of the quad group includes the line tensions when they are on
+    (``fb.meta[META_LINE]``)."""
+    line = which == 1 and fb.meta[META_LINE] != 0
     for g in range(fb.meta[0]):
-        _dispatch(which, fb.g_size[g], fb.g_nface[g], fb.g_slot0[g], fb.g_face0[g], fb)
+        m = fb.g_size[g]
+        _dispatch(2 if line and m == 4 else which, m, fb.g_nface[g], fb.g_slot0[g], fb.g_face0[g], fb)
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
@@ -271,7 +332,9 @@ def face_volumes(pos, n_cells, fb, cell_vol):
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def energy_gradient(pos, n_cells, alpha, beta, k_cell, v0_cell, k_lumen, v_lumen, grad, cell_vol, terms, fb):
-    """Energy w (returned) and its exact gradient (written into ``grad``, (2V, 3)).
+    """Energy w (returned) and its exact gradient (written into ``grad``, (2V, 3)),
+    with the OU scheme's line-tension term sum_i gamma_i (l_a,i + l_b,i) when the
+    batches have it on (:func:`kernels.faces.set_line_tensions`, :func:`_quad_line_tension`).
 
     ``fb`` is the :class:`kernels.faces.FaceBatches` of the current face list; ``v0_cell`` (Nc,) the
     preferred cell volumes; ``cell_vol`` (Nc,) receives the cell volumes; ``terms``
@@ -305,6 +368,7 @@ def energy_gradient(pos, n_cells, alpha, beta, k_cell, v0_cell, k_lumen, v_lumen
         pcoef[f] = pc / 6.0
         hgam[f] = ha if kind == 0 else (hb if kind == 1 else 0.5)
     _every_group(1, fb)
+    w_line = _line_energy(fb) if fb.meta[META_LINE] != 0 else 0.0
     ax = fb.ax
     ay = fb.ay
     az = fb.az
@@ -342,62 +406,9 @@ def energy_gradient(pos, n_cells, alpha, beta, k_cell, v0_cell, k_lumen, v_lumen
     terms[T_LUMEN_VOLUME] = k_lumen * dl * dl
     terms[T_V_LUMEN] = lumen
     terms[T_FORCE2] = force2
-    terms[T_LINE_TENSION] = 0.0
+    terms[T_LINE_TENSION] = w_line
     return (terms[T_APICAL] + terms[T_BASAL] + terms[T_LATERAL]
-            + terms[T_CELL_VOLUME] + terms[T_LUMEN_VOLUME])
-
-
-@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
-def line_tension_energy_gradient(pos, n_verts, junctions, alias, in_rosette, gamma, grad, terms):
-    """Add the line-tension term of the OU scheme to ``grad`` and return it:
-
-        w_gamma = sum_junctions gamma_i (l_a,i + l_b,i)        [Gamma_l V_cell^(2/3)]
-
-    (paper, "Active cell rearrangements"; gamma_i [Gamma_l V_cell^(1/3)] per junction,
-    ``gamma`` (E,)), with d l / d r_j = (r_j - r_k)/l on each edge.  A junction in a
-    rosette has no edge (its pair is one vertex) and adds nothing; vertices are their
-    representatives (``alias``), so a collapsed partner's row gets no gradient, as in
-    the face list.  Afterwards ``terms[T_LINE_TENSION]`` = w_gamma and
-    ``terms[T_FORCE2]`` is the largest squared vertex force of the whole gradient.
-    No allocation."""
-    w = 0.0
-    for e in range(junctions.shape[0]):
-        if in_rosette[e] != 0:
-            continue
-        g = gamma[e]
-        j = alias[junctions[e, 0]]
-        k = alias[junctions[e, 1]]
-        jb = j + n_verts
-        kb = k + n_verts
-        dx = pos[j, 0] - pos[k, 0]
-        dy = pos[j, 1] - pos[k, 1]
-        dz = pos[j, 2] - pos[k, 2]
-        ex = pos[jb, 0] - pos[kb, 0]
-        ey = pos[jb, 1] - pos[kb, 1]
-        ez = pos[jb, 2] - pos[kb, 2]
-        la = np.sqrt(dx * dx + dy * dy + dz * dz)
-        lb = np.sqrt(ex * ex + ey * ey + ez * ez)
-        w += g * (la + lb)
-        sa = g / la if la > 0.0 else 0.0
-        sb = g / lb if lb > 0.0 else 0.0
-        grad[j, 0] += sa * dx
-        grad[j, 1] += sa * dy
-        grad[j, 2] += sa * dz
-        grad[k, 0] -= sa * dx
-        grad[k, 1] -= sa * dy
-        grad[k, 2] -= sa * dz
-        grad[jb, 0] += sb * ex
-        grad[jb, 1] += sb * ey
-        grad[jb, 2] += sb * ez
-        grad[kb, 0] -= sb * ex
-        grad[kb, 1] -= sb * ey
-        grad[kb, 2] -= sb * ez
-    force2 = 0.0
-    for r in range(grad.shape[0]):
-        force2 = max(force2, grad[r, 0] * grad[r, 0] + grad[r, 1] * grad[r, 1] + grad[r, 2] * grad[r, 2])
-    terms[T_FORCE2] = force2
-    terms[T_LINE_TENSION] = w
-    return w
+            + terms[T_CELL_VOLUME] + terms[T_LUMEN_VOLUME] + w_line)
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
