@@ -161,7 +161,14 @@ def _check_division(old: Tissue, new: Tissue, dmap: DivisionMap, c: int, i: int,
 
 def _fd_check(geom, tis, rows, n_random, seed, terms=tuple(TERM_PARAMS)):
     """Per term, central differences of the term's energy on every coordinate of ``rows``
-    plus ``n_random`` random coordinates; returns the worst |fd - g| / max|g|."""
+    plus ``n_random`` random coordinates; returns the worst |fd - g| / max|g|.
+
+    A coordinate whose difference at h = FD_H misses the tolerance is differenced again
+    at h/10, and that one must meet it: near a kink of the fan (a triangle close to
+    zero area) the energy's third derivative is so large that the O(h^2) error of the
+    difference at 1e-6 exceeds 1e-6 max|g| although the gradient is exact (seen on the
+    AMD machine of 2026-12-21, an 8-sided mother: 3.2e-7 at h = 1e-6, 1.7e-11 at 1e-7),
+    while a wrong gradient misses at every h."""
     worst = 0.0
     coords = {3 * int(r) + d for r in rows for d in range(3)}
     coords.update(np.random.default_rng(seed).choice(tis.pos.size, n_random, replace=False).tolist())
@@ -176,6 +183,11 @@ def _fd_check(geom, tis, rows, n_random, seed, terms=tuple(TERM_PARAMS)):
         scale = np.abs(g).max()
         assert scale > 1e-3
         err = np.abs(fd - g.ravel()[coords])
+        again = err > FD_TOL * scale
+        if np.any(again):
+            fine = geom.central_differences(tis, lambda t: tissue_energy(t, a, b, kc, kl, V_LUMEN)[1][term],
+                                            coords[again], FD_H / 10)
+            err[again] = np.abs(fine - g.ravel()[coords[again]])
         assert err.max() <= FD_TOL * scale, (term, err.max(), scale, coords[np.argmax(err)])
         worst = max(worst, err.max() / scale)
     return worst

@@ -401,6 +401,12 @@ def test_swapped_apical_and_basal_sides_are_non_physical(shell100, how):
 
 
 def test_inverted_lateral_face_is_flagged(shell100):
+    """A junction's lateral face pushed through its left cell's centre: that cell is
+    flagged lateral_inverted, the only flags are on cells whose rings hold the two moved
+    vertices (a cell at an end of the junction may invert a lateral face of its own:
+    whether it does depends on the shell's geometry, which differs in the last digits
+    between CPUs -- on the AMD machine of 2026-12-21 one end cell is flagged too), and the
+    shape self-overlaps."""
     a, b, ptr, verts, junctions = shell100
     c = 7
     j, k, left, right = junctions[np.flatnonzero(junctions[:, 2] == c)[0]]
@@ -414,7 +420,9 @@ def test_inverted_lateral_face_is_flagged(shell100):
     flags = ov.nonphysical_cells(a2, b2, ptr, verts)
     assert flags[left] == ov.LATERAL_INVERTED
     assert ov.reason_names(flags[left]) == ["lateral_inverted"]
-    assert np.count_nonzero(flags) == 1
+    touching = {cell for cell in range(len(ptr) - 1) if {j, k} & set(verts[ptr[cell]: ptr[cell + 1]].tolist())}
+    assert set(np.flatnonzero(flags).tolist()) <= touching
+    assert all(ov.reason_names(flags[cell]) == ["lateral_inverted"] for cell in np.flatnonzero(flags))
     assert ov.check_shape(a2, b2, ptr, verts)["self_overlap"]
 
 
