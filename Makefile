@@ -1,7 +1,7 @@
 # organoid: developer entry points.  `make demo` and `make test` are all a newcomer needs.
 #
 #   make demo    create .venv (if missing), install the package, run the demo campaign
-#                configs/demo_sweep.yaml into results/demo (about 10 min on 2 cores; rerun resumes),
+#                configs/demo_sweep.yaml into results/demo (a few minutes on 2 cores; rerun resumes),
 #                analyse and classify it, print the catalog, draw the phase diagram and the shapes,
 #                write the campaign report results/demo/report/ and print its path
 #   make smoke   the 2x2 smoke sweep configs/smoke.yaml into results/smoke (under a minute)

@@ -22,7 +22,7 @@ CONFIGS = Path(__file__).resolve().parent.parent / "configs"
 # preset -> number of runs it must expand to
 RUN_COUNTS = {
     "smoke": 4,
-    "demo_sweep": 9,
+    "demo_sweep": 6,
     "fig1e": sum(1 for i in range(1, 26) for j in range(1, 26) if i + j <= 26),  # alpha, beta = i/10, j/10
     "fig1f": sum(1 for i in range(1, 26) for j in range(1, 26) if i + j <= 26),
     "fig2a": 5 * 100 + 1,
@@ -111,9 +111,9 @@ def test_preset_runs_are_distinct_labelled_and_on_whole_steps(name):
         assert r.spec.name == name  # run files say which campaign they belong to
         dt = r.spec.protocol.dt
         # the paper's explicit step everywhere, except the larger steps of the time-step
-        # study and of the cheap fig1e
+        # study, of the cheap fig1e and of the demo
         assert (dt, r.spec.protocol.integrator) == (1e-4, "euler") or (
-            name.startswith(("dt_study", "fig1e_fast")) and (dt, r.spec.protocol.integrator) == (5e-4, "lumen_implicit"))
+            name.startswith(("dt_study", "fig1e_fast", "demo_sweep")) and (dt, r.spec.protocol.integrator) == (5e-4, "lumen_implicit"))
         for value in (r.spec.protocol.t_pre, r.spec.protocol.t_max, r.spec.output.trace_dt,
                       r.spec.output.snapshot_dt or dt):
             assert abs(value / dt - round(value / dt)) < 1e-6
@@ -132,15 +132,15 @@ def test_smoke_is_a_small_2x2_grid_with_t1s():
     assert sum(steps(r) * r.spec.model.n_cells for r in runs) <= 4 * 110_000 * 100  # stays a smoke
 
 
-def test_demo_sweep_is_the_coarse_3x3_campaign():
+def test_demo_sweep_is_the_coarse_3x2_campaign():
     _, runs = expand("demo_sweep")
-    values = [0.5, 0.9, 1.3]
-    assert [pair(r) for r in runs] == list(itertools.product(values, values))  # beta fastest
+    assert [pair(r) for r in runs] == list(itertools.product([0.5, 0.9, 1.3], [0.5, 0.9]))  # beta fastest
     for r in runs:
         s = r.spec
         assert s.model.n_cells == 100 and s.model.lumen_rescaling
         assert (s.activity.profile, s.activity.k_t1, s.activity.rescale_with_n_cells) == ("linear", 200.0, False)
         assert (s.protocol.t_pre, s.protocol.t_max) == (5.0, 300.0)
+        assert (s.protocol.integrator, s.protocol.dt) == ("lumen_implicit", 5e-4)
         assert (s.output.trace_dt, s.output.snapshot_dt) == (1.0, 50.0)
         assert s.seed == replica_seed(0, 0)  # the sweep seeds every run
 
