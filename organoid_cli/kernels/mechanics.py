@@ -97,6 +97,18 @@ def _group_geometry(m, nf, s0, f0, xs, ys, zs, cx, cy, cz, sx, sy, sz):
 
 
 @njit(cache=True, fastmath=EXACT_LANES, error_model="numpy", inline="always")
+def _edge_pull(dx, dy, dz, a, b, fx, fy, fz):
+    """Gradient of a tension on the edge from slot a to slot b: f = gamma (p_a - p_b)/l
+    onto slot a, -f onto slot b."""
+    dx[a] += fx
+    dy[a] += fy
+    dz[a] += fz
+    dx[b] -= fx
+    dy[b] -= fy
+    dz[b] -= fz
+
+
+@njit(cache=True, fastmath=EXACT_LANES, error_model="numpy", inline="always")
 def _group_gradient(m, nf, s0, f0, xs, ys, zs, cx, cy, cz, sx, sy, sz, hgam, pcoef, area2, dx, dy, dz,
                     line, fgam, eline):
     """Twice the area and the gradient of the nf faces of one group, slot by slot.
@@ -204,18 +216,8 @@ def _group_gradient(m, nf, s0, f0, xs, ys, zs, cx, cy, cz, sx, sy, sz, hgam, pco
             eline[f] = g * (la + lb)
             sa = g / la if la > 0.0 else 0.0
             sb = g / lb if lb > 0.0 else 0.0
-            dx[a0] += sa * ux
-            dy[a0] += sa * uy
-            dz[a0] += sa * uz
-            dx[a1] -= sa * ux
-            dy[a1] -= sa * uy
-            dz[a1] -= sa * uz
-            dx[a2] += sb * vx
-            dy[a2] += sb * vy
-            dz[a2] += sb * vz
-            dx[a3] -= sb * vx
-            dy[a3] -= sb * vy
-            dz[a3] -= sb * vz
+            _edge_pull(dx, dy, dz, a0, a1, sa * ux, sa * uy, sa * uz)
+            _edge_pull(dx, dy, dz, a2, a3, sb * vx, sb * vy, sb * vz)
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
