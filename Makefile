@@ -8,6 +8,10 @@
 #   make test    install the test extra into .venv, run the whole test suite (what CI runs)
 #                on TEST_WORKERS processes (pytest-xdist; default 2)
 #   make test-fast  the same without the tests marked slow (the quick loop while editing)
+#   make cluster-test  the cluster recipes of workflows/ on real engines (tests/test_cluster.py):
+#                a one-node SLURM (slurm-wlm and munge installed when missing: needs root)
+#                and dask scheduler/worker processes, all in a private network namespace
+#                (tests/slurm_sandbox.sh), all stopped at the end; about 3 min (CI runs it)
 #   make bench   time the compiled time loop (steps/s per cell number)
 #   make clean   remove caches, build files and the demo output; distclean also removes .venv
 #
@@ -28,7 +32,7 @@ SMOKE_OUT := results/smoke
 TEST_WORKERS ?= 2
 PYTEST    := $(VPY) -m pytest -q -n $(TEST_WORKERS) --dist loadgroup
 
-.PHONY: demo smoke test test-fast bench clean distclean
+.PHONY: demo smoke test test-fast cluster-test bench clean distclean
 
 $(VPY):
 	$(PYTHON) -m venv $(VENV)
@@ -67,6 +71,14 @@ test: $(TESTSTAMP)
 test-fast: $(TESTSTAMP)
 	@$(PYTEST) -m "not slow"; rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "make test-fast: pytest collected no tests" >&2; fi; \
+	exit $$rc
+
+# The sandbox bounds the whole run (SLURM_SANDBOX_TIMEOUT, s) and stops everything it started.
+CLUSTER_TIMEOUT ?= 900
+cluster-test: $(TESTSTAMP)
+	@SLURM_SANDBOX_TIMEOUT=$(CLUSTER_TIMEOUT) bash tests/slurm_sandbox.sh \
+	    $(VPY) -m pytest -q -p no:cacheprovider tests/test_cluster.py --cluster --durations=0; rc=$$?; \
+	if [ $$rc -eq 5 ]; then echo "make cluster-test: pytest collected no tests" >&2; fi; \
 	exit $$rc
 
 bench: $(STAMP)

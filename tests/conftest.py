@@ -138,9 +138,21 @@ SHARED_FIXTURE_GROUPS = {"test_plot_diagrams": "plot_results", "test_plot_render
                          "test_plot_growth": "growing_results", "test_growth_io": "growing_results"}
 
 
+def pytest_addoption(parser):
+    parser.addoption("--cluster", action="store_true",
+                     help="run the tests marked cluster (tests/test_cluster.py); they need the one-node SLURM "
+                          "of tests/slurm_sandbox.sh: use make cluster-test")
+
+
 def pytest_collection_modifyitems(config, items):
     """Keep each test module on one xdist worker (its module fixtures are built once), and
-    the modules of SHARED_FIXTURE_GROUPS together."""
+    the modules of SHARED_FIXTURE_GROUPS together.  Without ``--cluster`` the tests marked
+    cluster are deselected (make test); make cluster-test runs them."""
+    if not config.getoption("--cluster"):
+        cluster = [item for item in items if item.get_closest_marker("cluster")]
+        if cluster:
+            config.hook.pytest_deselected(items=cluster)
+            items[:] = [item for item in items if not item.get_closest_marker("cluster")]
     for item in items:
         module = item.module.__name__.rsplit(".", 1)[-1]
         item.add_marker(pytest.mark.xdist_group(SHARED_FIXTURE_GROUPS.get(module, module)))
