@@ -7,7 +7,10 @@ the claim leaves the run to its holder.  The claim is released (deleted) when th
 file is written or the worker gives up on it.  A claim whose holder is a process of this
 host that no longer exists (a killed sweep) is stale: it is taken over, the way stale
 temporary files are removed (store.stale_temp_files).  A claim of another host is never
-judged from here.
+judged from here, with one exception: a claim made for the same sweep invocation (its
+``owner`` token, :func:`new_owner`) is an earlier attempt at the run that the backend
+has given up on (dask runs a task again only when the worker that had it died, maybe
+on another node), so that sweep takes it over wherever it was made.
 """
 from __future__ import annotations
 
@@ -43,11 +46,21 @@ def read_claim(path: str | Path) -> dict[str, Any] | None:
     return doc if isinstance(doc, dict) else {}
 
 
-def is_stale(holder: dict[str, Any] | None, path: str | Path | None = None) -> bool:
+def new_owner() -> str:
+    """A token naming one sweep invocation (host, pid, random), written into its claims."""
+    import secrets
+
+    return f"{this_host()}-{os.getpid()}-{secrets.token_hex(4)}"
+
+
+def is_stale(holder: dict[str, Any] | None, path: str | Path | None = None, owner: str | None = None) -> bool:
     """Whether a claim (its holder as read by :func:`read_claim`) is stale: held by a dead
-    process of this host, or unreadable for more than UNREADABLE_STALE_S (``path`` given)."""
+    process of this host, unreadable for more than UNREADABLE_STALE_S (``path`` given), or
+    made for the sweep invocation ``owner`` (an attempt its backend gave up on)."""
     if holder is None:
         return False
+    if owner is not None and holder.get("owner") == owner:
+        return True
     if not holder:
         import time
 
@@ -58,24 +71,28 @@ def is_stale(holder: dict[str, Any] | None, path: str | Path | None = None) -> b
     return local_writer_dead(str(holder.get("host", "")), holder.get("pid"))
 
 
-def _create(path: Path) -> bool:
+def _create(path: Path, owner: str | None = None) -> bool:
     """Create the claim file exclusively with this process as holder; False if it exists."""
     try:
         fd = os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
     except FileExistsError:
         return False
     started = _dt.datetime.now(_dt.timezone.utc).astimezone().isoformat(timespec="seconds")
+    holder = {"host": this_host(), "pid": os.getpid(), "started": started}
+    if owner is not None:
+        holder["owner"] = owner
     with os.fdopen(fd, "w") as fh:
-        fh.write(json.dumps({"host": this_host(), "pid": os.getpid(), "started": started}))
+        fh.write(json.dumps(holder))
     return True
 
 
-def remove_if_stale(path: str | Path) -> bool:
-    """Delete a claim file whose holder is dead (read again just before, so that a claim
-    taken over by another process meanwhile is kept); True if it was deleted."""
+def remove_if_stale(path: str | Path, owner: str | None = None) -> bool:
+    """Delete a claim file whose holder is dead or an abandoned attempt of ``owner`` (read
+    again just before, so that a claim taken over by another process meanwhile is kept);
+    True if it was deleted."""
     path = Path(path)
     holder = read_claim(path)
-    if not is_stale(holder, path) or read_claim(path) != holder:
+    if not is_stale(holder, path, owner) or read_claim(path) != holder:
         return False
     try:
         path.unlink()
@@ -84,13 +101,14 @@ def remove_if_stale(path: str | Path) -> bool:
     return True
 
 
-def take_claim(run_file: str | Path) -> bool:
-    """Claim a run for this process: True if it is ours now (a stale claim is taken
-    over), False if a live process (or one of another host) holds it."""
+def take_claim(run_file: str | Path, owner: str | None = None) -> bool:
+    """Claim a run for this process, for the sweep invocation ``owner``: True if it is
+    ours now (a stale claim is taken over), False if a live process (or one of another
+    host, for another invocation) holds it."""
     path = claim_path(run_file)
-    if _create(path):
+    if _create(path, owner):
         return True
-    return remove_if_stale(path) and _create(path)
+    return remove_if_stale(path, owner) and _create(path, owner)
 
 
 def release_claim(run_file: str | Path) -> None:

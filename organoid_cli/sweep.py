@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .catalog import write_catalog
-from .claims import claim_path, is_stale, read_claim, stale_claims
+from .claims import claim_path, is_stale, new_owner, read_claim, stale_claims
 from .results_dir import FAILED, RUNS_DIR, needs_run, run_path, run_state, write_manifest
 from .store import stale_temp_files, this_host
 from .sweep_execute import CLAIMED, SweepAborted, default_jobs, dispatch
@@ -101,14 +101,16 @@ def run_sweep(plan: Plan, jobs: int | None = None, backend: str = "loky", schedu
     (including KeyboardInterrupt, which is re-raised), rebuilds the catalog from the run
     files.  Every run is claimed before it starts (claims.py): a run that another live
     sweep of this host holds is waited for, and taken over if that sweep dies; one held
-    by another host is left to it (``report.elsewhere``).
+    by another host is left to it (``report.elsewhere``), unless it was made by this very
+    invocation (claims.new_owner: a dask task run again after its worker died).
     A refined sweep (``plan.refinement``) then plans the next level from the labels of
     the runs just done and goes on until the refinement is complete or waits for runs
     this invocation does not run (other shards; failures already tried once here)."""
     jobs = jobs or default_jobs()
     events = events or SweepEvents()
     t0 = time.perf_counter()
-    report = _run_plan(plan, jobs, backend, scheduler, events, source)
+    owner = new_owner()
+    report = _run_plan(plan, jobs, backend, scheduler, events, source, owner)
     outcomes = {o.planned.run.run_id: o for o in report.outcomes}
     attempted = {rid for rid, o in outcomes.items() if o.ran}
     while plan.refinement is not None and not report.aborted:
@@ -120,7 +122,7 @@ def run_sweep(plan: Plan, jobs: int | None = None, backend: str = "loky", schedu
         if not plan.todo:
             write_manifest(plan, source)
             break
-        report = _run_plan(plan, jobs, backend, scheduler, events, source)
+        report = _run_plan(plan, jobs, backend, scheduler, events, source, owner)
         for o in report.outcomes:
             rid = o.planned.run.run_id
             if o.ran or rid not in outcomes:
@@ -134,8 +136,8 @@ def run_sweep(plan: Plan, jobs: int | None = None, backend: str = "loky", schedu
 
 
 def _run_plan(plan: Plan, jobs: int, backend: str, scheduler: str | None, events: SweepEvents,
-              source: str | None) -> SweepReport:
-    """One pass of :func:`run_sweep` over ``plan`` (no refinement)."""
+              source: str | None, owner: str | None = None) -> SweepReport:
+    """One pass of :func:`run_sweep` over ``plan`` (no refinement), claiming as ``owner``."""
     t0 = time.perf_counter()
     runs_dir = plan.out_dir / RUNS_DIR
     runs_dir.mkdir(parents=True, exist_ok=True)
@@ -157,7 +159,8 @@ def _run_plan(plan: Plan, jobs: int, backend: str, scheduler: str | None, events
         while batch:
             busy = []
             for summary in dispatch(backend, batch, min(jobs, len(batch)) if backend == "loky" else jobs,
-                                    scheduler=scheduler, labels=labels, retry_failed=plan.retry_failed):
+                                    scheduler=scheduler, labels=labels, retry_failed=plan.retry_failed,
+                                    owner=owner):
                 p = by_id[summary["run_id"]]
                 if summary["status"] == CLAIMED:
                     busy.append(p)

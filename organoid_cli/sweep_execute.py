@@ -83,12 +83,14 @@ def _one_line(err: BaseException) -> str:
     return text if len(text) <= MAX_MESSAGE else text[:MAX_MESSAGE - 3] + "..."
 
 
-def execute_run(spec, path: str, labels: dict | None = None, retry_failed: bool = False) -> dict[str, Any]:
+def execute_run(spec, path: str, labels: dict | None = None, retry_failed: bool = False,
+                owner: str | None = None) -> dict[str, Any]:
     """Worker entry point: claim one run, simulate it and write its run file.
 
-    The run is claimed first (claims.take_claim); a run claimed by another live process
-    is left to it (status CLAIMED), and one that another process finished since the plan
-    was made is not run again (its state, ``ran`` False).  A run that raises is recorded
+    The run is claimed first (claims.take_claim, for the sweep invocation ``owner``); a
+    run claimed by another live process is left to it (status CLAIMED), and one that
+    another process finished since the plan was made is not run again (its state,
+    ``ran`` False).  A run that raises is recorded
     by a failure record (status ``error``) at ``path``; this function does not raise for
     a failing run, whatever fails.  With ``labels`` (the threshold overrides of a
     refined sweep) a finished run is also analysed and classified in place
@@ -101,7 +103,7 @@ def execute_run(spec, path: str, labels: dict | None = None, retry_failed: bool 
 
     t0 = time.perf_counter()
     rid = run_id(spec)
-    if not take_claim(path):
+    if not take_claim(path, owner):
         holder = read_claim(claim_path(path)) or {}
         return {"run_id": rid, "status": CLAIMED, "ran": False, "recorded": False, "wall_s": 0.0,
                 "message": f"claimed by pid {holder.get('pid', '?')} on {holder.get('host', '?')} since "
@@ -144,20 +146,20 @@ def _simulate_and_write(spec, path: str, rid: str, labels: dict | None, t0: floa
 
 
 def _loky(tasks: list[PlannedRun], jobs: int, labels: dict | None = None, retry_failed: bool = False,
-          **_: Any) -> Iterator[dict]:
+          owner: str | None = None, **_: Any) -> Iterator[dict]:
     from joblib import Parallel, delayed
     from joblib.externals.loky.process_executor import TerminatedWorkerError
 
     par = Parallel(n_jobs=jobs, backend="loky", return_as="generator_unordered", batch_size=1,
                    pre_dispatch="n_jobs")
     try:
-        yield from par(delayed(execute_run)(t.run.spec, str(t.path), labels, retry_failed) for t in tasks)
+        yield from par(delayed(execute_run)(t.run.spec, str(t.path), labels, retry_failed, owner) for t in tasks)
     except TerminatedWorkerError as err:
         raise SweepAborted(f"a worker process died ({' '.join(str(err).split())[:200]})") from None
 
 
 def _dask(tasks: list[PlannedRun], jobs: int, scheduler: str | None = None, labels: dict | None = None,
-          retry_failed: bool = False, **_: Any) -> Iterator[dict]:
+          retry_failed: bool = False, owner: str | None = None, **_: Any) -> Iterator[dict]:
     from dask.distributed import Client, LocalCluster, as_completed
 
     cluster = None
@@ -173,7 +175,7 @@ def _dask(tasks: list[PlannedRun], jobs: int, scheduler: str | None = None, labe
             cluster.close()
         raise SweepAborted(f"cannot start the dask client ({' '.join(str(err).split())[:200]})") from None
     try:
-        futures = [client.submit(execute_run, t.run.spec, str(t.path), labels, retry_failed,
+        futures = [client.submit(execute_run, t.run.spec, str(t.path), labels, retry_failed, owner,
                                  key=f"organoid-run-{t.run.run_id}", pure=False) for t in tasks]
         for future in as_completed(futures):
             try:
@@ -187,9 +189,9 @@ def _dask(tasks: list[PlannedRun], jobs: int, scheduler: str | None = None, labe
 
 
 def dispatch(backend: str, tasks: list[PlannedRun], jobs: int, scheduler: str | None = None,
-             labels: dict | None = None, retry_failed: bool = False) -> Iterator[dict]:
+             labels: dict | None = None, retry_failed: bool = False, owner: str | None = None) -> Iterator[dict]:
     """The summaries (:func:`execute_run`) of ``tasks`` run on ``backend`` with ``jobs``
-    workers (dask: at ``scheduler`` if given), in the order they finish; SweepAborted
-    when the pool itself breaks."""
+    workers (dask: at ``scheduler`` if given), in the order they finish, the runs claimed
+    for the sweep invocation ``owner``; SweepAborted when the pool itself breaks."""
     run_on = {"loky": _loky, "dask": _dask}[backend]
-    return run_on(tasks, jobs, scheduler=scheduler, labels=labels, retry_failed=retry_failed)
+    return run_on(tasks, jobs, scheduler=scheduler, labels=labels, retry_failed=retry_failed, owner=owner)

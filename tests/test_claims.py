@@ -88,6 +88,22 @@ def test_stale_claims_are_taken_over(tmp_path):
     assert live.exists() and other.exists()
 
 
+def test_a_claim_of_the_same_sweep_invocation_is_taken_over_from_any_host(tmp_path):
+    """A claim made for this sweep invocation (its owner token) is an attempt its backend
+    gave up on - a dask task run again after its worker, maybe on another node, died -
+    and is taken over; another invocation's claim from another host is kept."""
+    from organoid_cli.claims import new_owner
+
+    owner = new_owner()
+    assert owner.startswith(f"{this_host()}-{os.getpid()}-") and new_owner() != owner
+    mine = _write_claim(tmp_path / "mine.h5", host="node_b", pid=_dead_pid(), started="x", owner=owner)
+    theirs = _write_claim(tmp_path / "theirs.h5", host="node_b", pid=_dead_pid(), started="x", owner=new_owner())
+    assert not take_claim(tmp_path / "mine.h5")  # without the token: another host's claim, left alone
+    assert take_claim(tmp_path / "mine.h5", owner)
+    assert read_claim(mine) == {**read_claim(mine), "host": this_host(), "pid": os.getpid(), "owner": owner}
+    assert not take_claim(tmp_path / "theirs.h5", owner) and read_claim(theirs)["host"] == "node_b"
+
+
 def test_worker_leaves_a_claimed_run_alone(tmp_path):
     """execute_run does not start a run another live process has claimed: nothing written."""
     spec = spec_from_dict(yaml.safe_load(TINY_SWEEP)["base"])

@@ -27,7 +27,7 @@ import yaml
 
 from organoid_cli.claims import read_claim
 from organoid_cli.results_dir import read_manifest, read_run_file, run_path
-from organoid_cli.store import read_run
+from organoid_cli.store import read_run, this_host
 from organoid_cli.sweepspec import expand_sweep, load_sweep, shard
 
 pytestmark = pytest.mark.cluster
@@ -218,11 +218,17 @@ def local_smoke(tmp_path_factory) -> Path:
     return out
 
 
+#: Host name of the second dask worker (its own UTS namespace): to the worker, and to the
+#: claims it writes, it is another machine sharing the results directory, as on a cluster.
+OTHER_HOST = "organoid-node-b"
+
+
 class DaskProcesses:
     """A dask scheduler and single-threaded worker processes started with the dask CLI
     (``dask scheduler``, ``dask worker``: separate processes talking TCP on 127.0.0.1,
     not a LocalCluster), each in its own process group so that a worker can be killed
-    whole (nanny and worker process) as when its node dies."""
+    whole (nanny and worker process) as when its node dies.  Worker 0 runs on this host,
+    worker 1 under the host name OTHER_HOST (unshare --uts), as on two nodes."""
 
     def __init__(self, where: Path, n_workers: int = 2):
         self.where, self.n_workers = where, n_workers
@@ -230,13 +236,16 @@ class DaskProcesses:
         self.workers: list[subprocess.Popen] = []
         self.address = ""
 
-    def _spawn(self, args: list[str], name: str) -> subprocess.Popen:
+    def _spawn(self, args: list[str], name: str, host: str | None = None) -> subprocess.Popen:
         env = {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
                "NUMBA_NUM_THREADS": "1"}
+        cmd = [str(VENV_BIN / "dask"), *args]
+        if host:  # the same process, in a UTS namespace of its own with its own host name
+            cmd = ["unshare", "--uts", "--", "sh", "-c", 'hostname "$0" && exec "$@"', host, *cmd]
         log = open(self.where / f"{name}.log", "w")
         try:
-            return subprocess.Popen([str(VENV_BIN / "dask"), *args], stdout=log, stderr=subprocess.STDOUT,
-                                    cwd=self.where, env=env, start_new_session=True)
+            return subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, cwd=self.where, env=env,
+                                    start_new_session=True)
         finally:
             log.close()
 
@@ -257,7 +266,7 @@ class DaskProcesses:
             self.workers.append(self._spawn(
                 ["worker", "--scheduler-file", "scheduler.json", "--name", f"worker-{i}", "--nworkers", "1",
                  "--nthreads", "1", "--host", "127.0.0.1", "--no-dashboard", "--memory-limit", "2GB",
-                 "--death-timeout", "60"], f"worker-{i}"))
+                 "--death-timeout", "60"], f"worker-{i}", OTHER_HOST if i == 1 else None))
         with Client(self.address, timeout="30s") as client:
             try:
                 client.wait_for_workers(self.n_workers, timeout=120)
@@ -313,13 +322,13 @@ def dask_processes(tmp_path):
         cluster.stop()
 
 
-def claim_holders(out: Path) -> dict[str, int]:
-    """{run id: pid} of the claims in ``out``/runs now (runs being run)."""
+def claim_holders(out: Path) -> dict[str, dict]:
+    """{run id: holder (host, pid, ...)} of the claims in ``out``/runs now (runs being run)."""
     holders = {}
     for claim in (out / "runs").glob(".*.claim") if (out / "runs").is_dir() else []:
         holder = read_claim(claim) or {}
         if str(holder.get("pid", "")).isdigit():
-            holders[claim.name[1:-len(".claim")]] = int(holder["pid"])
+            holders[claim.name[1:-len(".claim")]] = holder
     return holders
 
 
@@ -399,8 +408,10 @@ def test_slurm_array_resubmitted_after_scancel_redoes_exactly_the_missing_runs(s
 def run_sweep_watching_claims(cmd: list, out: Path, cluster: DaskProcesses, timeout_s: float, on_claim=None):
     """Run ``organoid sweep`` to its end while noting which dask worker claims each run;
     ``on_claim(run_id, worker, holders)`` may act (kill) and returns True once done.
-    Returns (completed process text, {run id: set of worker indices})."""
+    Returns (exit code, stdout, stderr, {run id: set of worker indices}, {worker: host
+    names written into its claims})."""
     ran_on: dict[str, set[int]] = {}
+    hosts: dict[int, set[str]] = {}
     proc = subprocess.Popen([str(c) for c in cmd], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     acted = on_claim is None
     deadline = time.monotonic() + timeout_s
@@ -409,10 +420,11 @@ def run_sweep_watching_claims(cmd: list, out: Path, cluster: DaskProcesses, time
             if time.monotonic() > deadline:
                 pytest.fail(f"organoid sweep --backend dask: not finished within {timeout_s} s")
             holders = claim_holders(out)
-            for rid, pid in holders.items():
-                worker = cluster.worker_of(pid)
+            for rid, holder in holders.items():
+                worker = cluster.worker_of(int(holder["pid"]))
                 if worker is not None:
                     ran_on.setdefault(rid, set()).add(worker)
+                    hosts.setdefault(worker, set()).add(str(holder.get("host")))
                     if not acted:
                         acted = on_claim(rid, worker, holders)
             time.sleep(0.1)
@@ -421,7 +433,7 @@ def run_sweep_watching_claims(cmd: list, out: Path, cluster: DaskProcesses, time
         if proc.poll() is None:
             proc.kill()
             proc.communicate()
-    return proc.returncode, stdout, stderr, ran_on
+    return proc.returncode, stdout, stderr, ran_on, hosts
 
 
 def test_dask_scheduler_with_two_worker_processes_matches_a_local_run(dask_processes, local_smoke, tmp_path):
@@ -430,18 +442,20 @@ def test_dask_scheduler_with_two_worker_processes_matches_a_local_run(dask_proce
     equal the local run's bit for bit."""
     out = tmp_path / "smoke"
     cmd = [ORGANOID, "sweep", SMOKE, "-o", out, "--backend", "dask", "--scheduler", dask_processes.address]
-    rc, stdout, stderr, ran_on = run_sweep_watching_claims(cmd, out, dask_processes, 600)
+    rc, stdout, stderr, ran_on, hosts = run_sweep_watching_claims(cmd, out, dask_processes, 600)
     assert rc == 0, stderr
     assert "4 finished (4 run now, 0 skipped)" in stdout
     assert set().union(*ran_on.values()) == {0, 1}, ran_on  # the two worker processes shared the sweep
+    assert hosts == {0: {this_host()}, 1: {OTHER_HOST.replace("-", "_")}}  # as on two machines
     assert_complete(out, 4)
     assert_same_results(out, local_smoke)
 
 
 def test_dask_sweep_completes_when_a_worker_is_killed_mid_run(dask_processes, tmp_path):
     """SIGKILL to one worker (nanny and worker process) while it runs a simulation: the
-    scheduler gives the run to the other worker, which takes over the dead worker's
-    claim; the sweep completes with every run whole, and a rerun has nothing to do."""
+    scheduler gives the run to the other worker - on the other host - which takes over
+    the dead worker's claim; the sweep completes with every run whole, and a rerun has
+    nothing to do."""
     sweep = write_six_run_sweep(tmp_path)
     out = tmp_path / "six"
     killed: dict[str, int] = {}
@@ -454,8 +468,8 @@ def test_dask_sweep_completes_when_a_worker_is_killed_mid_run(dask_processes, tm
         return True
 
     cmd = [ORGANOID, "sweep", sweep, "-o", out, "--backend", "dask", "--scheduler", dask_processes.address]
-    rc, stdout, stderr, ran_on = run_sweep_watching_claims(cmd, out, dask_processes, 900,
-                                                           kill_when_a_second_round_runs)
+    rc, stdout, stderr, ran_on, _ = run_sweep_watching_claims(cmd, out, dask_processes, 900,
+                                                              kill_when_a_second_round_runs)
     assert len(killed) == 1, f"no worker was killed mid-run: {ran_on}"
     (rid, worker), = killed.items()
     assert rc == 0, stderr
