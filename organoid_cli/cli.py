@@ -181,7 +181,7 @@ def sweep(
     from . import sweep as sw
     from .progress import SweepProgress
     from .spec import SpecError
-    from .sweep_execute import check_backend, default_jobs
+    from .sweep_execute import Terminated, check_backend, default_jobs, terminate_on_sigterm
     from .sweep_plan import dry_run_table, format_duration
     from .sweepspec import load_sweep, parse_shard
 
@@ -206,11 +206,12 @@ def sweep(
         if plan.refinement is not None:
             typer.echo(f"organoid: {plan.refinement.describe()}", err=True)
     try:
-        report = sw.run_sweep(plan, n_jobs, backend, scheduler, events=SweepProgress(not quiet),
-                              source=str(sweep_file))
-    except KeyboardInterrupt:
-        raise _fail(f"interrupted; finished runs are kept in {output}; rerun the same command to resume",
-                    130) from None
+        with terminate_on_sigterm():  # scancel, a time limit: record (claims, catalog), then end
+            report = sw.run_sweep(plan, n_jobs, backend, scheduler, events=SweepProgress(not quiet),
+                                  source=str(sweep_file))
+    except KeyboardInterrupt as err:
+        how, code = ("terminated (SIGTERM)", 143) if isinstance(err, Terminated) else ("interrupted", 130)
+        raise _fail(f"{how}; finished runs are kept in {output}; rerun the same command to resume", code) from None
     counts = report.counts()
     summary = ", ".join(f"{n} {status}" for status, n in sorted(counts.items()))
     ran = sum(o.ran for o in report.outcomes)

@@ -9,7 +9,10 @@ summary as it finishes; :func:`organoid_cli.sweep.run_sweep` records them.
 from __future__ import annotations
 
 import os
+import signal
+import threading
 import time
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, Iterator
 
@@ -21,6 +24,34 @@ BACKENDS = ("loky", "dask")
 
 class SweepAborted(RuntimeError):
     """The worker pool itself failed (e.g. a worker process was killed)."""
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM as an exception (:func:`terminate_on_sigterm`): a batch system ending the
+    job (scancel, a time limit: SIGTERM to every process, SIGKILL after a grace time).
+    A KeyboardInterrupt to everything that handles one: the run in flight releases its
+    claim, the sweep rebuilds its catalog, and the process ends."""
+
+
+def _raise_terminated(signum, frame):
+    raise Terminated()
+
+
+@contextmanager
+def terminate_on_sigterm():
+    """While the block runs, SIGTERM raises :class:`Terminated` instead of ending the
+    process on the spot -- in the main thread of a process whose SIGTERM does the default
+    (the sweep's own process, a loky worker); elsewhere (dask runs tasks in threads, a
+    process with a handler of its own) nothing changes."""
+    if threading.current_thread() is not threading.main_thread() or \
+            signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL:
+        yield
+        return
+    signal.signal(signal.SIGTERM, _raise_terminated)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 def default_jobs() -> int:
@@ -96,7 +127,15 @@ def execute_run(spec, path: str, labels: dict | None = None, retry_failed: bool 
     refined sweep) a finished run is also analysed and classified in place
     (:func:`organoid_cli.sweep_plan.point_label`), so that the labels are computed in
     parallel.  Returns a small summary: run_id, status, message, wall_s, ran, recorded
-    (whether a file was written)."""
+    (whether a file was written).  SIGTERM while the run is claimed raises Terminated
+    (:func:`terminate_on_sigterm`) after the claim is released: nothing is recorded, the
+    run stays to do."""
+    with terminate_on_sigterm():
+        return _claim_and_run(spec, path, labels, retry_failed, owner)
+
+
+def _claim_and_run(spec, path: str, labels: dict | None, retry_failed: bool, owner: str | None) -> dict[str, Any]:
+    """:func:`execute_run` within its SIGTERM handling."""
     from .claims import claim_path, read_claim, release_claim, take_claim
     from .results_dir import needs_run, run_state
     from .spec import run_id

@@ -364,9 +364,10 @@ def test_slurm_array_runs_the_smoke_sweep_end_to_end(slurm, local_smoke, tmp_pat
 
 
 def test_slurm_array_resubmitted_after_scancel_redoes_exactly_the_missing_runs(slurm, tmp_path):
-    """scancel of one array task while it runs a simulation, then the same sbatch again
-    (README step 5): the cancelled shard's missing runs are run, nothing else; the runs
-    finished before are the same files, untouched."""
+    """scancel of one array task while it runs a simulation: the task gives the run up
+    (claim released, exit 143 logged); resubmitting only that task id without SHARDS is
+    refused (exit 2, README step 5's warning); the same sbatch again runs the cancelled
+    shard's missing runs and nothing else, the runs finished before untouched."""
     sweep = write_six_run_sweep(tmp_path)
     out = tmp_path / "six"
     first, *rest = shard_ids(sweep, 2, 2)
@@ -386,7 +387,14 @@ def test_slurm_array_resubmitted_after_scancel_redoes_exactly_the_missing_runs(s
     assert sorted(done) == sorted(shard_ids(sweep, 1, 2) + [first])  # the cancelled run never got a file
     for rid in done:
         assert read_run_file(run_path(out, rid), rid)[1] == "finished"
-    assert rest[0] in claim_holders(out)  # left by the killed task: the kill came mid-run
+    log = log_text(tmp_path / f"organoid-sweep-{job}_2.out")
+    assert "organoid: error: terminated (SIGTERM)" in log and "shard 2/2: stopped by SIGTERM" in log, log
+    assert not claim_holders(out) and not list((out / "runs").glob(".*"))  # the run in flight given up
+
+    wrong = sbatch("--array=2", *submit[1:], cwd=tmp_path, env=plain_env(False))  # no SHARDS=2
+    assert wait_for_array(wrong, 1, 120) == {2: ("FAILED", "2:0")}
+    assert "array task id 2 outside 1..1" in log_text(tmp_path / f"organoid-sweep-{wrong}_2.out")
+    assert file_stamps(out) == done
 
     job2 = sbatch(*submit, cwd=tmp_path, env=plain_env(False))  # "submit the same command again"
     tasks = wait_for_array(job2, 2, 300)

@@ -183,6 +183,37 @@ def test_sigkill_leaves_only_whole_files_and_a_rerun_completes_exactly_the_missi
     assert list(pd.read_csv(out / "catalog.csv")["status"]) == ["finished"] * 8
 
 
+@pytest.mark.slow
+def test_sigterm_releases_the_runs_in_flight_and_a_rerun_completes_exactly_the_missing(tmp_path):
+    """SIGTERM to the whole job, as SLURM's scancel or time limit sends it (then SIGKILL
+    after KillWait): the sweep and its workers give up the runs in flight (no claim, no
+    temporary left), rebuild the catalog and exit 143 with one line; a rerun runs the rest."""
+    path = write_sweep(tmp_path, set={**TINY["set"], "protocol.t_max": 3.0},
+                       axes={"model.alpha": [0.7, 0.9, 1.1, 1.3], "model.beta": [0.5, 1.2]})
+    out = tmp_path / "res"
+    proc = subprocess.Popen([*ORGANOID, "sweep", path, "-o", out, "--jobs", "2", "--quiet"], cwd=ROOT,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    deadline = time.time() + 240
+    while time.time() < deadline and not (len(list((out / "runs").glob("*.h5"))) >= 2
+                                          and list((out / "runs").glob(".*.claim"))):
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGTERM)
+    stdout, stderr = proc.communicate(timeout=60)
+    visible = sorted((out / "runs").glob("*.h5"))
+    assert 2 <= len(visible) < 8, "the signal came too late to test anything"
+    assert proc.returncode == 143, stderr
+    assert stderr.strip() == (f"organoid: error: terminated (SIGTERM); finished runs are kept in {out}; "
+                              f"rerun the same command to resume")
+    assert not list((out / "runs").glob(".*"))  # claims released, no temporary file
+    cat = pd.read_csv(out / "catalog.csv")
+    assert (cat["status"] == "finished").sum() == len(visible) and (cat["status"] == "pending").sum() == 8 - len(visible)
+    stamps = file_stamps(out)
+    res = cli("sweep", path, "-o", out, "--jobs", "2", "--quiet")
+    assert res.returncode == 0, res.stderr
+    assert f"({8 - len(visible)} run now, {len(visible)} skipped)" in res.stdout
+    assert all(file_stamps(out)[k] == v for k, v in stamps.items())
+
+
 def test_shards_partition_the_sweep_and_fill_one_directory(tmp_path):
     path = write_sweep(tmp_path, replicas=2, set={**TINY["set"], "protocol.t_max": 0.2})
     out = tmp_path / "res"

@@ -36,8 +36,11 @@
 # Exit code of each task = that of `organoid sweep`: 0 all runs of the shard finished;
 # 1 some run failed (unstable / error, listed in the task log; every other result is
 # kept on disk, nothing is lost), or the worker pool broke (rerun to resume);
-# 2 bad input (sweep file, shard, results directory), nothing run. SLURM shows
-# tasks with exit 1 or 2 as FAILED (`sacct -j JOBID`).
+# 2 bad input (sweep file, shard, results directory), nothing run; 143 stopped by
+# SIGTERM (scancel, the time limit): the runs in flight are lost, resubmit to resume.
+# SLURM shows tasks with exit 1 or 2 as FAILED, cancelled ones as CANCELLED (`sacct -j
+# JOBID` where the site keeps accounting; `scontrol show job JOBID` in any case, for
+# some minutes after the job ended).
 #
 # Afterwards: each task rebuilds OUT/catalog.csv from the run files present when it
 # ends, so while tasks run side by side the catalog is whatever the last one saw.
@@ -90,6 +93,12 @@ echo "organoid sweep ${SWEEP} -> ${OUT}: shard ${TASK}/${SHARDS} on $(hostname) 
      "job ${SLURM_ARRAY_JOB_ID:-?}_${TASK}, $(date -Is)"
 
 # ---------------------------------------------------------------- run the shard
+# scancel and the time limit send SIGTERM to every process of the task, then SIGKILL
+# after the site's KillWait (30 s by default). organoid answers SIGTERM by giving up the
+# runs in flight (their claims released) and rebuilding the catalog; this trap keeps the
+# script waiting for that instead of ending first (which would end the task, and kill
+# organoid, at once).
+trap 'echo "shard ${TASK}/${SHARDS}: SIGTERM (scancel or the time limit): organoid is recording and stopping" >&2' TERM
 rc=0
 # shellcheck disable=SC2086  # EXTRA_ARGS is a list of options
 organoid sweep "${SWEEP}" -o "${OUT}" \
@@ -101,6 +110,7 @@ case "${rc}" in
     0) echo "shard ${TASK}/${SHARDS}: all runs done" ;;
     1) echo "shard ${TASK}/${SHARDS}: some runs failed (listed above); finished runs are kept in ${OUT}" >&2 ;;
     2) echo "shard ${TASK}/${SHARDS}: bad input, nothing run" >&2 ;;
+    143) echo "shard ${TASK}/${SHARDS}: stopped by SIGTERM; runs in flight are lost, finished ones kept in ${OUT}; resubmit to resume" >&2 ;;
     *) echo "shard ${TASK}/${SHARDS}: organoid exited with ${rc} (killed or interrupted?); resubmit to resume" >&2 ;;
 esac
 echo "when every task has ended: organoid catalog ${OUT}   (progress: organoid status ${OUT})"
