@@ -10,8 +10,8 @@
 #   3. writes a munge key and a slurm.conf for this machine (`slurmd -C`: its CPUs and
 #      memory as one node, NodeAddr 127.0.0.1) into a temporary directory, starts
 #      munged, slurmctld and slurmd there as child processes, waits until the node is idle;
-#   4. runs COMMAND with SLURM_CONF pointing at that slurm.conf (and SLURM_SANDBOX_DIR at
-#      the directory), bounded by SLURM_SANDBOX_TIMEOUT seconds (default 900);
+#   4. runs COMMAND with SLURM_CONF pointing at that slurm.conf (SLURM_SANDBOX_DIR at the
+#      directory, TMPDIR inside it), bounded by SLURM_SANDBOX_TIMEOUT seconds (default 900);
 #   5. whatever happens (trap on exit, INT, TERM): cancels the jobs left, stops the
 #      daemons, kills every process still in the namespace, deletes the directory, and
 #      checks that nothing it started is left.
@@ -269,6 +269,9 @@ inner() {
     { ip link set lo up && ip addr add 127.0.0.2/32 dev lo; } \
         || die "cannot set up the loopback interface of the network namespace"
     start_daemons "$dir"
+    # Temporary files of COMMAND and its jobs (pytest's tmp_path, dask's scratch space)
+    # go into the sandbox too, and with it.
+    mkdir -p "$dir/tmp" && export TMPDIR="$dir/tmp"
     timeout --kill-after=15 "$TIMEOUT" "$@" &
     CMD_PID=$!
     local rc=0
