@@ -142,10 +142,7 @@ def _run_plan(plan: Plan, jobs: int, backend: str, scheduler: str | None, events
     runs_dir = plan.out_dir / RUNS_DIR
     runs_dir.mkdir(parents=True, exist_ok=True)
     write_manifest(plan, source)
-    for tmp in stale_temp_files(runs_dir) + stale_temp_files(plan.out_dir):
-        tmp.unlink(missing_ok=True)
-    for claim in stale_claims(runs_dir):
-        claim.unlink(missing_ok=True)
+    remove_stale(plan.out_dir)
     report = SweepReport(plan=plan)
     for p in plan.done:
         report.outcomes.append(Outcome(p, p.state, p.message, 0.0, ran=False))
@@ -181,8 +178,19 @@ def _run_plan(plan: Plan, jobs: int, backend: str, scheduler: str | None, events
         report.outcomes.extend(Outcome(p, CLAIMED, "run by a sweep on another host", 0.0, ran=False)
                                for p in report.elsewhere)
         report.wall_s = time.perf_counter() - t0
+        remove_stale(plan.out_dir)  # left by workers that died in this pass (a pool killed on SIGTERM, Ctrl-C)
         report.catalog = write_catalog(plan.out_dir)
     return report
+
+
+def remove_stale(out_dir: Path) -> None:
+    """Delete the temporary files and run claims that dead processes of this host left in
+    a results directory (never those of live writers or of other hosts)."""
+    runs_dir = out_dir / RUNS_DIR
+    for tmp in stale_temp_files(runs_dir) + stale_temp_files(out_dir):
+        tmp.unlink(missing_ok=True)
+    for claim in stale_claims(runs_dir):
+        claim.unlink(missing_ok=True)
 
 
 def wait_for_claims(busy: list[PlannedRun], poll_s: float | None = None) -> tuple[list[PlannedRun], list[PlannedRun]]:

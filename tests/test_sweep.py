@@ -184,10 +184,12 @@ def test_sigkill_leaves_only_whole_files_and_a_rerun_completes_exactly_the_missi
 
 
 @pytest.mark.slow
-def test_sigterm_releases_the_runs_in_flight_and_a_rerun_completes_exactly_the_missing(tmp_path):
+@pytest.mark.parametrize("target", ["job", "sweep"])
+def test_sigterm_releases_the_runs_in_flight_and_a_rerun_completes_exactly_the_missing(tmp_path, target):
     """SIGTERM to the whole job, as SLURM's scancel or time limit sends it (then SIGKILL
-    after KillWait): the sweep and its workers give up the runs in flight (no claim, no
-    temporary left), rebuild the catalog and exit 143 with one line; a rerun runs the rest."""
+    after KillWait), or to the sweep process alone (whose pool then SIGKILLs the workers
+    mid-run): the runs in flight are given up (no claim, no temporary left), the catalog
+    rebuilt, exit 143 with one line; a rerun runs the rest."""
     path = write_sweep(tmp_path, set={**TINY["set"], "protocol.t_max": 3.0},
                        axes={"model.alpha": [0.7, 0.9, 1.1, 1.3], "model.beta": [0.5, 1.2]})
     out = tmp_path / "res"
@@ -197,7 +199,7 @@ def test_sigterm_releases_the_runs_in_flight_and_a_rerun_completes_exactly_the_m
     while time.time() < deadline and not (len(list((out / "runs").glob("*.h5"))) >= 2
                                           and list((out / "runs").glob(".*.claim"))):
         time.sleep(0.05)
-    os.killpg(proc.pid, signal.SIGTERM)
+    (os.killpg if target == "job" else os.kill)(proc.pid, signal.SIGTERM)
     stdout, stderr = proc.communicate(timeout=60)
     visible = sorted((out / "runs").glob("*.h5"))
     assert 2 <= len(visible) < 8, "the signal came too late to test anything"
