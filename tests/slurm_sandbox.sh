@@ -78,6 +78,7 @@ outer() {
     for tool in unshare ip readlink timeout; do
         command -v "$tool" >/dev/null || die "needs ${tool} (util-linux, iproute2, coreutils)"
     done
+    unshare --net true 2>/dev/null || die "cannot create a network namespace (unshare --net): needs CAP_SYS_ADMIN"
     install_packages
     local rc=0 t0
     t0=$(date +%s)

@@ -205,7 +205,7 @@ def slurm() -> dict[str, str]:
     config = {k.strip(): v.strip() for k, v in config.items()}
     assert config.get("ClusterName") == "organoid-sandbox", f"not the sandbox's SLURM: {config.get('ClusterName')}"
     assert queue_empty(), queue_text()
-    return {"version": config.get("SLURM_VERSION", "?"), "dir": os.environ["SLURM_SANDBOX_DIR"]}
+    return {"dir": os.environ["SLURM_SANDBOX_DIR"]}
 
 
 @pytest.fixture(scope="module")
@@ -415,7 +415,8 @@ def test_slurm_array_resubmitted_after_scancel_redoes_exactly_the_missing_runs(s
 
 def run_sweep_watching_claims(cmd: list, out: Path, cluster: DaskProcesses, timeout_s: float, on_claim=None):
     """Run ``organoid sweep`` to its end while noting which dask worker claims each run;
-    ``on_claim(run_id, worker, holders)`` may act (kill) and returns True once done.
+    ``on_claim(run_id, worker, holders)``, called when a worker's claim is first seen (at
+    most a poll, 0.1 s, after the run started), may act (kill) and returns True once done.
     Returns (exit code, stdout, stderr, {run id: set of worker indices}, {worker: host
     names written into its claims})."""
     ran_on: dict[str, set[int]] = {}
@@ -430,11 +431,13 @@ def run_sweep_watching_claims(cmd: list, out: Path, cluster: DaskProcesses, time
             holders = claim_holders(out)
             for rid, holder in holders.items():
                 worker = cluster.worker_of(int(holder["pid"]))
-                if worker is not None:
-                    ran_on.setdefault(rid, set()).add(worker)
-                    hosts.setdefault(worker, set()).add(str(holder.get("host")))
-                    if not acted:
-                        acted = on_claim(rid, worker, holders)
+                if worker is None:
+                    continue
+                fresh = worker not in ran_on.get(rid, set())
+                ran_on.setdefault(rid, set()).add(worker)
+                hosts.setdefault(worker, set()).add(str(holder.get("host")))
+                if fresh and not acted:
+                    acted = on_claim(rid, worker, holders)
             time.sleep(0.1)
         stdout, stderr = proc.communicate(timeout=30)
     finally:
@@ -469,8 +472,8 @@ def test_dask_sweep_completes_when_a_worker_is_killed_mid_run(dask_processes, tm
     killed: dict[str, int] = {}
 
     def kill_when_a_second_round_runs(rid, worker, holders):
-        if len(run_files(out)) < 2 or rid in run_files(out):
-            return False  # wait until two runs have finished and this one is in flight
+        if len(run_files(out)) < 2:
+            return False  # wait for a run that starts after two have finished
         dask_processes.kill_worker(worker)
         killed[rid] = worker
         return True
