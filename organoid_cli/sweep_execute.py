@@ -9,7 +9,10 @@ summary as it finishes; :func:`organoid_cli.sweep.run_sweep` records them.
 from __future__ import annotations
 
 import os
+import signal
+import threading
 import time
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, Iterator
 
@@ -21,6 +24,34 @@ BACKENDS = ("loky", "dask")
 
 class SweepAborted(RuntimeError):
     """The worker pool itself failed (e.g. a worker process was killed)."""
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM as an exception (:func:`terminate_on_sigterm`): a batch system ending the
+    job (scancel, a time limit: SIGTERM to every process, SIGKILL after a grace time).
+    A KeyboardInterrupt to everything that handles one: the run in flight releases its
+    claim, the sweep rebuilds its catalog, and the process ends."""
+
+
+def _raise_terminated(signum, frame):
+    raise Terminated()
+
+
+@contextmanager
+def terminate_on_sigterm():
+    """While the block runs, SIGTERM raises :class:`Terminated` instead of ending the
+    process on the spot -- in the main thread of a process whose SIGTERM does the default
+    (the sweep's own process, a loky worker); elsewhere (dask runs tasks in threads, a
+    process with a handler of its own) nothing changes."""
+    if threading.current_thread() is not threading.main_thread() or \
+            signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL:
+        yield
+        return
+    signal.signal(signal.SIGTERM, _raise_terminated)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 def default_jobs() -> int:
@@ -83,25 +114,35 @@ def _one_line(err: BaseException) -> str:
     return text if len(text) <= MAX_MESSAGE else text[:MAX_MESSAGE - 3] + "..."
 
 
-def execute_run(spec, path: str, labels: dict | None = None, retry_failed: bool = False) -> dict[str, Any]:
+def execute_run(spec, path: str, labels: dict | None = None, retry_failed: bool = False,
+                owner: str | None = None) -> dict[str, Any]:
     """Worker entry point: claim one run, simulate it and write its run file.
 
-    The run is claimed first (claims.take_claim); a run claimed by another live process
-    is left to it (status CLAIMED), and one that another process finished since the plan
-    was made is not run again (its state, ``ran`` False).  A run that raises is recorded
+    The run is claimed first (claims.take_claim, for the sweep invocation ``owner``); a
+    run claimed by another live process is left to it (status CLAIMED), and one that
+    another process finished since the plan was made is not run again (its state,
+    ``ran`` False).  A run that raises is recorded
     by a failure record (status ``error``) at ``path``; this function does not raise for
     a failing run, whatever fails.  With ``labels`` (the threshold overrides of a
     refined sweep) a finished run is also analysed and classified in place
     (:func:`organoid_cli.sweep_plan.point_label`), so that the labels are computed in
     parallel.  Returns a small summary: run_id, status, message, wall_s, ran, recorded
-    (whether a file was written)."""
+    (whether a file was written).  SIGTERM while the run is claimed raises Terminated
+    (:func:`terminate_on_sigterm`) after the claim is released: nothing is recorded, the
+    run stays to do."""
+    with terminate_on_sigterm():
+        return _claim_and_run(spec, path, labels, retry_failed, owner)
+
+
+def _claim_and_run(spec, path: str, labels: dict | None, retry_failed: bool, owner: str | None) -> dict[str, Any]:
+    """:func:`execute_run` within its SIGTERM handling."""
     from .claims import claim_path, read_claim, release_claim, take_claim
     from .results_dir import needs_run, run_state
     from .spec import run_id
 
     t0 = time.perf_counter()
     rid = run_id(spec)
-    if not take_claim(path):
+    if not take_claim(path, owner):
         holder = read_claim(claim_path(path)) or {}
         return {"run_id": rid, "status": CLAIMED, "ran": False, "recorded": False, "wall_s": 0.0,
                 "message": f"claimed by pid {holder.get('pid', '?')} on {holder.get('host', '?')} since "
@@ -144,20 +185,20 @@ def _simulate_and_write(spec, path: str, rid: str, labels: dict | None, t0: floa
 
 
 def _loky(tasks: list[PlannedRun], jobs: int, labels: dict | None = None, retry_failed: bool = False,
-          **_: Any) -> Iterator[dict]:
+          owner: str | None = None, **_: Any) -> Iterator[dict]:
     from joblib import Parallel, delayed
     from joblib.externals.loky.process_executor import TerminatedWorkerError
 
     par = Parallel(n_jobs=jobs, backend="loky", return_as="generator_unordered", batch_size=1,
                    pre_dispatch="n_jobs")
     try:
-        yield from par(delayed(execute_run)(t.run.spec, str(t.path), labels, retry_failed) for t in tasks)
+        yield from par(delayed(execute_run)(t.run.spec, str(t.path), labels, retry_failed, owner) for t in tasks)
     except TerminatedWorkerError as err:
         raise SweepAborted(f"a worker process died ({' '.join(str(err).split())[:200]})") from None
 
 
 def _dask(tasks: list[PlannedRun], jobs: int, scheduler: str | None = None, labels: dict | None = None,
-          retry_failed: bool = False, **_: Any) -> Iterator[dict]:
+          retry_failed: bool = False, owner: str | None = None, **_: Any) -> Iterator[dict]:
     from dask.distributed import Client, LocalCluster, as_completed
 
     cluster = None
@@ -173,7 +214,7 @@ def _dask(tasks: list[PlannedRun], jobs: int, scheduler: str | None = None, labe
             cluster.close()
         raise SweepAborted(f"cannot start the dask client ({' '.join(str(err).split())[:200]})") from None
     try:
-        futures = [client.submit(execute_run, t.run.spec, str(t.path), labels, retry_failed,
+        futures = [client.submit(execute_run, t.run.spec, str(t.path), labels, retry_failed, owner,
                                  key=f"organoid-run-{t.run.run_id}", pure=False) for t in tasks]
         for future in as_completed(futures):
             try:
@@ -187,9 +228,9 @@ def _dask(tasks: list[PlannedRun], jobs: int, scheduler: str | None = None, labe
 
 
 def dispatch(backend: str, tasks: list[PlannedRun], jobs: int, scheduler: str | None = None,
-             labels: dict | None = None, retry_failed: bool = False) -> Iterator[dict]:
+             labels: dict | None = None, retry_failed: bool = False, owner: str | None = None) -> Iterator[dict]:
     """The summaries (:func:`execute_run`) of ``tasks`` run on ``backend`` with ``jobs``
-    workers (dask: at ``scheduler`` if given), in the order they finish; SweepAborted
-    when the pool itself breaks."""
+    workers (dask: at ``scheduler`` if given), in the order they finish, the runs claimed
+    for the sweep invocation ``owner``; SweepAborted when the pool itself breaks."""
     run_on = {"loky": _loky, "dask": _dask}[backend]
-    return run_on(tasks, jobs, scheduler=scheduler, labels=labels, retry_failed=retry_failed)
+    return run_on(tasks, jobs, scheduler=scheduler, labels=labels, retry_failed=retry_failed, owner=owner)
