@@ -189,8 +189,10 @@ def test_same_spec_is_bit_identical_in_another_process(tmp_path):
     import sys
 
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba")}
+    # the bound only guards against a hang: the cold compile took 8 min on the 2-core AMD
+    # machine of 2026-12-21 with a second test session on the cores (600 s was exceeded)
     out = [subprocess.run([sys.executable, "-c", _SUBPROCESS_RUN, str(n)], capture_output=True, text=True,
-                          timeout=600, check=True, env=env).stdout for n in (1, 3)]
+                          timeout=1800, check=True, env=env).stdout for n in (1, 3)]
     assert out[0] and out[0] == out[1]
 
 
