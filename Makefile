@@ -11,7 +11,7 @@
 #   make cluster-test  the cluster recipes of workflows/ on real engines (tests/test_cluster.py):
 #                a one-node SLURM (slurm-wlm and munge installed when missing: needs root)
 #                and dask scheduler/worker processes, all in a private network namespace
-#                (tests/slurm_sandbox.sh), all stopped at the end; about 3 min (CI runs it)
+#                (tests/slurm_sandbox.sh), all stopped at the end; 6 min on the AMD machine (CI runs it)
 #   make bench   time the compiled time loop (steps/s per cell number)
 #   make clean   remove caches, build files and the demo output; distclean also removes .venv
 #
