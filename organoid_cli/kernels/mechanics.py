@@ -336,7 +336,7 @@ def face_volumes(pos, n_cells, fb, cell_vol):
 def energy_gradient(pos, n_cells, alpha, beta, k_cell, v0_cell, k_lumen, v_lumen, grad, cell_vol, terms, fb):
     """Energy w (returned) and its exact gradient (written into ``grad``, (2V, 3)),
     with the OU scheme's line-tension term sum_i gamma_i (l_a,i + l_b,i) when the
-    batches have it on (:func:`kernels.faces.set_line_tensions`, :func:`_quad_line_tension`).
+    batches have it on (:func:`kernels.faces.set_line_tensions`; computed in :func:`_group_gradient`).
 
     ``fb`` is the :class:`kernels.faces.FaceBatches` of the current face list; ``v0_cell`` (Nc,) the
     preferred cell volumes; ``cell_vol`` (Nc,) receives the cell volumes; ``terms``
