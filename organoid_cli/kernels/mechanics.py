@@ -233,57 +233,96 @@ def _line_energy(fb):
     return 0.0
 
 
-@njit(cache=True, fastmath=EXACT_LANES, error_model="numpy")
-def _group(which, m, nf, s0, f0, fb):
-    """Pass ``which`` (0 geometry, 1 gradient) on one group, ring size m at run time."""
-    if which == 0:
-        _group_geometry(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz)
-    else:  # the line tensions sit on the quad group only (which 2 there, _every_group)
-        _group_gradient(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz, fb.hgam,
-                        fb.pcoef, fb.area2, fb.ax, fb.ay, fb.az, False, fb.fgam, fb.eline)
+# The passes over the groups.  Each heavy pass is its own compiled function (compiled
+# with EXACT_LANES, whatever its caller's flags), once per ring size that occurs often
+# (4: the lateral quads; 5, 6, 7: most cells; ``m`` a literal, so the ring loop unrolls
+# and the loop over the lanes is the innermost one) and once for any other size (m at
+# run time).  The loops over the groups are inlined into their caller (``inline``), so
+# that the heavy passes are linked into as few compiled functions as possible: Numba
+# re-optimises and re-generates the machine code of every function it links into each
+# caller, and the cold compile time grows with that depth.
 
-
 @njit(cache=True, fastmath=EXACT_LANES, error_model="numpy")
-def _group_fixed(which, m, nf, s0, f0, fb):
-    """:func:`_group` compiled once per ring size: m is a literal, the ring loops unroll;
-    ``which`` 2 is the gradient pass with the OU line tensions (the quad group)."""
+def _geometry_fixed(m, nf, s0, f0, fb):
+    """Geometry pass (:func:`_group_geometry`) on one group of ring size m, m a literal."""
     literally(m)
-    if which == 0:
-        _group_geometry(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz)
-    elif which == 1:
-        _group_gradient(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz, fb.hgam,
-                        fb.pcoef, fb.area2, fb.ax, fb.ay, fb.az, False, fb.fgam, fb.eline)
-    elif m == 4:  # a literal: the other sizes compile no line-tension variant
-        _group_gradient(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz, fb.hgam,
-                        fb.pcoef, fb.area2, fb.ax, fb.ay, fb.az, True, fb.fgam, fb.eline)
+    _group_geometry(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz)
 
 
-@njit(cache=True)
-def _dispatch(which, m, nf, s0, f0, fb):
-    """Run pass ``which`` on one group: the ring sizes of nearly every face (4: the
-    lateral quads; 5, 6, 7: most cells) by kernels compiled for that size, rarer ones by
-    the run-time-size kernel (each literal size costs compile time)."""
-    if m == 4:
-        _group_fixed(which, 4, nf, s0, f0, fb)
-    elif m == 6:
-        _group_fixed(which, 6, nf, s0, f0, fb)
-    elif m == 5:
-        _group_fixed(which, 5, nf, s0, f0, fb)
-    elif m == 7:
-        _group_fixed(which, 7, nf, s0, f0, fb)
-    else:
-        _group(which, m, nf, s0, f0, fb)
+@njit(cache=True, fastmath=EXACT_LANES, error_model="numpy")
+def _geometry_any(m, nf, s0, f0, fb):
+    """Geometry pass on one group, ring size m at run time (the rare sizes)."""
+    _group_geometry(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz)
 
 
-@njit(cache=True)
-def _every_group(which, fb):
-    """Pass ``which`` (0 geometry, 1 gradient) over every group of the batches; the
-    gradient pass of the quad group includes the line tensions when they are on
-    (``fb.meta[META_LINE]``)."""
-    line = which == 1 and fb.meta[META_LINE] != 0
+@njit(cache=True, fastmath=EXACT_LANES, error_model="numpy")
+def _gradient_fixed(m, nf, s0, f0, fb):
+    """Gradient pass (:func:`_group_gradient`, no line tensions) on one group of ring size
+    m, m a literal."""
+    literally(m)
+    _group_gradient(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz, fb.hgam,
+                    fb.pcoef, fb.area2, fb.ax, fb.ay, fb.az, False, fb.fgam, fb.eline)
+
+
+@njit(cache=True, fastmath=EXACT_LANES, error_model="numpy")
+def _gradient_any(m, nf, s0, f0, fb):
+    """Gradient pass on one group, ring size m at run time (the rare sizes)."""
+    _group_gradient(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz, fb.hgam,
+                    fb.pcoef, fb.area2, fb.ax, fb.ay, fb.az, False, fb.fgam, fb.eline)
+
+
+@njit(cache=True, fastmath=EXACT_LANES, error_model="numpy")
+def _gradient_line_quads(m, nf, s0, f0, fb):
+    """Gradient pass with the OU line tensions on the quad group (m the literal 4: the
+    lateral faces, ring (a_j, a_k, b_k, b_j))."""
+    literally(m)
+    _group_gradient(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz, fb.hgam,
+                    fb.pcoef, fb.area2, fb.ax, fb.ay, fb.az, True, fb.fgam, fb.eline)
+
+
+@njit(inline="always")
+def _every_geometry(fb):
+    """Geometry pass over every group of the batches."""
     for g in range(fb.meta[0]):
         m = fb.g_size[g]
-        _dispatch(2 if line and m == 4 else which, m, fb.g_nface[g], fb.g_slot0[g], fb.g_face0[g], fb)
+        nf = fb.g_nface[g]
+        s0 = fb.g_slot0[g]
+        f0 = fb.g_face0[g]
+        if m == 4:
+            _geometry_fixed(4, nf, s0, f0, fb)
+        elif m == 6:
+            _geometry_fixed(6, nf, s0, f0, fb)
+        elif m == 5:
+            _geometry_fixed(5, nf, s0, f0, fb)
+        elif m == 7:
+            _geometry_fixed(7, nf, s0, f0, fb)
+        else:
+            _geometry_any(m, nf, s0, f0, fb)
+
+
+@njit(inline="always")
+def _every_gradient(fb):
+    """Gradient pass over every group of the batches; the quad group's includes the line
+    tensions when they are on (``fb.meta[META_LINE]``)."""
+    line = fb.meta[META_LINE] != 0
+    for g in range(fb.meta[0]):
+        m = fb.g_size[g]
+        nf = fb.g_nface[g]
+        s0 = fb.g_slot0[g]
+        f0 = fb.g_face0[g]
+        if m == 4:
+            if line:
+                _gradient_line_quads(4, nf, s0, f0, fb)
+            else:
+                _gradient_fixed(4, nf, s0, f0, fb)
+        elif m == 6:
+            _gradient_fixed(6, nf, s0, f0, fb)
+        elif m == 5:
+            _gradient_fixed(5, nf, s0, f0, fb)
+        elif m == 7:
+            _gradient_fixed(7, nf, s0, f0, fb)
+        else:
+            _gradient_any(m, nf, s0, f0, fb)
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
@@ -300,15 +339,15 @@ def _gather(pos, fb):
         zs[s] = pos[r, 2]
 
 
-@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
-def face_volumes(pos, n_cells, fb, cell_vol):
-    """Pass 1: gather, face centres c and S = sum_k p_k x p_{k+1}, volumes.
+@njit(inline="always")
+def _volumes(pos, n_cells, fb, cell_vol):
+    """(Inlined into its callers: :func:`face_volumes`, :func:`energy_gradient`.)  Pass 1: gather, face centres c and S = sum_k p_k x p_{k+1}, volumes.
 
     Face volume V_f = c . S / 6 (signed, MODEL.md "Mesh"); ``cell_vol`` (Nc,) receives
     the cell volumes.  Returns the lumen volume (enclosed by the apical faces).
     """
     _gather(pos, fb)
-    _every_group(0, fb)
+    _every_geometry(fb)
     cx = fb.cx
     cy = fb.cy
     cz = fb.cz
@@ -333,6 +372,15 @@ def face_volumes(pos, n_cells, fb, cell_vol):
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+def face_volumes(pos, n_cells, fb, cell_vol):
+    """Pass 1 of the energy kernel on its own: gather, face centres c and
+    S = sum_k p_k x p_{k+1}, volumes V_f = c . S / 6 (signed, MODEL.md "Mesh");
+    ``cell_vol`` (Nc,) receives the cell volumes.  Returns the lumen volume (enclosed by
+    the apical faces) [V_cell]."""
+    return _volumes(pos, n_cells, fb, cell_vol)
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def energy_gradient(pos, n_cells, alpha, beta, k_cell, v0_cell, k_lumen, v_lumen, grad, cell_vol, terms, fb):
     """Energy w (returned) and its exact gradient (written into ``grad``, (2V, 3)),
     with the OU scheme's line-tension term sum_i gamma_i (l_a,i + l_b,i) when the
@@ -346,7 +394,7 @@ def energy_gradient(pos, n_cells, alpha, beta, k_cell, v0_cell, k_lumen, v_lumen
     vertex k gets a_{k+1} x W_k and vertex k+1 gets W_k x a_k; every ring vertex then
     gets (P S / 6 - sum of those)/n, the centre's share.  No allocation.
     """
-    lumen = face_volumes(pos, n_cells, fb, cell_vol)
+    lumen = _volumes(pos, n_cells, fb, cell_vol)
     n_faces = np.uint64(fb.meta[2])
     pres = fb.pres
     e_cv = 0.0
@@ -369,7 +417,7 @@ def energy_gradient(pos, n_cells, alpha, beta, k_cell, v0_cell, k_lumen, v_lumen
             pc += p_lumen
         pcoef[f] = pc / 6.0
         hgam[f] = ha if kind == 0 else (hb if kind == 1 else 0.5)
-    _every_group(1, fb)
+    _every_gradient(fb)
     w_line = _line_energy(fb) if fb.meta[META_LINE] != 0 else 0.0
     ax = fb.ax
     ay = fb.ay

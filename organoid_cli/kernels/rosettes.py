@@ -136,7 +136,7 @@ def opening_rate(pos, n_verts, j, k, grad):
     return rate
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _trial_opening(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, v0_cell, j, k, left, right,
                    split, work, fptr, fidx, fown, batches, grad, cell_vol, terms, fpar):
     """Split the un-aliased pair (j, k) with L = ``left`` keeping j, rebuild the faces,
@@ -164,11 +164,25 @@ def _pair_rows(pos, n_verts, j, k, saved, restore):
                 saved[q, d] = pos[row, d]
 
 
+@njit(cache=True)
+def _copy_topology(rings, n_sides, junctions, rings_to, n_sides_to, junctions_to):
+    """Copy rings, n_sides and junctions into arrays of the same shapes, element by element
+    (a slice assignment ``a[:] = b`` would compile Numba's shape-mismatch error message,
+    about 20 s of cold compile)."""
+    for c in range(rings.shape[0]):
+        n_sides_to[c] = n_sides[c]
+        for i in range(rings.shape[1]):
+            rings_to[c, i] = rings[c, i]
+    for e in range(junctions.shape[0]):
+        for q in range(junctions.shape[1]):
+            junctions_to[e, q] = junctions[e, q]
+
+
 #: decisions of :func:`rosette_decision`
 DECIDE_SPLIT, DECIDE_REVERT, DECIDE_HOLD = 0, 1, 2
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def rosette_decision(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, v0_cell, ros_e, ros_cells, r,
                      split, work, fptr, fidx, fown, batches, grad, cell_vol, terms, fpar, trial, fastest=False):
     """How the forces would end rosette r: DECIDE_SPLIT (the new junction opens),
@@ -190,9 +204,7 @@ def rosette_decision(pos, n_verts, rings, n_sides, junctions, alias, in_rosette,
     k = junctions[e, 1]
     if alias[k] != j:
         j, k = k, j
-    trial.rings[:] = rings
-    trial.n_sides[:] = n_sides
-    trial.junctions[:] = junctions
+    _copy_topology(rings, n_sides, junctions, trial.rings, trial.n_sides, trial.junctions)
     _pair_rows(pos, n_verts, j, k, trial.pos, False)
     alias[k] = k
     in_rosette[e] = 0
@@ -205,9 +217,7 @@ def rosette_decision(pos, n_verts, rings, n_sides, junctions, alias, in_rosette,
         rate_old = _trial_opening(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, v0_cell, j, k,
                                   trial.cells[0], trial.cells[1], split, work, fptr, fidx, fown, batches,
                                   grad, cell_vol, terms, fpar)
-    rings[:] = trial.rings
-    n_sides[:] = trial.n_sides
-    junctions[:] = trial.junctions
+    _copy_topology(trial.rings, trial.n_sides, trial.junctions, rings, n_sides, junctions)
     _pair_rows(pos, n_verts, j, k, trial.pos, True)
     alias[k] = j
     in_rosette[e] = 1
