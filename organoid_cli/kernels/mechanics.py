@@ -56,7 +56,7 @@ N_TERMS = 8
 def _group_geometry(m, nf, s0, f0, xs, ys, zs, cx, cy, cz, sx, sy, sz):
     """Centre c = (1/m) sum_k p_k and S = sum_k p_k x p_{k+1} of the nf faces of one group.
 
-    Called with ``m`` a compile-time constant (:func:`_group`), the ring loop is
+    Called with ``m`` a compile-time constant (:func:`_geometry_fixed`), the ring loop is
     unrolled, so the loop over the lanes is the innermost one, vectorised, with c and S
     in registers.
     """
