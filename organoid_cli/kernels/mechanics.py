@@ -280,49 +280,40 @@ def _gradient_line_quads(m, nf, s0, f0, fb):
                     fb.pcoef, fb.area2, fb.ax, fb.ay, fb.az, True, fb.fgam, fb.eline)
 
 
-@njit(inline="always")
-def _every_geometry(fb):
-    """Geometry pass over every group of the batches."""
-    for g in range(fb.meta[0]):
-        m = fb.g_size[g]
-        nf = fb.g_nface[g]
-        s0 = fb.g_slot0[g]
-        f0 = fb.g_face0[g]
-        if m == 4:
-            _geometry_fixed(4, nf, s0, f0, fb)
-        elif m == 6:
-            _geometry_fixed(6, nf, s0, f0, fb)
-        elif m == 5:
-            _geometry_fixed(5, nf, s0, f0, fb)
-        elif m == 7:
-            _geometry_fixed(7, nf, s0, f0, fb)
-        else:
-            _geometry_any(m, nf, s0, f0, fb)
+def _over_groups(fixed, any_size, quads_line):
+    """A loop over every group of the batches, inlined into its caller, that runs one pass
+    per group: ``fixed`` (m a literal) on the ring sizes 4, 5, 6 and 7, ``any_size`` on
+    the others, and ``quads_line`` instead of ``fixed`` on the quad group when its
+    argument ``line`` is true (the OU line tensions, ``fb.meta[META_LINE]``)."""
 
-
-@njit(inline="always")
-def _every_gradient(fb):
-    """Gradient pass over every group of the batches; the quad group's includes the line
-    tensions when they are on (``fb.meta[META_LINE]``)."""
-    line = fb.meta[META_LINE] != 0
-    for g in range(fb.meta[0]):
-        m = fb.g_size[g]
-        nf = fb.g_nface[g]
-        s0 = fb.g_slot0[g]
-        f0 = fb.g_face0[g]
-        if m == 4:
-            if line:
-                _gradient_line_quads(4, nf, s0, f0, fb)
+    @njit(inline="always")
+    def over_groups(fb, line):
+        for g in range(fb.meta[0]):
+            m = fb.g_size[g]
+            nf = fb.g_nface[g]
+            s0 = fb.g_slot0[g]
+            f0 = fb.g_face0[g]
+            if m == 4:
+                if line:
+                    quads_line(4, nf, s0, f0, fb)
+                else:
+                    fixed(4, nf, s0, f0, fb)
+            elif m == 6:
+                fixed(6, nf, s0, f0, fb)
+            elif m == 5:
+                fixed(5, nf, s0, f0, fb)
+            elif m == 7:
+                fixed(7, nf, s0, f0, fb)
             else:
-                _gradient_fixed(4, nf, s0, f0, fb)
-        elif m == 6:
-            _gradient_fixed(6, nf, s0, f0, fb)
-        elif m == 5:
-            _gradient_fixed(5, nf, s0, f0, fb)
-        elif m == 7:
-            _gradient_fixed(7, nf, s0, f0, fb)
-        else:
-            _gradient_any(m, nf, s0, f0, fb)
+                any_size(m, nf, s0, f0, fb)
+
+    return over_groups
+
+
+#: geometry pass over every group (``line`` is ignored: the geometry has no line term)
+_every_geometry = _over_groups(_geometry_fixed, _geometry_any, _geometry_fixed)
+#: gradient pass over every group, with the line tensions on the quads when ``line``
+_every_gradient = _over_groups(_gradient_fixed, _gradient_any, _gradient_line_quads)
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
@@ -347,7 +338,7 @@ def _volumes(pos, n_cells, fb, cell_vol):
     the cell volumes.  Returns the lumen volume (enclosed by the apical faces).
     """
     _gather(pos, fb)
-    _every_geometry(fb)
+    _every_geometry(fb, False)
     cx = fb.cx
     cy = fb.cy
     cz = fb.cz
@@ -417,7 +408,7 @@ def energy_gradient(pos, n_cells, alpha, beta, k_cell, v0_cell, k_lumen, v_lumen
             pc += p_lumen
         pcoef[f] = pc / 6.0
         hgam[f] = ha if kind == 0 else (hb if kind == 1 else 0.5)
-    _every_gradient(fb)
+    _every_gradient(fb, fb.meta[META_LINE] != 0)
     w_line = _line_energy(fb) if fb.meta[META_LINE] != 0 else 0.0
     ax = fb.ax
     ay = fb.ay
