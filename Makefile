@@ -17,7 +17,8 @@
 #
 # Installs happen only when pyproject.toml is newer than the stamp file in .venv.
 # They go through uv (installed into .venv by pip first; parallel downloads: 7 s for the
-# package and its dependencies against 84 s with pip on the AMD machine of 2026-12-21);
+# package and its dependencies against 84 s with pip on the AMD machine of 2026-12-21;
+# if uv cannot be installed or its install fails, pip does it, with a message);
 # make INSTALLER=pip uses pip alone.  Extra installer flags (e.g. --index-url, or
 # --no-build-isolation offline; uv pip takes the same ones): make PIP_FLAGS=...
 
@@ -41,24 +42,25 @@ PYTEST    := $(VPY) -m pytest -q -n $(TEST_WORKERS) --dist loadgroup
 $(VPY):
 	$(PYTHON) -m venv $(VENV)
 
+PIP_INSTALL := $(VPY) -m pip install $(PIP_FLAGS)
 ifeq ($(INSTALLER),uv)
-UV      := $(VENV)/bin/uv
-INSTALL := $(UV) pip install --python $(VPY) $(PIP_FLAGS)
-$(UV): | $(VPY)
-	$(VPY) -m pip install -q $(PIP_FLAGS) 'uv>=0.5'
+# uv, put into the venv by pip; if uv cannot be installed or its install fails (no
+# network to PyPI where pip has a local index, say), pip does the install, with a message.
+install = if [ -x $(VENV)/bin/uv ] || $(PIP_INSTALL) -q 'uv>=0.5'; then \
+	    $(VENV)/bin/uv pip install --python $(VPY) $(PIP_FLAGS) $(1) && exit 0; fi; \
+	echo "make: the install through uv failed; installing with pip" >&2; $(PIP_INSTALL) $(1)
 else ifeq ($(INSTALLER),pip)
-UV      :=
-INSTALL := $(VPY) -m pip install $(PIP_FLAGS)
+install = $(PIP_INSTALL) $(1)
 else
 $(error INSTALLER must be uv or pip, not '$(INSTALLER)')
 endif
 
-$(STAMP): pyproject.toml | $(VPY) $(UV)
-	$(INSTALL) -e '.[report]'
+$(STAMP): pyproject.toml | $(VPY)
+	@set -x; $(call install,-e '.[report]')
 	@touch $@
 
-$(TESTSTAMP): pyproject.toml | $(VPY) $(UV)
-	$(INSTALL) -e '.[test]'
+$(TESTSTAMP): pyproject.toml | $(VPY)
+	@set -x; $(call install,-e '.[test]')
 	@touch $@ $(STAMP)
 
 demo: $(STAMP)
