@@ -162,7 +162,9 @@ JobCompType=jobcomp/filetxt
 JobCompLoc=${dir}/log/jobcomp.txt
 MpiDefault=none
 ReturnToService=2
-KillWait=5
+# SIGKILL 30 s after the SIGTERM of scancel or a time limit: SLURM's default (with 5 s a loaded
+# 2-core machine killed a cancelled task before its script had logged the stop)
+KillWait=30
 ${node} NodeAddr=127.0.0.1 State=UNKNOWN
 PartitionName=sandbox Nodes=${host} Default=YES MaxTime=INFINITE State=UP
 EOF
