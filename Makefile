@@ -33,9 +33,10 @@ TESTSTAMP := $(VENV)/.stamp-install-test
 DEMO_OUT  := results/demo
 SMOKE_OUT := results/smoke
 # pytest-xdist workers of make test; tests of one module (and the two plot modules, which
-# share their fixture runs) stay on one worker (tests/conftest.py, --dist loadgroup)
+# share their fixture runs) stay on one worker (tests/conftest.py, --dist loadgroup); the 15
+# slowest tests are listed at the end (make test took 21 min on the 2-core AMD machine)
 TEST_WORKERS ?= 2
-PYTEST    := $(VPY) -m pytest -q -n $(TEST_WORKERS) --dist loadgroup
+PYTEST    := $(VPY) -m pytest -q -n $(TEST_WORKERS) --dist loadgroup --durations=15
 
 .PHONY: demo smoke test test-fast cluster-test bench clean distclean
 
