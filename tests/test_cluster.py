@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -484,7 +485,11 @@ def test_dask_sweep_completes_when_a_worker_is_killed_mid_run(dask_processes, tm
     assert len(killed) == 1, f"no worker was killed mid-run: {ran_on}"
     (rid, worker), = killed.items()
     assert rc == 0, stderr
-    assert "6 finished (6 run now, 0 skipped)" in stdout
+    # 6 run now, or 5: a run the killed worker had finished but whose result the client had
+    # not fetched yet is lost with the worker, and dask computes it again on the other one,
+    # where the run file is already whole (seen in CI, 2026-12-21: "6 finished (5 run now,
+    # 0 skipped)"); either way nothing was skipped at the start and all six are finished
+    assert re.search(r"6 finished \([56] run now, 0 skipped\)", stdout), stdout
     assert dask_processes.workers[1 - worker].poll() is None  # the other worker lives on
     assert ran_on[rid] == {0, 1}, ran_on  # the killed run was run again by the other worker
     assert_complete(out, 6)
