@@ -436,6 +436,23 @@ def test_twisted_lateral_face_is_flagged(shell100):
     assert np.count_nonzero(flags & ov.LATERAL_TWISTED) == 2
 
 
+def test_collapsed_edge_is_not_twisted(shell100):
+    # an apical edge shrunk to a point (within the tolerance eps * mean edge) has no
+    # direction: its quad is a triangle, sound, whichever way rounding leaves the edge;
+    # just above the tolerance the reversed edge is a bow-tie again
+    a, b, ptr, verts, junctions = shell100
+    j, k, left, right = junctions[10]
+    mid = 0.5 * (a[j] + a[k])
+    mean_edge = ov.triangle_soup(a, b, ptr, verts).mean_edge
+    for offset, twisted in ((0.4e-6, False), (3.0e-6, True)):
+        a2 = a.copy()
+        a2[j] = mid + offset * mean_edge * (a[k] - a[j]) / np.linalg.norm(a[k] - a[j])  # j past k: reversed
+        a2[k] = mid
+        flags = ov.nonphysical_cells(a2, b, ptr, verts)
+        assert bool(flags[left] & ov.LATERAL_TWISTED) == twisted
+        assert bool(flags[right] & ov.LATERAL_TWISTED) == twisted
+
+
 def test_flattened_cell_has_tiny_volume(shell100):
     a, b, ptr, verts, _ = shell100
     c = 7

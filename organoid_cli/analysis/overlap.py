@@ -65,7 +65,11 @@ APICAL_BASAL_CROSSING = 8
 #: of its 2n apical and basal vertices)
 LATERAL_INVERTED = 16
 #: a lateral face of the cell is twisted: its apical edge a_j -> a_k and basal edge
-#: b_j -> b_k point against each other, (a_k - a_j) . (b_k - b_j) <= 0 (a bow-tie quad)
+#: b_j -> b_k point against each other, (a_k - a_j) . (b_k - b_j) <= 0 (a bow-tie quad).
+#: Only tested when both edges are longer than the tolerance (eps * mean edge): an edge
+#: collapsed to a point has no direction, and its quad is a triangle, not a bow-tie
+#: (seen at (1.5, 0.3), k_T1^(0) = 200: an apical edge of 3e-7 under the high apical
+#: tension, its basal edge 1.1 long, flagged twisted by the sign of rounding noise)
 LATERAL_TWISTED = 32
 
 REASONS = {
@@ -203,7 +207,10 @@ def nonphysical_flags(s: TriangleSoup, min_volume: float, eps: float) -> np.ndar
     np.bitwise_or.at(flags, right[bad_right], LATERAL_INVERTED)
     j, k = t.junctions[:, 0], t.junctions[:, 1]
     pos = t.pos
-    twisted = np.einsum("ij,ij->i", pos[k] - pos[j], pos[k + nv] - pos[j + nv]) <= 0.0
+    apical_edge, basal_edge = pos[k] - pos[j], pos[k + nv] - pos[j + nv]
+    tol = float(eps) * s.mean_edge
+    has_direction = (np.linalg.norm(apical_edge, axis=1) > tol) & (np.linalg.norm(basal_edge, axis=1) > tol)
+    twisted = has_direction & (np.einsum("ij,ij->i", apical_edge, basal_edge) <= 0.0)
     np.bitwise_or.at(flags, t.junctions[twisted, 2].astype(np.int64), LATERAL_TWISTED)
     np.bitwise_or.at(flags, t.junctions[twisted, 3].astype(np.int64), LATERAL_TWISTED)
     return flags
