@@ -1,0 +1,22 @@
+# Supplementary Fig. 4b on the fast path: configs/suppfig4b.yaml (dl = 0.05 ... 0.25 at
+# (alpha, beta) = (0.7, 0.5), k_T1^(0) = 200 linear, 3 replicas) with the linearly implicit
+# lumen step at dt = 5e-4 instead of the paper's Euler at 1e-4 (README "Performance",
+# lever 2; validated in docs/validation/dt_study.md). Result: docs/validation/suppfig4b.md.
+#   organoid sweep configs/suppfig4b_fast.yaml -o results/suppfig4b_fast --jobs N
+#
+# Runs: 15. Cost: 2.01e6 steps per run, about 8.5 min on one core of the 2-core AMD EPYC
+# machine (about 3 min on the Sapphire Rapids one): about 2.1 core-hours here.
+
+name: suppfig4b_fast
+base: fig1d_branched.yaml
+
+set:
+  name: suppfig4b_fast
+  output.snapshot_dt: 100.0       # shapes at t = -5, 0, 100, ..., 1000
+  protocol.integrator: lumen_implicit
+  protocol.dt: 5.0e-4
+
+axes:
+  t1.dl: [0.05, 0.1, 0.15, 0.2, 0.25]   # passive threshold delta l
+
+replicas: 3
