@@ -277,6 +277,12 @@ def test_catalog_is_rebuilt_from_the_run_files(tmp_path):
     for _, row in written.iterrows():
         run = read_run(out / row["file"])
         assert row["dl"] == run["spec"]["t1"]["dl"] and row["alpha"] == run["spec"]["model"]["alpha"]
+        t1 = run["spec"]["t1"]  # every T1 rule choice is a column, swept or not
+        assert (row["t1_dl"], row["t1_split_length"], row["t1_rosette_time"]) == (t1["dl"], t1["split_length"],
+                                                                               t1["rosette_time"])
+        assert (row["t1_resolution"], row["t1_flip_back"], row["t1_length"]) == (t1["resolution"], t1["flip_back"],
+                                                                               t1["length"])
+        assert row["t1_passive_enabled"] == t1["passive"] and row["t1_refractory_time"] == t1["refractory_time"]
         assert row["energy"] == pytest.approx(run["trace"]["energy"][-1], rel=1e-9)
         assert row["e_lateral"] == pytest.approx(run["trace"]["e_lateral"][-1], rel=1e-9)
         assert row["reduced_volume"] == pytest.approx(run["trace"]["reduced_volume"][-1], rel=1e-9)
