@@ -69,6 +69,7 @@ def run(
     """Run one simulation and write its final shape, traces and snapshots to OUT.h5."""
     from .progress import RunProgress
     from .spec import SpecError, load_spec, run_id
+    from .sweep_execute import Terminated, terminate_on_sigterm
 
     _check_output(output)
     try:
@@ -87,10 +88,13 @@ def run(
                    f"t = {run_spec.protocol.t_pre:g} + {run_spec.protocol.t_max:g}, dt = {run_spec.protocol.dt:g}",
                    err=True)
     try:
-        with RunProgress(run_spec.name, run_spec.protocol.t_pre + run_spec.protocol.t_max, enabled=not quiet) as progress:
+        with terminate_on_sigterm(), \
+                RunProgress(run_spec.name, run_spec.protocol.t_pre + run_spec.protocol.t_max,
+                            enabled=not quiet) as progress:
             result = simulate_mod.simulate(run_spec, progress=progress)
-    except KeyboardInterrupt:
-        raise _fail("interrupted; nothing written", 130) from None
+    except KeyboardInterrupt as err:  # Ctrl-C, or SIGTERM (kill, a batch system's time limit)
+        how, code = ("terminated (SIGTERM)", 143) if isinstance(err, Terminated) else ("interrupted", 130)
+        raise _fail(f"{how}; nothing written", code) from None
 
     try:
         path = write_run(output, run_spec, result)

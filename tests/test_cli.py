@@ -153,6 +153,28 @@ def test_bad_input_real_process(tmp_path, outdir):
     assert list(outdir.iterdir()) == []
 
 
+def test_sigterm_during_a_run_is_one_line_and_exit_143(tmp_path, outdir):
+    """kill (a batch system's time limit) ends a single run the way Ctrl-C does: one
+    stderr line saying so, exit 128 + 15, no file."""
+    import signal
+    import time
+
+    spec = tmp_path / "long.yaml"
+    spec.write_text(TINY.replace("t_max: 0.2", "t_max: 1000.0"))
+    out = outdir / "r.h5"
+    proc = subprocess.Popen([sys.executable, "-c", "from organoid_cli.cli import app; app()",
+                             "run", str(spec), "-o", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    header = proc.stderr.readline()  # printed just before the simulation starts
+    assert header.startswith("organoid: run tiny"), header
+    time.sleep(2.0)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=300)
+    assert proc.returncode == 143, err
+    assert err.strip().splitlines()[-1] == "organoid: error: terminated (SIGTERM); nothing written"
+    assert not out.exists()
+
+
 def test_version():
     res = invoke("--version")
     assert res.exit_code == 0
