@@ -36,6 +36,7 @@ RUN_COUNTS = {
     "dt_study_nc100": 4 * 2 * 5,  # Fig. 1d points x (Euler 1e-4, lumen-implicit 5e-4) x seeds 1-5
     "dt_study_nc300": 4 * 2 * 5,
     "suppfig4b": 5 * 3,
+    "suppfig4b_fast": 5 * 3,
     "t1_rules": 14 * 4,
     "fig4a": 4 * 10,
     "fig2_ou": 2 * 4,  # profiles x sigma^(0)  # the Fig. 1d pairs x 10 growing instances (the paper: 25; see its header)
@@ -111,9 +112,9 @@ def test_preset_runs_are_distinct_labelled_and_on_whole_steps(name):
         assert r.spec.name == name  # run files say which campaign they belong to
         dt = r.spec.protocol.dt
         # the paper's explicit step everywhere, except the larger steps of the time-step
-        # study, of the cheap fig1e and of the demo
+        # study, of the cheap fig1e and Supp. Fig. 4b and of the demo
         assert (dt, r.spec.protocol.integrator) == (1e-4, "euler") or (
-            name.startswith(("dt_study", "fig1e_fast", "demo_sweep")) and (dt, r.spec.protocol.integrator) == (5e-4, "lumen_implicit"))
+            name.startswith(("dt_study", "fig1e_fast", "suppfig4b_fast", "demo_sweep")) and (dt, r.spec.protocol.integrator) == (5e-4, "lumen_implicit"))
         for value in (r.spec.protocol.t_pre, r.spec.protocol.t_max, r.spec.output.trace_dt,
                       r.spec.output.snapshot_dt or dt):
             assert abs(value / dt - round(value / dt)) < 1e-6
@@ -304,12 +305,15 @@ def test_dt_study_arms_run_the_same_fig1d_points_and_seeds(name, n_cells):
     assert arms == {("euler", 1e-4): want, ("lumen_implicit", 5e-4): want}
 
 
-def test_suppfig4b_sweeps_dl_at_the_branched_point():
-    _, runs = expand("suppfig4b")
+@pytest.mark.parametrize("name, step", [("suppfig4b", ("euler", 1e-4)), ("suppfig4b_fast", ("lumen_implicit", 5e-4))])
+def test_suppfig4b_sweeps_dl_at_the_branched_point(name, step):
+    _, runs = expand(name)
     by_dl = {}
     for r in runs:
         s = r.spec
         assert pair(r) == (0.7, 0.5) and (s.activity.profile, s.activity.k_t1, s.protocol.t_max) == ("linear", 200.0, 1000.0)
+        assert (s.protocol.integrator, s.protocol.dt) == step
+        assert (s.t1.resolution, s.t1.flip_back) == ("split", "decreased")  # the default rules
         by_dl.setdefault(s.t1.dl, set()).add(s.seed)
     assert sorted(by_dl) == [0.05, 0.1, 0.15, 0.2, 0.25]
     seeds = next(iter(by_dl.values()))
