@@ -51,21 +51,21 @@ def deform(tissue, eps: float, lmin: int, lmax: int, seed: int) -> None:
 
 
 def junction_report(path: str) -> None:
+    from organoid_cli.geometry import polygon_counts
+    from organoid_cli.rearrange import junction_lengths
     from organoid_cli.tissue import Tissue
 
     with h5py.File(path, "r") as f:
         for key in ("snapshots/0000", "final"):
             g = f[key]
             t = Tissue.from_csr(g["apical"][()], g["basal"][()], g["cell_ptr"][()], g["cell_verts"][()])
-            j, n = t.junctions, t.n_verts
-            l_apical = np.linalg.norm(t.pos[j[:, 0]] - t.pos[j[:, 1]], axis=1)
-            l_basal = np.linalg.norm(t.pos[n + j[:, 0]] - t.pos[n + j[:, 1]], axis=1)
-            length = 0.5 * (l_apical + l_basal)
+            length = junction_lengths(t)  # l = (l_apical + l_basal)/2, what t1.length "mean" tests
             q = np.percentile(length, [0, 1, 5, 50])
-            sides = np.bincount(t.n_sides, minlength=9)[4:9]
+            counts = polygon_counts(t.n_sides)
+            sides = [counts[f"n{n}"] for n in range(4, 9)]
             print(f"{path} {key}: {length.size} junctions, l min {q[0]:.3f}, 1 % {q[1]:.3f}, 5 % {q[2]:.3f}, "
                   f"median {q[3]:.3f}; {(length < 0.15).sum()} below 0.15, {(length < 0.3).sum()} below 0.3; "
-                  f"cells with 4..8 sides {sides.tolist()}")
+                  f"cells with 4..8 sides {sides}")
 
 
 def main(argv: list[str]) -> None:

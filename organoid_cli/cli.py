@@ -55,6 +55,14 @@ def main(
 # ------------------------------------------------------------------------------- run
 
 
+def _interruption(err: KeyboardInterrupt) -> tuple[str, int]:
+    """(what stopped the command, exit code) of a KeyboardInterrupt: Ctrl-C (130), or
+    SIGTERM raised as :class:`sweep_execute.Terminated` by ``terminate_on_sigterm`` (143)."""
+    from .sweep_execute import Terminated
+
+    return ("terminated (SIGTERM)", 143) if isinstance(err, Terminated) else ("interrupted", 130)
+
+
 @app.command()
 def run(
     spec: Annotated[Path, typer.Argument(help="Run spec (YAML file).", show_default=False)],
@@ -69,7 +77,7 @@ def run(
     """Run one simulation and write its final shape, traces and snapshots to OUT.h5."""
     from .progress import RunProgress
     from .spec import SpecError, load_spec, run_id
-    from .sweep_execute import Terminated, terminate_on_sigterm
+    from .sweep_execute import terminate_on_sigterm
 
     _check_output(output)
     try:
@@ -93,7 +101,7 @@ def run(
                             enabled=not quiet) as progress:
             result = simulate_mod.simulate(run_spec, progress=progress)
     except KeyboardInterrupt as err:  # Ctrl-C, or SIGTERM (kill, a batch system's time limit)
-        how, code = ("terminated (SIGTERM)", 143) if isinstance(err, Terminated) else ("interrupted", 130)
+        how, code = _interruption(err)
         raise _fail(f"{how}; nothing written", code) from None
 
     try:
@@ -185,7 +193,7 @@ def sweep(
     from . import sweep as sw
     from .progress import SweepProgress
     from .spec import SpecError
-    from .sweep_execute import Terminated, check_backend, default_jobs, terminate_on_sigterm
+    from .sweep_execute import check_backend, default_jobs, terminate_on_sigterm
     from .sweep_plan import dry_run_table, format_duration
     from .sweepspec import load_sweep, parse_shard
 
@@ -214,7 +222,7 @@ def sweep(
             report = sw.run_sweep(plan, n_jobs, backend, scheduler, events=SweepProgress(not quiet),
                                   source=str(sweep_file))
     except KeyboardInterrupt as err:
-        how, code = ("terminated (SIGTERM)", 143) if isinstance(err, Terminated) else ("interrupted", 130)
+        how, code = _interruption(err)
         raise _fail(f"{how}; finished runs are kept in {output}; rerun the same command to resume", code) from None
     counts = report.counts()
     summary = ", ".join(f"{n} {status}" for status, n in sorted(counts.items()))
