@@ -22,7 +22,8 @@ SPEC_COLUMNS = {"name": "name", "n_cells": "model.n_cells", "alpha": "model.alph
                 "t1_flip_back": "t1.flip_back", "t1_refractory_time": "t1.refractory_time",
                 "t1_passive_enabled": "t1.passive", "t1_dl": "t1.dl", "t1_rosette_time": "t1.rosette_time",
                 "t1_split_length": "t1.split_length",
-                "position_noise": "initial.position_noise", "growth": "growth.enabled", "seed": "seed"}
+                "position_noise": "initial.position_noise", "face_centre": "model.face_centre",
+                "growth": "growth.enabled", "seed": "seed"}
 #: Catalog columns taken from the last row of the trace (the final state); a subset of
 #: the trace columns of a run file (simulate.TRACE_COLUMNS), "t" becoming final_t and
 #: "n_cells" final_n_cells (n_cells is the spec's initial N_c; they differ in growing runs).

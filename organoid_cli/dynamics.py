@@ -387,7 +387,7 @@ class Integrator:
         if not self.n_rosettes:
             return tis.to_csr()
         copy = Tissue(tis.pos.copy(), tis.rings.copy(), tis.n_sides.copy(), tis.junctions.copy(),
-                      tis.v0_cell.copy(), tis.alias.copy(), tis.in_rosette.copy())
+                      tis.v0_cell.copy(), tis.alias.copy(), tis.in_rosette.copy(), tis.face_centre)
         kr.resolve_all(copy.pos, copy.n_verts, copy.rings, copy.n_sides, copy.junctions, copy.alias,
                        copy.in_rosette, self.cell_ros.copy(), self.ros_e.copy(), self.ros_cells.copy(),
                        self.ros_t.copy(), self.counts.copy(), self.rule.split_length, np.zeros((4, 3)),

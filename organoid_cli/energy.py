@@ -71,18 +71,19 @@ def tissue_energy(tissue: Tissue, alpha: float, beta: float, k_cell: float = 100
 
 
 def energy_and_gradient(apical, basal, cell_ptr, cell_verts, alpha, beta, k_cell=100.0,
-                        k_lumen=100.0, v_lumen=100.0):
+                        k_lumen=100.0, v_lumen=100.0, face_centre="vertex_mean"):
     """Energy of an organoid and its exact gradient with respect to every vertex.
 
     Arguments: apical and basal vertex positions (V, 3) [V_cell^(1/3)], rings in CSR form
     (cell_ptr (Nc+1,), cell_verts), tensions alpha, beta [Gamma_l], moduli K_cell, K_lumen
-    [Gamma_l V_cell^(-4/3)], preferred lumen volume v_lumen [V_cell]; V0 = 1.
+    [Gamma_l V_cell^(-4/3)], preferred lumen volume v_lumen [V_cell]; V0 = 1; the fan
+    centre of the faces, "vertex_mean" or "perimeter" (model.face_centre).
 
     Returns (w, terms, grad_apical (V,3), grad_basal (V,3)); ``terms`` holds the energies
     of ENERGY_TERMS by name ("apical", ..., "lumen_volume"), the lumen volume
     "v_lumen" and the cell volumes "cell_volumes" (Nc,).
     """
-    tissue = Tissue.from_csr(apical, basal, cell_ptr, cell_verts)
+    tissue = Tissue.from_csr(apical, basal, cell_ptr, cell_verts, face_centre=face_centre)
     w, terms, grad = tissue_energy(tissue, alpha, beta, k_cell, k_lumen, v_lumen)
     nv = tissue.n_verts
     return w, terms, grad[:nv].copy(), grad[nv:].copy()

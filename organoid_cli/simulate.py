@@ -107,7 +107,7 @@ def initial_tissue(spec):
     apical, basal, cell_ptr, cell_verts = spherical_shell(
         m.n_cells, v_lumen=m.resolved_v_lumen(), seed=spec.initial.shell_seed,
         n_starts=spec.initial.thomson_starts)
-    tissue = Tissue.from_csr(apical, basal, cell_ptr, cell_verts, v0_cell=m.v0_cell)
+    tissue = Tissue.from_csr(apical, basal, cell_ptr, cell_verts, v0_cell=m.v0_cell, face_centre=m.face_centre)
     if spec.initial.position_noise > 0:
         tissue.pos += spec.initial.position_noise * initial_noise(spec.seed, tissue.pos.shape)
     flips = resolve_short_junctions(tissue, spec.initial.min_junction) if spec.initial.min_junction > 0 else 0
@@ -147,7 +147,10 @@ def model_rules(spec, flips: int) -> dict[str, str]:
         "energy": ("sum alpha*A_a + beta*A_b + sum_junctions A_l + K_cell*sum (V-V0)^2 + K_lumen*(V_l-v_l)^2 (no 1/2)"
                    + (" + sum_junctions gamma_i (l_a,i + l_b,i) (OU line tensions)"
                       if spec.activity.scheme == "ou" else "")),
-        "faces": "fan of triangles around the vertex mean (mean moves with the vertices)",
+        "faces": ("fan of triangles around the vertex mean (mean moves with the vertices)"
+                  if spec.model.face_centre == "vertex_mean" else
+                  "fan of triangles around the perimeter-weighted centre sum_i l_i (p_i + p_{i+1}) / (2L) "
+                  "(moves with the vertices; exact gradient through it)"),
         "lumen_volume": "volume enclosed by the apical surface",
         "integrator": ("explicit Euler r <- r - dt grad w, mobility 1" if spec.protocol.integrator == "euler" else
                        "linearly implicit lumen term: r <- r - dt (I + 2 K_lumen dt a a^T)^-1 grad w, "

@@ -75,6 +75,10 @@ class ModelParams(StrictModel):
     k_cell: float = Field(100.0, ge=0.0, description="cell-volume modulus K_cell (no factor 1/2)")
     k_lumen: float = Field(100.0, ge=0.0, description="lumen-volume modulus K_lumen (no factor 1/2)")
     v0_cell: float = Field(1.0, gt=0.0, description="preferred cell volume V0")
+    face_centre: Literal["vertex_mean", "perimeter"] = Field(
+        "vertex_mean", description="fan centre of every face: the vertex mean (the default) or the perimeter-weighted "
+        "centre sum_i l_i (p_i + p_{i+1}) / (2L), which a vanishing edge does not move (MODEL.md \"Mesh\")"
+    )
 
     @model_validator(mode="after")
     def _lumen(self) -> "ModelParams":

@@ -36,6 +36,9 @@ class Tissue:
     alias      (V,) int32  representative of each vertex: itself, or j for the partner k
                of a junction (j, k) collapsed into a rosette while the rosette lasts
     in_rosette (E,) int8  1 for a junction collapsed into a rosette (its quad is left out)
+    face_centre  the fan centre of every face (model.face_centre, MODEL.md "Mesh"):
+               "vertex_mean" (1/n) sum_i p_i or "perimeter" sum_i l_i (p_i + p_{i+1}) / (2L);
+               energy, gradient and volumes (:func:`cell_volumes`) use it
     """
 
     pos: np.ndarray
@@ -45,6 +48,7 @@ class Tissue:
     v0_cell: np.ndarray
     alias: np.ndarray = None
     in_rosette: np.ndarray = None
+    face_centre: str = "vertex_mean"
     scratch: dict = field(default_factory=dict, repr=False, compare=False)
 
     def __post_init__(self):
@@ -52,6 +56,8 @@ class Tissue:
             self.alias = np.arange(self.pos.shape[0] // 2, dtype=np.int32)
         if self.in_rosette is None:
             self.in_rosette = np.zeros(self.junctions.shape[0], dtype=np.int8)
+        if self.face_centre not in kf.CENTRE_CODES:
+            raise ValueError(f"face_centre: '{self.face_centre}' is not one of {', '.join(kf.CENTRE_CODES)}")
 
     @property
     def n_verts(self) -> int:
@@ -74,7 +80,7 @@ class Tissue:
         return self.pos[self.n_verts:]
 
     @classmethod
-    def from_csr(cls, apical, basal, cell_ptr, cell_verts, v0_cell=1.0) -> "Tissue":
+    def from_csr(cls, apical, basal, cell_ptr, cell_verts, v0_cell=1.0, face_centre="vertex_mean") -> "Tissue":
         """Build from the public CSR layout (apical (V,3), basal (V,3), cell_ptr, cell_verts)."""
         apical = np.asarray(apical, dtype=np.float64)
         basal = np.asarray(basal, dtype=np.float64)
@@ -94,7 +100,7 @@ class Tissue:
         n_sides = sides.astype(np.int32)
         pos = np.ascontiguousarray(np.vstack([apical, basal]))
         v0 = np.broadcast_to(np.asarray(v0_cell, dtype=np.float64), (n_cells,)).copy()
-        return cls(pos, rings, n_sides, build_junctions(rings, n_sides), v0)
+        return cls(pos, rings, n_sides, build_junctions(rings, n_sides), v0, face_centre=face_centre)
 
     def to_csr(self):
         """(apical, basal, cell_ptr, cell_verts) copies in the public layout (int64)."""
@@ -134,6 +140,7 @@ class Tissue:
                                           b["fptr"], b["fidx"], b["fown"])
             kf.build_face_batches(self.n_cells, b["n_faces"], b["fptr"], b["fidx"], b["fown"], b["batches"])
             b["faces_stale"] = False
+        self.scratch["batches"].meta[kf.META_CENTRE] = kf.CENTRE_CODES[self.face_centre]
         return self.scratch
 
     def topology_changed(self) -> None:

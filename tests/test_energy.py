@@ -23,10 +23,10 @@ V_LUMEN_100 = rescaled_lumen_volume(100)
 
 
 
-def _energy(x, nv, ptr, verts, params, v_lumen):
+def _energy(x, nv, ptr, verts, params, v_lumen, face_centre="vertex_mean"):
     alpha, beta, k_cell, k_lumen = params
     w, terms, ga, gb = energy_and_gradient(x[:nv], x[nv:], ptr, verts, alpha, beta,
-                                           k_cell, k_lumen, v_lumen)
+                                           k_cell, k_lumen, v_lumen, face_centre=face_centre)
     return w, terms, np.vstack([ga, gb])
 
 
@@ -35,10 +35,13 @@ def _energy(x, nv, ptr, verts, params, v_lumen):
 # --------------------------------------------------------------------------------------
 
 
+@pytest.mark.parametrize("face_centre", ["vertex_mean", "perimeter"])
 @pytest.mark.parametrize("n_cells, v_lumen, n_coords", [(12, 1.0, None), (100, V_LUMEN_100, 100)])
 @pytest.mark.parametrize("term", list(TERM_PARAMS))
-def test_gradient_matches_central_differences_per_term(geom, n_cells, v_lumen, n_coords, term):
-    """|fd - analytic| <= 1e-6 max|analytic| for the isolated term, h = 1e-6.
+def test_gradient_matches_central_differences_per_term(geom, n_cells, v_lumen, n_coords, term, face_centre):
+    """|fd - analytic| <= 1e-6 max|analytic| for the isolated term, h = 1e-6, with either
+    fan centre (model.face_centre: the vertex mean, or the perimeter-weighted centre whose
+    gradient runs through dc/dp).
 
     The analytic gradient of a term is (gradient with only that term's parameter on)
     minus (gradient with alpha = beta = K = 0, i.e. the lateral term alone); the finite
@@ -49,9 +52,9 @@ def test_gradient_matches_central_differences_per_term(geom, n_cells, v_lumen, n
     nv = a.shape[0]
     x = np.vstack([a, b])
     params = TERM_PARAMS[term]
-    _, terms, g = _energy(x, nv, ptr, verts, params, v_lumen)
+    _, terms, g = _energy(x, nv, ptr, verts, params, v_lumen, face_centre)
     if term != "lateral":
-        g = g - _energy(x, nv, ptr, verts, TERM_PARAMS["lateral"], v_lumen)[2]
+        g = g - _energy(x, nv, ptr, verts, TERM_PARAMS["lateral"], v_lumen, face_centre)[2]
     assert terms[term] > 0.0
     idx = np.arange(x.size) if n_coords is None else np.random.default_rng(2).choice(x.size, n_coords, replace=False)
     h = 1e-6
@@ -61,8 +64,8 @@ def test_gradient_matches_central_differences_per_term(geom, n_cells, v_lumen, n
         xm = x.copy()
         xp.flat[i] += h
         xm.flat[i] -= h
-        fd[q] = (_energy(xp, nv, ptr, verts, params, v_lumen)[1][term]
-                 - _energy(xm, nv, ptr, verts, params, v_lumen)[1][term]) / (2 * h)
+        fd[q] = (_energy(xp, nv, ptr, verts, params, v_lumen, face_centre)[1][term]
+                 - _energy(xm, nv, ptr, verts, params, v_lumen, face_centre)[1][term]) / (2 * h)
     scale = np.abs(g).max()
     assert scale > 1e-3  # the term really has a gradient here
     err = np.abs(fd - g.ravel()[idx])

@@ -324,3 +324,34 @@ def test_t1_storm_guard_counts_per_step(dt, k_t1, storm):
     else:
         assert r.status == "finished", r.message
         assert r.trace["t1_active"][-1] > 0.5 * k_t1 * 0.2
+
+
+@pytest.mark.parametrize("integrator", ["euler", "lumen_implicit"])
+def test_perimeter_face_centre_runs_with_t1s_and_its_final_energy_is_its_own(integrator):
+    """model.face_centre: perimeter through the whole run (time loop, T1s, rosettes, the
+    implicit lumen step): the run finishes with active and passive T1s (k_T1 = 200), its
+    last trace row is the energy of the final shape with the perimeter-weighted fans
+    (1e-12) and not that of vertex-mean fans of the same shape, the rules say which centre,
+    and analysis.runs recomputes the same energy from the stored spec."""
+    from organoid_cli.analysis.runs import final_energy
+
+    dt = 1e-4 if integrator == "euler" else 5e-4
+    spec = _spec(model__face_centre="perimeter", protocol__integrator=integrator, protocol__dt=dt,
+                 activity__k_t1=200.0, activity__profile="constant")
+    r = simulate(spec)
+    assert r.status == "finished", r.message
+    assert r.trace["t1_active"][-1] > 50 and r.trace["t1_passive"][-1] > 0
+    v_l = rescaled_lumen_volume(100)
+    w, terms, _, _ = energy_and_gradient(r.apical, r.basal, r.cell_ptr, r.cell_verts, 1.2, 1.2, v_lumen=v_l,
+                                         face_centre="perimeter")
+    assert w == pytest.approx(r.trace["energy"][-1], rel=1e-12)
+    assert terms["v_lumen"] == pytest.approx(r.trace["v_lumen"][-1], rel=1e-12)
+    w_mean = energy_and_gradient(r.apical, r.basal, r.cell_ptr, r.cell_verts, 1.2, 1.2, v_lumen=v_l)[0]
+    assert abs(w_mean - w) > 1e-9 * w
+    assert "perimeter-weighted" in r.rules["faces"]
+    resolved = spec.model_dump(mode="json")
+    resolved["model"]["v_lumen"] = v_l  # as a run file stores it (the resolved spec)
+    stored = {"spec": resolved, "final": {"apical": r.apical, "basal": r.basal,
+                                                              "cell_ptr": r.cell_ptr, "cell_verts": r.cell_verts},
+              "path": "in-memory", "trace": r.trace}
+    assert final_energy(stored)["energy"] == pytest.approx(w, rel=1e-12)

@@ -63,7 +63,7 @@ SPLIT = 5e-4
 
 def _clone(t: Tissue) -> Tissue:
     return Tissue(t.pos.copy(), t.rings.copy(), t.n_sides.copy(), t.junctions.copy(), t.v0_cell.copy(),
-                  t.alias.copy(), t.in_rosette.copy())
+                  t.alias.copy(), t.in_rosette.copy(), t.face_centre)
 
 
 def _integrator(tissue, passive=True, k0=0.0, profile="constant", seed=0, t_max=1.0, split=SPLIT, length="mean",
@@ -300,6 +300,40 @@ def test_rosette_faces_equal_the_old_topology_with_the_pair_aliased(relaxed):
         assert _start(integ, e) == kt.T1_OK
         w_ros = _energy(tis)[0]
         assert abs(w_ros - w_alias) <= 1e-13 * abs(w_ros)
+
+
+def _perimeter(tis):
+    out = _clone(tis)
+    out.face_centre = "perimeter"
+    return out
+
+
+@pytest.mark.parametrize("which", [0, 1], ids=["short", "long"])
+def test_perimeter_centre_makes_the_swap_and_the_split_continuous(relaxed, which):
+    """model.face_centre: perimeter.  The two jumps the vertex mean makes at a T1 (the two
+    tests above and below: the doubly counted coincident point) vanish, because an edge of
+    zero length has zero weight in c = sum_i l_i (p_i + p_{i+1}) / (2L):
+
+    * swapping a junction collapsed by hand: |E_rosette - E_old| <= 1e-12 E (the vertex
+      mean: 1.3e-5 and 1.9e-5 relative);
+    * resolving the rosette with split length s: dE(s) -> 0 linearly (dE(5e-5)/dE(5e-4)
+      in [0.05, 0.2], |dE(5e-6)| <= 1e-6 E), where the vertex mean tends to a finite
+      limit (3.5e-3, -0.34)."""
+    e = _continuity_junctions(relaxed)[which]
+    tis = _perimeter(relaxed)
+    _collapse_by_hand(tis, e)
+    w_old = _energy(tis)[0]
+    integ = _integrator(tis)
+    assert _start(integ, e) == kt.T1_OK
+    w_ros = _energy(tis)[0]
+    assert abs(w_ros - w_old) <= 1e-12 * abs(w_old), (w_ros - w_old)
+    base = _perimeter(relaxed)
+    d = []
+    for s in (5e-4, 5e-5, 5e-6):
+        w_r, w_s, _ = _rosette_then_split(base, e, s)
+        d.append(w_s - w_r)
+    assert 0.05 <= d[1] / d[0] <= 0.2, d
+    assert abs(d[2]) <= 1e-6 * abs(w_ros), d
 
 
 def _rosette_then_split(relaxed, e, split):
@@ -942,15 +976,18 @@ def test_face_batches_are_the_face_list_regrouped(open_rosettes):
     assert kf.MAX_RING >= MAX_SIDES
 
 
-def test_lumen_volume_gradient_matches_central_differences(open_rosettes):
+@pytest.mark.parametrize("face_centre", ["vertex_mean", "perimeter"])
+def test_lumen_volume_gradient_matches_central_differences(open_rosettes, face_centre):
     """kernels.mechanics.lumen_volume_gradient (the vector a of the linearly implicit lumen
     step) against central differences of the lumen volume, h = 1e-6, on every coordinate
     of a tissue with three open rosettes: |fd - a| <= 1e-7 max|a|; basal rows and the
-    collapsed partners are exactly 0 (moving them does not change V_lumen)."""
+    collapsed partners are exactly 0 (moving them does not change V_lumen).  Both fan
+    centres (model.face_centre)."""
     from organoid_cli.kernels import mechanics as mk
 
     tis, pairs = open_rosettes
     tis = _clone(tis)
+    tis.face_centre = face_centre
     nv = tis.n_verts
     tissue_energy(tis, ALPHA, BETA, K_CELL, K_LUMEN, V_LUMEN)
     fb = tis.buffers()["batches"]

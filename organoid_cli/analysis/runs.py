@@ -95,7 +95,8 @@ def final_energy(run: dict) -> dict[str, float]:
                                 f"(n_cells and the energy columns): its energy cannot be known")
         return {name: float(last[name]) for name in names}
     m = run["spec"]["model"]
-    tissue = Tissue.from_csr(apical, basal, cell_ptr, cell_verts, v0_cell=m["v0_cell"])
+    tissue = Tissue.from_csr(apical, basal, cell_ptr, cell_verts, v0_cell=m["v0_cell"],
+                             face_centre=m.get("face_centre", "vertex_mean"))  # files before the option: the mean
     w, terms, _ = tissue_energy(tissue, m["alpha"], m["beta"], m["k_cell"], m["k_lumen"], m["v_lumen"])
     return {"energy": float(w), **{term.column: float(terms[term.name]) for term in ENERGY_TERMS},
             "v_lumen": float(terms["v_lumen"])}

@@ -107,7 +107,8 @@ class FaceBatches(NamedTuple):
     :func:`new_face_batches`, filled from the face list by :func:`build_face_batches`.
     """
 
-    meta: np.ndarray        # (4,) int64: number of groups, of slots, of faces; META_LINE: line tensions on (1) or off
+    meta: np.ndarray        # (5,) int64: number of groups, of slots, of faces; META_LINE: line tensions on (1) or off;
+                            # META_CENTRE: the face centre, CENTRE_VERTEX_MEAN or CENTRE_PERIMETER
     g_size: np.ndarray      # (MAX_RING + 1,) uint64: ring size m of group g
     g_face0: np.ndarray     # first face (batch order) of group g
     g_nface: np.ndarray     # number of faces of group g
@@ -127,7 +128,7 @@ class FaceBatches(NamedTuple):
     ax: np.ndarray          # (slots,) gradient of the face on the slot's vertex
     ay: np.ndarray
     az: np.ndarray
-    cx: np.ndarray          # (faces,) centre c (vertex mean)
+    cx: np.ndarray          # (faces,) centre c (vertex mean, or perimeter-weighted: meta[META_CENTRE])
     cy: np.ndarray
     cz: np.ndarray
     sx: np.ndarray          # (faces,) S = sum_k p_k x p_{k+1}
@@ -138,12 +139,22 @@ class FaceBatches(NamedTuple):
     hgam: np.ndarray        # (faces,) gamma/2: half the face tension
     fgam: np.ndarray        # (faces,) line tension gamma_i of a lateral face's junction (OU scheme; else 0)
     eline: np.ndarray       # (faces,) gamma_i (l_a + l_b) of a lateral face (when meta[META_LINE] = 1)
+    perim: np.ndarray       # (faces,) perimeter L of the face (with the perimeter-weighted centre; else unused)
     pres: np.ndarray        # (Nc + 1,) 2 K_cell (V_c - V0_c); entry Nc (no cell) is 0
     lumen_grad: np.ndarray  # (2V, 3) gradient of the lumen volume, dV_lumen/dr (apical rows; basal rows 0)
 
 
 #: index of the line-tension flag in ``FaceBatches.meta``
 META_LINE = 3
+#: index of the face-centre choice in ``FaceBatches.meta`` (model.face_centre; MODEL.md "Mesh")
+META_CENTRE = 4
+#: the fan centre of every face: the vertex mean c = (1/n) sum_i p_i (the default) ...
+CENTRE_VERTEX_MEAN = 0
+#: ... or the perimeter-weighted centre c = sum_i l_i (p_i + p_{i+1}) / (2 L), the centroid
+#: of the polygon's boundary (l_i = |p_{i+1} - p_i|, L = sum_i l_i)
+CENTRE_PERIMETER = 1
+#: spec names of the centres (model.face_centre)
+CENTRE_CODES = {"vertex_mean": CENTRE_VERTEX_MEAN, "perimeter": CENTRE_PERIMETER}
 
 #: largest face ring the batches take (a cell has at most tissue.MAX_SIDES = 16 sides)
 MAX_RING = 16
@@ -157,8 +168,8 @@ def new_face_batches(n_faces: int, n_slots: int, n_cells: int, n_rows: int) -> F
                np.zeros(n_slots, dtype=np.uint64)]
     faces_i = [np.zeros(n_faces, dtype=np.int64)] + [np.zeros(n_faces, dtype=np.uint64) for _ in range(3)]
     slots_f = [np.zeros(n_slots) for _ in range(6)]
-    faces_f = [np.zeros(n_faces) for _ in range(11)]
-    return FaceBatches(np.zeros(4, dtype=np.int64), *groups, *slots_u, *faces_i, *slots_f, *faces_f,
+    faces_f = [np.zeros(n_faces) for _ in range(12)]
+    return FaceBatches(np.zeros(5, dtype=np.int64), *groups, *slots_u, *faces_i, *slots_f, *faces_f,
                        np.zeros(n_cells + 1), np.zeros((n_rows, 3)))
 
 

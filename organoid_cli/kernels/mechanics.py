@@ -26,6 +26,12 @@ V_lumen is the volume enclosed by the apical surface; V_c = V(basal) - V(apical)
 sum of its lateral quads (signed), so sum_c V_c + V_lumen = volume inside the basal
 surface exactly.
 
+With ``model.face_centre: perimeter`` (``fb.meta[META_CENTRE]``) c is the boundary
+centroid c = sum_i l_i (p_i + p_{i+1}) / (2L) instead, l_i = |p_{i+1} - p_i|,
+L = sum_i l_i, and the centre's share of the gradient goes through dc/dp
+(:func:`_group_gradient`); the formulas above hold with c so chosen, except the (1/n)
+dA/dc distribution.
+
 The passes run over the face batches of :mod:`kernels.faces` (``FaceBatches``).
 """
 from __future__ import annotations
@@ -33,7 +39,7 @@ from __future__ import annotations
 import numpy as np
 from numba import literally, njit
 
-from .faces import META_LINE, U1
+from .faces import CENTRE_PERIMETER, META_CENTRE, META_LINE, U1
 
 # Safe fast-math: contraction and reassociation, but NaN / Inf stay observable so the
 # stability check keeps working.
@@ -53,9 +59,13 @@ N_TERMS = 8
 
 
 @njit(cache=True, fastmath=EXACT_LANES, error_model="numpy", inline="always")
-def _group_geometry(m, nf, s0, f0, xs, ys, zs, cx, cy, cz, sx, sy, sz):
-    """Centre c = (1/m) sum_k p_k and S = sum_k p_k x p_{k+1} of the nf faces of one group.
+def _group_geometry(m, nf, s0, f0, xs, ys, zs, cx, cy, cz, sx, sy, sz, perim, plen):
+    """Centre c and S = sum_k p_k x p_{k+1} of the nf faces of one group.
 
+    c is the vertex mean (1/m) sum_k p_k, or with ``perim`` (a constant True, only in
+    :func:`_geometry_perimeter`) the perimeter-weighted centre
+    c = sum_k l_k (p_k + p_{k+1}) / (2 L), l_k = |p_{k+1} - p_k|, L = sum_k l_k, stored
+    in ``plen[f]`` (a face of zero perimeter keeps the vertex mean).
     Called with ``m`` a compile-time constant (:func:`_geometry_fixed`), the ring loop is
     unrolled, so the loop over the lanes is the innermost one, vectorised, with c and S
     in registers.
@@ -69,6 +79,10 @@ def _group_geometry(m, nf, s0, f0, xs, ys, zs, cx, cy, cz, sx, sy, sz):
         qx = 0.0
         qy = 0.0
         qz = 0.0
+        wx = 0.0
+        wy = 0.0
+        wz = 0.0
+        ll = 0.0
         last = s0 + (mu - U1) * nf + i
         x0 = xs[last]
         y0 = ys[last]
@@ -84,13 +98,30 @@ def _group_geometry(m, nf, s0, f0, xs, ys, zs, cx, cy, cz, sx, sy, sz):
             qx += y0 * z1 - z0 * y1
             qy += z0 * x1 - x0 * z1
             qz += x0 * y1 - y0 * x1
+            if perim:
+                ex = x1 - x0
+                ey = y1 - y0
+                ez = z1 - z0
+                le = np.sqrt(ex * ex + ey * ey + ez * ez)
+                ll += le
+                wx += le * (x0 + x1)
+                wy += le * (y0 + y1)
+                wz += le * (z0 + z1)
             x0 = x1
             y0 = y1
             z0 = z1
         f = f0 + i
-        cx[f] = px * inv
-        cy[f] = py * inv
-        cz[f] = pz * inv
+        if perim and ll > 0.0:
+            plen[f] = ll
+            cx[f] = 0.5 * wx / ll
+            cy[f] = 0.5 * wy / ll
+            cz[f] = 0.5 * wz / ll
+        else:
+            if perim:
+                plen[f] = 0.0
+            cx[f] = px * inv
+            cy[f] = py * inv
+            cz[f] = pz * inv
         sx[f] = qx
         sy[f] = qy
         sz[f] = qz
@@ -110,13 +141,20 @@ def _edge_pull(dx, dy, dz, a, b, fx, fy, fz):
 
 @njit(cache=True, fastmath=EXACT_LANES, error_model="numpy", inline="always")
 def _group_gradient(m, nf, s0, f0, xs, ys, zs, cx, cy, cz, sx, sy, sz, hgam, pcoef, area2, dx, dy, dz,
-                    line, fgam, eline):
+                    line, fgam, eline, perim, plen):
     """Twice the area and the gradient of the nf faces of one group, slot by slot.
 
     Triangle k (vertices k, k+1, a = p - c) adds a_{k+1} x W_k to vertex k and W_k x a_k
     to vertex k+1, W_k = gamma m_k / (2|m_k|) + P c / 6; then every vertex gets
     (P S / 6 - sum of those) / m, its share of the centre.  The slot's total goes to
     ``dx``, ``dy``, ``dz``.  ``m`` is a compile-time constant, as in _group_geometry.
+
+    With ``perim`` (a constant True, :func:`_gradient_perimeter`) the centre is the
+    perimeter-weighted one (:func:`_group_geometry`), and its gradient
+    G = P S / 6 - sum of those goes through dc/dp: edge k (p_k -> p_{k+1}, length l_k,
+    midpoint q_k) gives G l_k / (2L) to both of its vertices and s_k (p_{k+1} - p_k) / l_k
+    with s_k = G . (q_k - c) / L to p_{k+1} (minus that to p_k), from
+    c = sum_k l_k q_k / L.
 
     With ``line`` (a constant True, only for the quad group m = 4, whose lateral faces
     have the ring (a_j, a_k, b_k, b_j)) the OU scheme's line tension of each face's
@@ -191,14 +229,41 @@ def _group_gradient(m, nf, s0, f0, xs, ys, zs, cx, cy, cz, sx, sy, sz, hgam, pco
         dy[s0 + i] = first_y + prev_y
         dz[s0 + i] = first_z + prev_z
         area2[f] = area
-        ox = (w * sx[f] - ox) * inv
-        oy = (w * sy[f] - oy) * inv
-        oz = (w * sz[f] - oz) * inv
-        for k in range(mu):
-            a = s0 + k * nf + i
-            dx[a] += ox
-            dy[a] += oy
-            dz[a] += oz
+        ox = w * sx[f] - ox
+        oy = w * sy[f] - oy
+        oz = w * sz[f] - oz
+        if perim and plen[f] > 0.0:
+            il = 1.0 / plen[f]
+            a = s0 + (mu - U1) * nf + i
+            for k in range(mu):
+                b = s0 + k * nf + i
+                ex = xs[b] - xs[a]
+                ey = ys[b] - ys[a]
+                ez = zs[b] - zs[a]
+                le = np.sqrt(ex * ex + ey * ey + ez * ez)
+                half = 0.5 * le * il
+                sk = 0.0
+                if le > 0.0:  # a zero-length edge: its length has no gradient
+                    qx = 0.5 * (xs[a] + xs[b]) - ccx
+                    qy = 0.5 * (ys[a] + ys[b]) - ccy
+                    qz = 0.5 * (zs[a] + zs[b]) - ccz
+                    sk = (ox * qx + oy * qy + oz * qz) * il / le
+                dx[a] += half * ox - sk * ex
+                dy[a] += half * oy - sk * ey
+                dz[a] += half * oz - sk * ez
+                dx[b] += half * ox + sk * ex
+                dy[b] += half * oy + sk * ey
+                dz[b] += half * oz + sk * ez
+                a = b
+        else:
+            ox *= inv
+            oy *= inv
+            oz *= inv
+            for k in range(mu):
+                a = s0 + k * nf + i
+                dx[a] += ox
+                dy[a] += oy
+                dz[a] += oz
         if line:
             g = fgam[f]
             a0 = s0 + i
@@ -246,13 +311,20 @@ def _line_energy(fb):
 def _geometry_fixed(m, nf, s0, f0, fb):
     """Geometry pass (:func:`_group_geometry`) on one group of ring size m, m a literal."""
     literally(m)
-    _group_geometry(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz)
+    _group_geometry(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz, False, fb.perim)
 
 
 @njit(cache=True, fastmath=EXACT_LANES, error_model="numpy")
 def _geometry_any(m, nf, s0, f0, fb):
     """Geometry pass on one group, ring size m at run time (the rare sizes)."""
-    _group_geometry(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz)
+    _group_geometry(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz, False, fb.perim)
+
+
+@njit(cache=True, fastmath=EXACT_LANES, error_model="numpy")
+def _geometry_perimeter(m, nf, s0, f0, fb, line):
+    """Geometry pass on one group with the perimeter-weighted centre (model.face_centre:
+    perimeter), ring size m at run time; ``line`` is ignored."""
+    _group_geometry(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz, True, fb.perim)
 
 
 @njit(cache=True, fastmath=EXACT_LANES, error_model="numpy")
@@ -261,14 +333,14 @@ def _gradient_fixed(m, nf, s0, f0, fb):
     m, m a literal."""
     literally(m)
     _group_gradient(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz, fb.hgam,
-                    fb.pcoef, fb.area2, fb.ax, fb.ay, fb.az, False, fb.fgam, fb.eline)
+                    fb.pcoef, fb.area2, fb.ax, fb.ay, fb.az, False, fb.fgam, fb.eline, False, fb.perim)
 
 
 @njit(cache=True, fastmath=EXACT_LANES, error_model="numpy")
 def _gradient_any(m, nf, s0, f0, fb):
     """Gradient pass on one group, ring size m at run time (the rare sizes)."""
     _group_gradient(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz, fb.hgam,
-                    fb.pcoef, fb.area2, fb.ax, fb.ay, fb.az, False, fb.fgam, fb.eline)
+                    fb.pcoef, fb.area2, fb.ax, fb.ay, fb.az, False, fb.fgam, fb.eline, False, fb.perim)
 
 
 @njit(cache=True, fastmath=EXACT_LANES, error_model="numpy")
@@ -277,17 +349,35 @@ def _gradient_line_quads(m, nf, s0, f0, fb):
     lateral faces, ring (a_j, a_k, b_k, b_j))."""
     literally(m)
     _group_gradient(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz, fb.hgam,
-                    fb.pcoef, fb.area2, fb.ax, fb.ay, fb.az, True, fb.fgam, fb.eline)
+                    fb.pcoef, fb.area2, fb.ax, fb.ay, fb.az, True, fb.fgam, fb.eline, False, fb.perim)
 
 
-def _over_groups(fixed, any_size, quads_line):
+@njit(cache=True, fastmath=EXACT_LANES, error_model="numpy")
+def _gradient_perimeter(m, nf, s0, f0, fb, line):
+    """Gradient pass on one group with the perimeter-weighted centre (model.face_centre:
+    perimeter), ring size m at run time, with the OU line tensions on the quad group when
+    ``line``."""
+    if line and m == 4:
+        _group_gradient(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz, fb.hgam,
+                        fb.pcoef, fb.area2, fb.ax, fb.ay, fb.az, True, fb.fgam, fb.eline, True, fb.perim)
+    else:
+        _group_gradient(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz, fb.hgam,
+                        fb.pcoef, fb.area2, fb.ax, fb.ay, fb.az, False, fb.fgam, fb.eline, True, fb.perim)
+
+
+def _over_groups(fixed, any_size, quads_line, perimeter):
     """A loop over every group of the batches, inlined into its caller, that runs one pass
     per group: ``fixed`` (m a literal) on the ring sizes 4, 5, 6 and 7, ``any_size`` on
     the others, and ``quads_line`` instead of ``fixed`` on the quad group when its
-    argument ``line`` is true (the OU line tensions, ``fb.meta[META_LINE]``)."""
+    argument ``line`` is true (the OU line tensions, ``fb.meta[META_LINE]``); with the
+    perimeter-weighted centre (``fb.meta[META_CENTRE]``) ``perimeter`` on every group."""
 
     @njit(inline="always")
     def over_groups(fb, line):
+        if fb.meta[META_CENTRE] == CENTRE_PERIMETER:
+            for g in range(fb.meta[0]):
+                perimeter(fb.g_size[g], fb.g_nface[g], fb.g_slot0[g], fb.g_face0[g], fb, line)
+            return
         for g in range(fb.meta[0]):
             m = fb.g_size[g]
             nf = fb.g_nface[g]
@@ -311,9 +401,9 @@ def _over_groups(fixed, any_size, quads_line):
 
 
 #: geometry pass over every group (``line`` is ignored: the geometry has no line term)
-_every_geometry = _over_groups(_geometry_fixed, _geometry_any, _geometry_fixed)
+_every_geometry = _over_groups(_geometry_fixed, _geometry_any, _geometry_fixed, _geometry_perimeter)
 #: gradient pass over every group, with the line tensions on the quads when ``line``
-_every_gradient = _over_groups(_gradient_fixed, _gradient_any, _gradient_line_quads)
+_every_gradient = _over_groups(_gradient_fixed, _gradient_any, _gradient_line_quads, _gradient_perimeter)
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
@@ -460,7 +550,9 @@ def lumen_volume_gradient(fb, n_verts):
     S of pass 1).  V_lumen = sum over apical faces of c . S / 6 with c the vertex mean
     of the m ring vertices, so ring vertex j of a face gets
     a_j = (S / m + c x (p_{j-1} - p_{j+1})) / 6 [V_cell^(2/3)]; only apical rows
-    (r < ``n_verts``) are non-zero.  A collapsed partner row (no slot) stays 0.
+    (r < ``n_verts``) are non-zero.  A collapsed partner row (no slot) stays 0.  With
+    the perimeter-weighted centre (``fb.meta[META_CENTRE]``) the centre's share S / 6
+    goes through dc/dp as in :func:`_group_gradient` instead of S / (6 m) to each vertex.
     """
     out = fb.lumen_grad
     for r in range(n_verts):
@@ -471,6 +563,7 @@ def lumen_volume_gradient(fb, n_verts):
     ys = fb.ys
     zs = fb.zs
     sixth = 1.0 / 6.0
+    perim = fb.meta[META_CENTRE] == CENTRE_PERIMETER
     for g in range(fb.meta[0]):
         m = fb.g_size[g]
         nf = fb.g_nface[g]
@@ -484,9 +577,11 @@ def lumen_volume_gradient(fb, n_verts):
             ccx = fb.cx[f] * sixth
             ccy = fb.cy[f] * sixth
             ccz = fb.cz[f] * sixth
-            bx = fb.sx[f] * inv * sixth
-            by = fb.sy[f] * inv * sixth
-            bz = fb.sz[f] * inv * sixth
+            weighted = perim and fb.perim[f] > 0.0
+            share = 0.0 if weighted else inv * sixth
+            bx = fb.sx[f] * share
+            by = fb.sy[f] * share
+            bz = fb.sz[f] * share
             sp = s0 + (m - U1) * nf + i  # slot of vertex j - 1, j, j + 1
             sa = s0 + i
             for k in range(m):
@@ -500,6 +595,35 @@ def lumen_volume_gradient(fb, n_verts):
                 out[r, 2] += bz + ccx * dy - ccy * dx
                 sp = sa
                 sa = sq
+            if weighted:  # G = S / 6 through dc/dp (see _group_gradient)
+                gx = fb.sx[f] * sixth
+                gy = fb.sy[f] * sixth
+                gz = fb.sz[f] * sixth
+                il = 1.0 / fb.perim[f]
+                cx0 = fb.cx[f]
+                cy0 = fb.cy[f]
+                cz0 = fb.cz[f]
+                sa = s0 + (m - U1) * nf + i
+                for k in range(m):
+                    sb = s0 + k * nf + i
+                    ex = xs[sb] - xs[sa]
+                    ey = ys[sb] - ys[sa]
+                    ez = zs[sb] - zs[sa]
+                    le = np.sqrt(ex * ex + ey * ey + ez * ez)
+                    half = 0.5 * le * il
+                    sk = 0.0
+                    if le > 0.0:
+                        sk = ((0.5 * (xs[sa] + xs[sb]) - cx0) * gx + (0.5 * (ys[sa] + ys[sb]) - cy0) * gy
+                              + (0.5 * (zs[sa] + zs[sb]) - cz0) * gz) * il / le
+                    ra = fb.slot_row[sa]
+                    rb = fb.slot_row[sb]
+                    out[ra, 0] += half * gx - sk * ex
+                    out[ra, 1] += half * gy - sk * ey
+                    out[ra, 2] += half * gz - sk * ez
+                    out[rb, 0] += half * gx + sk * ex
+                    out[rb, 1] += half * gy + sk * ey
+                    out[rb, 2] += half * gz + sk * ez
+                    sa = sb
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
