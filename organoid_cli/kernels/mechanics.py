@@ -59,13 +59,9 @@ N_TERMS = 8
 
 
 @njit(cache=True, fastmath=EXACT_LANES, error_model="numpy", inline="always")
-def _group_geometry(m, nf, s0, f0, xs, ys, zs, cx, cy, cz, sx, sy, sz, perim, plen):
-    """Centre c and S = sum_k p_k x p_{k+1} of the nf faces of one group.
+def _group_geometry(m, nf, s0, f0, xs, ys, zs, cx, cy, cz, sx, sy, sz):
+    """Centre c = (1/m) sum_k p_k and S = sum_k p_k x p_{k+1} of the nf faces of one group.
 
-    c is the vertex mean (1/m) sum_k p_k, or with ``perim`` (a constant True, only in
-    :func:`_geometry_perimeter`) the perimeter-weighted centre
-    c = sum_k l_k (p_k + p_{k+1}) / (2 L), l_k = |p_{k+1} - p_k|, L = sum_k l_k, stored
-    in ``plen[f]`` (a face of zero perimeter keeps the vertex mean).
     Called with ``m`` a compile-time constant (:func:`_geometry_fixed`), the ring loop is
     unrolled, so the loop over the lanes is the innermost one, vectorised, with c and S
     in registers.
@@ -79,10 +75,6 @@ def _group_geometry(m, nf, s0, f0, xs, ys, zs, cx, cy, cz, sx, sy, sz, perim, pl
         qx = 0.0
         qy = 0.0
         qz = 0.0
-        wx = 0.0
-        wy = 0.0
-        wz = 0.0
-        ll = 0.0
         last = s0 + (mu - U1) * nf + i
         x0 = xs[last]
         y0 = ys[last]
@@ -98,30 +90,13 @@ def _group_geometry(m, nf, s0, f0, xs, ys, zs, cx, cy, cz, sx, sy, sz, perim, pl
             qx += y0 * z1 - z0 * y1
             qy += z0 * x1 - x0 * z1
             qz += x0 * y1 - y0 * x1
-            if perim:
-                ex = x1 - x0
-                ey = y1 - y0
-                ez = z1 - z0
-                le = np.sqrt(ex * ex + ey * ey + ez * ez)
-                ll += le
-                wx += le * (x0 + x1)
-                wy += le * (y0 + y1)
-                wz += le * (z0 + z1)
             x0 = x1
             y0 = y1
             z0 = z1
         f = f0 + i
-        if perim and ll > 0.0:
-            plen[f] = ll
-            cx[f] = 0.5 * wx / ll
-            cy[f] = 0.5 * wy / ll
-            cz[f] = 0.5 * wz / ll
-        else:
-            if perim:
-                plen[f] = 0.0
-            cx[f] = px * inv
-            cy[f] = py * inv
-            cz[f] = pz * inv
+        cx[f] = px * inv
+        cy[f] = py * inv
+        cz[f] = pz * inv
         sx[f] = qx
         sy[f] = qy
         sz[f] = qz
@@ -140,149 +115,128 @@ def _edge_pull(dx, dy, dz, a, b, fx, fy, fz):
 
 
 @njit(cache=True, fastmath=EXACT_LANES, error_model="numpy", inline="always")
+def _fan_triangles(mu, nf, s0, i, xs, ys, zs, ccx, ccy, ccz, hg, w, dx, dy, dz):
+    """The fan of the face in lane i around its centre c = (ccx, ccy, ccz), vertices held
+    fixed: triangle k (vertices k, k+1, a = p - c) gives a_{k+1} x W_k to vertex k and
+    W_k x a_k to vertex k+1, W_k = hg m_k / |m_k| + w c (hg = gamma/2, w = P/6); each
+    slot's sum is written (not added) to ``dx``, ``dy``, ``dz``.  Returns twice the area,
+    sum_k |m_k|, and the sum of all those terms (the centre's gradient is then
+    w S - that sum)."""
+    area = 0.0
+    ox = 0.0
+    oy = 0.0
+    oz = 0.0
+    first_x = 0.0
+    first_y = 0.0
+    first_z = 0.0
+    prev_x = 0.0
+    prev_y = 0.0
+    prev_z = 0.0
+    a = s0 + i
+    ux = xs[a] - ccx
+    uy = ys[a] - ccy
+    uz = zs[a] - ccz
+    for k in range(mu):
+        b = s0 + ((k + U1) % mu) * nf + i
+        vx = xs[b] - ccx
+        vy = ys[b] - ccy
+        vz = zs[b] - ccz
+        nx = uy * vz - uz * vy
+        ny = uz * vx - ux * vz
+        nz = ux * vy - uy * vx
+        ln = np.sqrt(nx * nx + ny * ny + nz * nz)
+        sc = hg / ln if ln > 0.0 else 0.0  # a zero-area triangle has no area gradient
+        area += ln
+        hx = sc * nx + w * ccx
+        hy = sc * ny + w * ccy
+        hz = sc * nz + w * ccz
+        dax = vy * hz - vz * hy
+        day = vz * hx - vx * hz
+        daz = vx * hy - vy * hx
+        dbx = hy * uz - hz * uy
+        dby = hz * ux - hx * uz
+        dbz = hx * uy - hy * ux
+        ox += dax + dbx
+        oy += day + dby
+        oz += daz + dbz
+        if k == 0:
+            first_x = dax
+            first_y = day
+            first_z = daz
+        else:
+            a = s0 + k * nf + i
+            dx[a] = dax + prev_x
+            dy[a] = day + prev_y
+            dz[a] = daz + prev_z
+        prev_x = dbx
+        prev_y = dby
+        prev_z = dbz
+        ux = vx
+        uy = vy
+        uz = vz
+    dx[s0 + i] = first_x + prev_x
+    dy[s0 + i] = first_y + prev_y
+    dz[s0 + i] = first_z + prev_z
+    return area, ox, oy, oz
+
+
+@njit(cache=True, fastmath=EXACT_LANES, error_model="numpy", inline="always")
+def _quad_line_tension(nf, s0, i, xs, ys, zs, g, dx, dy, dz):
+    """The OU line tension g of the lateral quad in lane i (ring (a_j, a_k, b_k, b_j)):
+    adds the gradient of w_gamma = g (l_a + l_b), l_a = |p_0 - p_1| (the junction's
+    apical edge), l_b = |p_2 - p_3| (its basal edge), d l/d p_0 = (p_0 - p_1)/l, the
+    opposite on p_1 (and on p_2, p_3 for l_b); returns w_gamma.
+    [g: Gamma_l V_cell^(1/3); w: Gamma_l V_cell^(2/3)]"""
+    a0 = s0 + i
+    a1 = a0 + nf
+    a2 = a1 + nf
+    a3 = a2 + nf
+    ux = xs[a0] - xs[a1]
+    uy = ys[a0] - ys[a1]
+    uz = zs[a0] - zs[a1]
+    vx = xs[a2] - xs[a3]
+    vy = ys[a2] - ys[a3]
+    vz = zs[a2] - zs[a3]
+    la = np.sqrt(ux * ux + uy * uy + uz * uz)
+    lb = np.sqrt(vx * vx + vy * vy + vz * vz)
+    sa = g / la if la > 0.0 else 0.0
+    sb = g / lb if lb > 0.0 else 0.0
+    _edge_pull(dx, dy, dz, a0, a1, sa * ux, sa * uy, sa * uz)
+    _edge_pull(dx, dy, dz, a2, a3, sb * vx, sb * vy, sb * vz)
+    return g * (la + lb)
+
+
+@njit(cache=True, fastmath=EXACT_LANES, error_model="numpy", inline="always")
 def _group_gradient(m, nf, s0, f0, xs, ys, zs, cx, cy, cz, sx, sy, sz, hgam, pcoef, area2, dx, dy, dz,
-                    line, fgam, eline, perim, plen):
+                    line, fgam, eline):
     """Twice the area and the gradient of the nf faces of one group, slot by slot.
 
-    Triangle k (vertices k, k+1, a = p - c) adds a_{k+1} x W_k to vertex k and W_k x a_k
-    to vertex k+1, W_k = gamma m_k / (2|m_k|) + P c / 6; then every vertex gets
-    (P S / 6 - sum of those) / m, its share of the centre.  The slot's total goes to
-    ``dx``, ``dy``, ``dz``.  ``m`` is a compile-time constant, as in _group_geometry.
-
-    With ``perim`` (a constant True, :func:`_gradient_perimeter`) the centre is the
-    perimeter-weighted one (:func:`_group_geometry`), and its gradient
-    G = P S / 6 - sum of those goes through dc/dp: edge k (p_k -> p_{k+1}, length l_k,
-    midpoint q_k) gives G l_k / (2L) to both of its vertices and s_k (p_{k+1} - p_k) / l_k
-    with s_k = G . (q_k - c) / L to p_{k+1} (minus that to p_k), from
-    c = sum_k l_k q_k / L.
+    Per face :func:`_fan_triangles`; then every vertex gets (P S / 6 - sum of those) / m,
+    its share of the vertex-mean centre.  The slot's total goes to ``dx``, ``dy``,
+    ``dz``.  ``m`` is a compile-time constant, as in _group_geometry.
 
     With ``line`` (a constant True, only for the quad group m = 4, whose lateral faces
     have the ring (a_j, a_k, b_k, b_j)) the OU scheme's line tension of each face's
     junction, gamma_f = ``fgam[f]`` (0 on the polygons of 4-sided cells), is added in
-    the same lane:  w_gamma,f = gamma_f (l_a + l_b) into ``eline[f]``, l_a = |p_0 - p_1|
-    (the junction's apical edge), l_b = |p_2 - p_3| (its basal edge), and
-    d l/d p_0 = (p_0 - p_1)/l, the opposite on p_1 (and on p_2, p_3 for l_b).
-    [gamma: Gamma_l V_cell^(1/3); w: Gamma_l V_cell^(2/3)]
+    the same lane (:func:`_quad_line_tension`), its energy into ``eline[f]``.
     """
     mu = np.uint64(m)  # unsigned index arithmetic throughout (no wrap-around checks)
     inv = 1.0 / m
     for i in range(nf):
         f = f0 + i
-        ccx = cx[f]
-        ccy = cy[f]
-        ccz = cz[f]
-        hg = hgam[f]
         w = pcoef[f]
-        area = 0.0
-        ox = 0.0
-        oy = 0.0
-        oz = 0.0
-        first_x = 0.0
-        first_y = 0.0
-        first_z = 0.0
-        prev_x = 0.0
-        prev_y = 0.0
-        prev_z = 0.0
-        a = s0 + i
-        ux = xs[a] - ccx
-        uy = ys[a] - ccy
-        uz = zs[a] - ccz
-        for k in range(mu):
-            b = s0 + ((k + U1) % mu) * nf + i
-            vx = xs[b] - ccx
-            vy = ys[b] - ccy
-            vz = zs[b] - ccz
-            nx = uy * vz - uz * vy
-            ny = uz * vx - ux * vz
-            nz = ux * vy - uy * vx
-            ln = np.sqrt(nx * nx + ny * ny + nz * nz)
-            sc = hg / ln if ln > 0.0 else 0.0  # a zero-area triangle has no area gradient
-            area += ln
-            hx = sc * nx + w * ccx
-            hy = sc * ny + w * ccy
-            hz = sc * nz + w * ccz
-            dax = vy * hz - vz * hy
-            day = vz * hx - vx * hz
-            daz = vx * hy - vy * hx
-            dbx = hy * uz - hz * uy
-            dby = hz * ux - hx * uz
-            dbz = hx * uy - hy * ux
-            ox += dax + dbx
-            oy += day + dby
-            oz += daz + dbz
-            if k == 0:
-                first_x = dax
-                first_y = day
-                first_z = daz
-            else:
-                a = s0 + k * nf + i
-                dx[a] = dax + prev_x
-                dy[a] = day + prev_y
-                dz[a] = daz + prev_z
-            prev_x = dbx
-            prev_y = dby
-            prev_z = dbz
-            ux = vx
-            uy = vy
-            uz = vz
-        dx[s0 + i] = first_x + prev_x
-        dy[s0 + i] = first_y + prev_y
-        dz[s0 + i] = first_z + prev_z
+        area, ox, oy, oz = _fan_triangles(mu, nf, s0, i, xs, ys, zs, cx[f], cy[f], cz[f], hgam[f], w, dx, dy, dz)
         area2[f] = area
-        ox = w * sx[f] - ox
-        oy = w * sy[f] - oy
-        oz = w * sz[f] - oz
-        if perim and plen[f] > 0.0:
-            il = 1.0 / plen[f]
-            a = s0 + (mu - U1) * nf + i
-            for k in range(mu):
-                b = s0 + k * nf + i
-                ex = xs[b] - xs[a]
-                ey = ys[b] - ys[a]
-                ez = zs[b] - zs[a]
-                le = np.sqrt(ex * ex + ey * ey + ez * ez)
-                half = 0.5 * le * il
-                sk = 0.0
-                if le > 0.0:  # a zero-length edge: its length has no gradient
-                    qx = 0.5 * (xs[a] + xs[b]) - ccx
-                    qy = 0.5 * (ys[a] + ys[b]) - ccy
-                    qz = 0.5 * (zs[a] + zs[b]) - ccz
-                    sk = (ox * qx + oy * qy + oz * qz) * il / le
-                dx[a] += half * ox - sk * ex
-                dy[a] += half * oy - sk * ey
-                dz[a] += half * oz - sk * ez
-                dx[b] += half * ox + sk * ex
-                dy[b] += half * oy + sk * ey
-                dz[b] += half * oz + sk * ez
-                a = b
-        else:
-            ox *= inv
-            oy *= inv
-            oz *= inv
-            for k in range(mu):
-                a = s0 + k * nf + i
-                dx[a] += ox
-                dy[a] += oy
-                dz[a] += oz
+        ox = (w * sx[f] - ox) * inv
+        oy = (w * sy[f] - oy) * inv
+        oz = (w * sz[f] - oz) * inv
+        for k in range(mu):
+            a = s0 + k * nf + i
+            dx[a] += ox
+            dy[a] += oy
+            dz[a] += oz
         if line:
-            g = fgam[f]
-            a0 = s0 + i
-            a1 = a0 + nf
-            a2 = a1 + nf
-            a3 = a2 + nf
-            ux = xs[a0] - xs[a1]
-            uy = ys[a0] - ys[a1]
-            uz = zs[a0] - zs[a1]
-            vx = xs[a2] - xs[a3]
-            vy = ys[a2] - ys[a3]
-            vz = zs[a2] - zs[a3]
-            la = np.sqrt(ux * ux + uy * uy + uz * uz)
-            lb = np.sqrt(vx * vx + vy * vy + vz * vz)
-            eline[f] = g * (la + lb)
-            sa = g / la if la > 0.0 else 0.0
-            sb = g / lb if lb > 0.0 else 0.0
-            _edge_pull(dx, dy, dz, a0, a1, sa * ux, sa * uy, sa * uz)
-            _edge_pull(dx, dy, dz, a2, a3, sb * vx, sb * vy, sb * vz)
+            eline[f] = _quad_line_tension(nf, s0, i, xs, ys, zs, fgam[f], dx, dy, dz)
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
@@ -311,20 +265,48 @@ def _line_energy(fb):
 def _geometry_fixed(m, nf, s0, f0, fb):
     """Geometry pass (:func:`_group_geometry`) on one group of ring size m, m a literal."""
     literally(m)
-    _group_geometry(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz, False, fb.perim)
+    _group_geometry(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz)
 
 
 @njit(cache=True, fastmath=EXACT_LANES, error_model="numpy")
 def _geometry_any(m, nf, s0, f0, fb):
     """Geometry pass on one group, ring size m at run time (the rare sizes)."""
-    _group_geometry(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz, False, fb.perim)
+    _group_geometry(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz)
 
 
 @njit(cache=True, fastmath=EXACT_LANES, error_model="numpy")
 def _geometry_perimeter(m, nf, s0, f0, fb, line):
     """Geometry pass on one group with the perimeter-weighted centre (model.face_centre:
-    perimeter), ring size m at run time; ``line`` is ignored."""
-    _group_geometry(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz, True, fb.perim)
+    perimeter), ring size m at run time; ``line`` is ignored.  After the vertex-mean pass
+    (S, and c for a face of zero perimeter), c = sum_k l_k (p_k + p_{k+1}) / (2L),
+    l_k = |p_{k+1} - p_k|, L = sum_k l_k into ``fb.perim``."""
+    _group_geometry(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz)
+    xs = fb.xs
+    ys = fb.ys
+    zs = fb.zs
+    for i in range(nf):
+        f = f0 + i
+        wx = 0.0
+        wy = 0.0
+        wz = 0.0
+        ll = 0.0
+        a = s0 + (m - U1) * nf + i
+        for k in range(m):
+            b = s0 + k * nf + i
+            ex = xs[b] - xs[a]
+            ey = ys[b] - ys[a]
+            ez = zs[b] - zs[a]
+            le = np.sqrt(ex * ex + ey * ey + ez * ez)
+            ll += le
+            wx += le * (xs[a] + xs[b])
+            wy += le * (ys[a] + ys[b])
+            wz += le * (zs[a] + zs[b])
+            a = b
+        fb.perim[f] = ll
+        if ll > 0.0:
+            fb.cx[f] = 0.5 * wx / ll
+            fb.cy[f] = 0.5 * wy / ll
+            fb.cz[f] = 0.5 * wz / ll
 
 
 @njit(cache=True, fastmath=EXACT_LANES, error_model="numpy")
@@ -333,14 +315,14 @@ def _gradient_fixed(m, nf, s0, f0, fb):
     m, m a literal."""
     literally(m)
     _group_gradient(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz, fb.hgam,
-                    fb.pcoef, fb.area2, fb.ax, fb.ay, fb.az, False, fb.fgam, fb.eline, False, fb.perim)
+                    fb.pcoef, fb.area2, fb.ax, fb.ay, fb.az, False, fb.fgam, fb.eline)
 
 
 @njit(cache=True, fastmath=EXACT_LANES, error_model="numpy")
 def _gradient_any(m, nf, s0, f0, fb):
     """Gradient pass on one group, ring size m at run time (the rare sizes)."""
     _group_gradient(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz, fb.hgam,
-                    fb.pcoef, fb.area2, fb.ax, fb.ay, fb.az, False, fb.fgam, fb.eline, False, fb.perim)
+                    fb.pcoef, fb.area2, fb.ax, fb.ay, fb.az, False, fb.fgam, fb.eline)
 
 
 @njit(cache=True, fastmath=EXACT_LANES, error_model="numpy")
@@ -349,20 +331,70 @@ def _gradient_line_quads(m, nf, s0, f0, fb):
     lateral faces, ring (a_j, a_k, b_k, b_j))."""
     literally(m)
     _group_gradient(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz, fb.hgam,
-                    fb.pcoef, fb.area2, fb.ax, fb.ay, fb.az, True, fb.fgam, fb.eline, False, fb.perim)
+                    fb.pcoef, fb.area2, fb.ax, fb.ay, fb.az, True, fb.fgam, fb.eline)
 
 
 @njit(cache=True, fastmath=EXACT_LANES, error_model="numpy")
 def _gradient_perimeter(m, nf, s0, f0, fb, line):
     """Gradient pass on one group with the perimeter-weighted centre (model.face_centre:
-    perimeter), ring size m at run time, with the OU line tensions on the quad group when
-    ``line``."""
-    if line and m == 4:
-        _group_gradient(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz, fb.hgam,
-                        fb.pcoef, fb.area2, fb.ax, fb.ay, fb.az, True, fb.fgam, fb.eline, True, fb.perim)
-    else:
-        _group_gradient(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz, fb.hgam,
-                        fb.pcoef, fb.area2, fb.ax, fb.ay, fb.az, False, fb.fgam, fb.eline, True, fb.perim)
+    perimeter, :func:`_geometry_perimeter`), ring size m at run time, with the OU line
+    tensions on the quad group when ``line``.
+
+    Per face :func:`_fan_triangles`; the centre's gradient G = P S / 6 - sum of those
+    goes through dc/dp: from c = sum_k l_k q_k / L (q_k the midpoint of edge k, from p_k
+    to p_{k+1}), edge k gives G l_k / (2L) to both of its vertices and
+    s_k (p_{k+1} - p_k) / l_k to p_{k+1}, minus that to p_k, s_k = G . (q_k - c) / L.
+    A face of zero perimeter (its centre the vertex mean) gives G / m to each vertex.
+    """
+    xs = fb.xs
+    ys = fb.ys
+    zs = fb.zs
+    dx = fb.ax
+    dy = fb.ay
+    dz = fb.az
+    mu = np.uint64(m)
+    inv = 1.0 / m
+    quads_line = line and m == 4
+    for i in range(nf):
+        f = f0 + i
+        ccx = fb.cx[f]
+        ccy = fb.cy[f]
+        ccz = fb.cz[f]
+        w = fb.pcoef[f]
+        area, ox, oy, oz = _fan_triangles(mu, nf, s0, i, xs, ys, zs, ccx, ccy, ccz, fb.hgam[f], w, dx, dy, dz)
+        fb.area2[f] = area
+        ox = w * fb.sx[f] - ox
+        oy = w * fb.sy[f] - oy
+        oz = w * fb.sz[f] - oz
+        if fb.perim[f] > 0.0:
+            il = 1.0 / fb.perim[f]
+            a = s0 + (mu - U1) * nf + i
+            for k in range(mu):
+                b = s0 + k * nf + i
+                ex = xs[b] - xs[a]
+                ey = ys[b] - ys[a]
+                ez = zs[b] - zs[a]
+                le = np.sqrt(ex * ex + ey * ey + ez * ez)
+                half = 0.5 * le * il
+                sk = 0.0
+                if le > 0.0:  # a zero-length edge: its length has no gradient
+                    sk = ((0.5 * (xs[a] + xs[b]) - ccx) * ox + (0.5 * (ys[a] + ys[b]) - ccy) * oy
+                          + (0.5 * (zs[a] + zs[b]) - ccz) * oz) * il / le
+                dx[a] += half * ox - sk * ex
+                dy[a] += half * oy - sk * ey
+                dz[a] += half * oz - sk * ez
+                dx[b] += half * ox + sk * ex
+                dy[b] += half * oy + sk * ey
+                dz[b] += half * oz + sk * ez
+                a = b
+        else:
+            for k in range(mu):
+                a = s0 + k * nf + i
+                dx[a] += ox * inv
+                dy[a] += oy * inv
+                dz[a] += oz * inv
+        if quads_line:
+            fb.eline[f] = _quad_line_tension(nf, s0, i, xs, ys, zs, fb.fgam[f], dx, dy, dz)
 
 
 def _over_groups(fixed, any_size, quads_line, perimeter):
