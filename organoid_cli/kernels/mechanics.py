@@ -334,6 +334,24 @@ def _gradient_line_quads(m, nf, s0, f0, fb):
                     fb.pcoef, fb.area2, fb.ax, fb.ay, fb.az, True, fb.fgam, fb.eline)
 
 
+@njit(cache=True, fastmath=EXACT_LANES, error_model="numpy", inline="always")
+def _perimeter_edge(xs, ys, zs, a, b, ccx, ccy, ccz, gx, gy, gz, il):
+    """One edge's share of a gradient G = (gx, gy, gz) with respect to the perimeter-weighted
+    centre c = sum_k l_k q_k / L (il = 1/L), edge from slot a to slot b, e = p_b - p_a,
+    l = |e|, q its midpoint: both ends get h G with h = l / (2L), and b gets s e, a gets
+    -s e, s = G . (q - c) / (L l) (0 on an edge of zero length, whose length has no
+    gradient).  Returns (h, s, e)."""
+    ex = xs[b] - xs[a]
+    ey = ys[b] - ys[a]
+    ez = zs[b] - zs[a]
+    le = np.sqrt(ex * ex + ey * ey + ez * ez)
+    sk = 0.0
+    if le > 0.0:
+        sk = ((0.5 * (xs[a] + xs[b]) - ccx) * gx + (0.5 * (ys[a] + ys[b]) - ccy) * gy
+              + (0.5 * (zs[a] + zs[b]) - ccz) * gz) * il / le
+    return 0.5 * le * il, sk, ex, ey, ez
+
+
 @njit(cache=True, fastmath=EXACT_LANES, error_model="numpy")
 def _gradient_perimeter(m, nf, s0, f0, fb, line):
     """Gradient pass on one group with the perimeter-weighted centre (model.face_centre:
@@ -371,15 +389,7 @@ def _gradient_perimeter(m, nf, s0, f0, fb, line):
             a = s0 + (mu - U1) * nf + i
             for k in range(mu):
                 b = s0 + k * nf + i
-                ex = xs[b] - xs[a]
-                ey = ys[b] - ys[a]
-                ez = zs[b] - zs[a]
-                le = np.sqrt(ex * ex + ey * ey + ez * ez)
-                half = 0.5 * le * il
-                sk = 0.0
-                if le > 0.0:  # a zero-length edge: its length has no gradient
-                    sk = ((0.5 * (xs[a] + xs[b]) - ccx) * ox + (0.5 * (ys[a] + ys[b]) - ccy) * oy
-                          + (0.5 * (zs[a] + zs[b]) - ccz) * oz) * il / le
+                half, sk, ex, ey, ez = _perimeter_edge(xs, ys, zs, a, b, ccx, ccy, ccz, ox, oy, oz, il)
                 dx[a] += half * ox - sk * ex
                 dy[a] += half * oy - sk * ey
                 dz[a] += half * oz - sk * ez
@@ -638,15 +648,7 @@ def lumen_volume_gradient(fb, n_verts):
                 sa = s0 + (m - U1) * nf + i
                 for k in range(m):
                     sb = s0 + k * nf + i
-                    ex = xs[sb] - xs[sa]
-                    ey = ys[sb] - ys[sa]
-                    ez = zs[sb] - zs[sa]
-                    le = np.sqrt(ex * ex + ey * ey + ez * ez)
-                    half = 0.5 * le * il
-                    sk = 0.0
-                    if le > 0.0:
-                        sk = ((0.5 * (xs[sa] + xs[sb]) - cx0) * gx + (0.5 * (ys[sa] + ys[sb]) - cy0) * gy
-                              + (0.5 * (zs[sa] + zs[sb]) - cz0) * gz) * il / le
+                    half, sk, ex, ey, ez = _perimeter_edge(xs, ys, zs, sa, sb, cx0, cy0, cz0, gx, gy, gz, il)
                     ra = fb.slot_row[sa]
                     rb = fb.slot_row[sb]
                     out[ra, 0] += half * gx - sk * ex
