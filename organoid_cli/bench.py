@@ -33,26 +33,27 @@ BENCH_BETA = 1.2
 BENCH_DT = 1e-4
 
 
-def bench_tissue(n_cells: int, seed: int = 0) -> tuple[Tissue, float]:
-    """Initial shell of ``n_cells`` (v_lumen = 100, rescaled below 100 cells); returns (tissue, v_lumen)."""
+def bench_tissue(n_cells: int, seed: int = 0, face_centre: str = "vertex_mean") -> tuple[Tissue, float]:
+    """Initial shell of ``n_cells`` (v_lumen = 100, rescaled below 100 cells) with the fan
+    centre ``face_centre`` (model.face_centre); returns (tissue, v_lumen)."""
     from .initial import spherical_shell
     from .rearrange import resolve_short_junctions
 
     v_lumen = 100.0 if n_cells >= 100 else rescaled_lumen_volume(n_cells)
-    tissue = Tissue.from_csr(*spherical_shell(n_cells, v_lumen=v_lumen, seed=seed))
+    tissue = Tissue.from_csr(*spherical_shell(n_cells, v_lumen=v_lumen, seed=seed), face_centre=face_centre)
     resolve_short_junctions(tissue, 0.05)
     return tissue, v_lumen
 
 
 def bench_integrator(n_cells: int, k_t1: float = 0.0, seed: int = 0, scheme: str = "euler",
                      dt: float = BENCH_DT, growth_tau_d: float = 0.0, ou_sigma: float = 0.0,
-                     ou_dt: float = 1e-3) -> Integrator:
+                     ou_dt: float = 1e-3, face_centre: str = "vertex_mean") -> Integrator:
     """Integrator of the benchmark: no T1s at all when k_t1 = 0 and ou_sigma = 0; passive
     T1s and a constant active rate k_t1 when k_t1 > 0; the OU scheme at constant sigma =
     ou_sigma (updates every ou_dt, passive T1s at dl = 0.01) when ou_sigma > 0; time step
     ``dt`` with ``scheme`` (dynamics.Integrator); growth at ``growth_tau_d`` (tau_g = 1,
-    no target) when it is > 0."""
-    tissue, v_lumen = bench_tissue(n_cells, seed)
+    no target) when it is > 0; the faces' fan centre ``face_centre``."""
+    tissue, v_lumen = bench_tissue(n_cells, seed, face_centre)
     if ou_sigma > 0:
         rule = T1Rule(passive=True, dl=0.01, profile="constant", activity="ou", sigma0=ou_sigma, ou_dt=ou_dt)
     elif k_t1 > 0:
@@ -66,12 +67,14 @@ def bench_integrator(n_cells: int, k_t1: float = 0.0, seed: int = 0, scheme: str
 
 def run_benchmarks(n_cells: list[int], steps: int = 2000, repeats: int = 7, k_t1: float = 0.0,
                    relax_steps: int = 2000, scheme: str = "euler", dt: float = BENCH_DT,
-                   growth_tau_d: float = 0.0, ou_sigma: float = 0.0, ou_dt: float = 1e-3) -> list[dict]:
+                   growth_tau_d: float = 0.0, ou_sigma: float = 0.0, ou_dt: float = 1e-3,
+                   face_centre: str = "vertex_mean") -> list[dict]:
     """Median steps/s of the full time step (one thread), one row per cell number -- and,
     when k_t1 > 0, a second row per cell number with T1s at rate k_t1; when ou_sigma > 0,
     a row with the OU scheme at sigma = ou_sigma (``ou_sigma`` in the row, 0 without);
     when growth_tau_d > 0, each of those again with growth (``growth_tau_d`` in the row,
-    0 without).
+    0 without).  Every configuration uses the fan centre ``face_centre``
+    (model.face_centre; ``face_centre`` in each row).
 
     All configurations are built and relaxed first, then timed in interleaved rounds
     (each round times every configuration once), so that a noisy, shared machine slows
@@ -81,7 +84,8 @@ def run_benchmarks(n_cells: list[int], steps: int = 2000, repeats: int = 7, k_t1
     configs = []
     growths = [0.0] + ([growth_tau_d] if growth_tau_d > 0 else [])
     for n, (k, sig), g in ((n, a, g) for n in n_cells for a in activities for g in growths):
-        integ = bench_integrator(n, k, scheme=scheme, dt=dt, growth_tau_d=g, ou_sigma=sig, ou_dt=ou_dt)
+        integ = bench_integrator(n, k, scheme=scheme, dt=dt, growth_tau_d=g, ou_sigma=sig, ou_dt=ou_dt,
+                                 face_centre=face_centre)
         t0 = time.perf_counter()
         integ.advance(1)
         first_call = time.perf_counter() - t0
@@ -110,7 +114,7 @@ def run_benchmarks(n_cells: list[int], steps: int = 2000, repeats: int = 7, k_t1
                          t1_per_1000_steps=1000.0 * n_t1 / (steps * repeats), growth_tau_d=c["growth_tau_d"],
                          ou_sigma=c["ou_sigma"], ou_dt=ou_dt if c["ou_sigma"] > 0 else 0.0,
                          divisions=integ.growth_counts()["divisions"] - c["div_start"],
-                         n_cells_end=integ.tissue.n_cells))
+                         n_cells_end=integ.tissue.n_cells, face_centre=face_centre))
     return rows
 
 
@@ -123,7 +127,8 @@ def bench_table(rows: list[dict]) -> str:
     for r in rows:
         dt = r.get("dt", 1e-4)
         ou = f"{r['ou_sigma']:g}/{r['ou_dt']:g}" if r.get("ou_sigma") else "-"
-        lines.append(f"{r['n_cells']:>6}  {r.get('k_t1', 0.0):>6g}  {ou:>11}  {r.get('scheme', 'euler'):>14}  {dt:>7.1e}  "
+        scheme = r.get("scheme", "euler") + ("+perimeter" if r.get("face_centre") == "perimeter" else "")
+        lines.append(f"{r['n_cells']:>6}  {r.get('k_t1', 0.0):>6g}  {ou:>11}  {scheme:>14}  {dt:>7.1e}  "
                      f"{r['steps']:>8}  {r['steps_per_s']:>16,.0f}  {r['us_per_step']:>9.2f}  "
                      f"{r.get('time_per_s', r['steps_per_s'] * dt):>8.2f}  {r.get('t1_per_1000_steps', 0.0):>13.2f}  "
                      f"{r['compile_s']:>9.2f}  {(format(r['growth_tau_d'], 'g') if r.get('growth_tau_d') else '-'):>12}  "

@@ -137,6 +137,9 @@ def bench(
                                                "(passive T1s at dl = 0.01; column 'OU sigma' = sigma/ou_dt).")] = 0.0,
     ou_dt: Annotated[float, typer.Option(
         "--ou-dt", min=1e-7, max=1.0, help="Time between exact OU updates with --ou (activity.ou_dt).")] = 1e-3,
+    face_centre: Annotated[str, typer.Option(
+        "--face-centre", help="Fan centre of the faces: vertex_mean or perimeter (model.face_centre; the scheme "
+                              "column then reads e.g. euler+perimeter).")] = "vertex_mean",
     as_json: Annotated[bool, typer.Option("--json", help="Print JSON instead of a table.")] = False,
 ) -> None:
     """Time the compiled time loop: steps/s and us/step per Nc (compile time apart)."""
@@ -157,10 +160,14 @@ def bench(
         raise _fail(str(err)) from None
     if integrator not in ("euler", "lumen_implicit"):
         raise _fail(f"--integrator {integrator}: euler or lumen_implicit")
+    if face_centre not in ("vertex_mean", "perimeter"):
+        raise _fail(f"--face-centre {face_centre}: vertex_mean or perimeter")
     bench_mod = importlib.import_module("organoid_cli.bench")
     extra = {"growth_tau_d": growth} if growth > 0 else {}
     if ou > 0:
         extra.update(ou_sigma=ou, ou_dt=ou_dt)
+    if face_centre != "vertex_mean":
+        extra["face_centre"] = face_centre
     rows = bench_mod.run_benchmarks(cells, steps, repeats=repeats, k_t1=k_t1, scheme=integrator, dt=dt, **extra)
     if as_json:
         typer.echo(json.dumps(rows, indent=2))

@@ -260,12 +260,12 @@ def fake_bench(monkeypatch):
     from organoid_cli.bench import bench_table
 
     def run_benchmarks(n_cells, steps, repeats=5, k_t1=0.0, scheme="euler", dt=1e-4, growth_tau_d=0.0,
-                       ou_sigma=0.0, ou_dt=1e-3):
+                       ou_sigma=0.0, ou_dt=1e-3, face_centre="vertex_mean"):
         calls.append((list(n_cells), steps, repeats, scheme, dt) + ((growth_tau_d,) if growth_tau_d else ())
-                     + ((ou_sigma, ou_dt) if ou_sigma else ()))
+                     + ((ou_sigma, ou_dt) if ou_sigma else ()) + ((face_centre,) if face_centre != "vertex_mean" else ()))
         return [dict(n_cells=n, steps=steps, repeats=repeats, compile_s=1.5, scheme=scheme, dt=dt,
                      steps_per_s=1e6 / n, us_per_step=n / 1.0, growth_tau_d=g, divisions=3 if g else 0,
-                     ou_sigma=sig, ou_dt=ou_dt if sig else 0.0)
+                     ou_sigma=sig, ou_dt=ou_dt if sig else 0.0, face_centre=face_centre)
                 for n in n_cells for sig in [0.0] + ([ou_sigma] if ou_sigma else [])
                 for g in [0.0] + ([growth_tau_d] if growth_tau_d else [])]
 
@@ -320,6 +320,17 @@ def test_bench_fake_ou(fake_bench):
     lines = res.stdout.strip().splitlines()
     assert "OU sigma" in lines[0]
     assert lines[2].split()[2] == "-" and lines[3].split()[2] == "0.35/0.0001"
+
+
+def test_bench_fake_face_centre(fake_bench):
+    """--face-centre perimeter reaches run_benchmarks and shows in the scheme column; a bad
+    value is one line, exit 2."""
+    res = invoke("bench", "--nc", "100", "--face-centre", "perimeter")
+    assert res.exit_code == 0, res.stderr
+    assert fake_bench == [([100], 2000, 7, "euler", 1e-4, "perimeter")]
+    assert res.stdout.strip().splitlines()[2].split()[3] == "euler+perimeter"
+    bad = invoke("bench", "--face-centre", "barycentre")
+    assert bad.exit_code == 2 and bad.stderr.strip() == "organoid: error: --face-centre barycentre: vertex_mean or perimeter"
 
 
 def test_bench_bad_nc():
