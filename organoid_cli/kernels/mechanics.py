@@ -29,7 +29,7 @@ surface exactly.
 With ``model.face_centre: perimeter`` (``fb.meta[META_CENTRE]``) c is the boundary
 centroid c = sum_i l_i (p_i + p_{i+1}) / (2L) instead, l_i = |p_{i+1} - p_i|,
 L = sum_i l_i, and the centre's share of the gradient goes through dc/dp
-(:func:`_group_gradient`); the formulas above hold with c so chosen, except the (1/n)
+(:func:`_gradient_perimeter`); the formulas above hold with c so chosen, except the (1/n)
 dA/dc distribution.
 
 The passes run over the face batches of :mod:`kernels.faces` (``FaceBatches``).
@@ -620,10 +620,9 @@ def lumen_volume_gradient(fb, n_verts):
             ccy = fb.cy[f] * sixth
             ccz = fb.cz[f] * sixth
             weighted = perim and fb.perim[f] > 0.0
-            share = 0.0 if weighted else inv * sixth
-            bx = fb.sx[f] * share
-            by = fb.sy[f] * share
-            bz = fb.sz[f] * share
+            bx = 0.0 if weighted else fb.sx[f] * inv * sixth  # the vertex mean's share S / (6 m)
+            by = 0.0 if weighted else fb.sy[f] * inv * sixth
+            bz = 0.0 if weighted else fb.sz[f] * inv * sixth
             sp = s0 + (m - U1) * nf + i  # slot of vertex j - 1, j, j + 1
             sa = s0 + i
             for k in range(m):
@@ -637,7 +636,7 @@ def lumen_volume_gradient(fb, n_verts):
                 out[r, 2] += bz + ccx * dy - ccy * dx
                 sp = sa
                 sa = sq
-            if weighted:  # G = S / 6 through dc/dp (see _group_gradient)
+            if weighted:  # G = S / 6 through dc/dp (see _gradient_perimeter)
                 gx = fb.sx[f] * sixth
                 gy = fb.sy[f] * sixth
                 gz = fb.sz[f] * sixth
