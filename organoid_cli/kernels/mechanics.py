@@ -46,10 +46,13 @@ from .faces import CENTRE_PERIMETER, META_CENTRE, META_LINE, U1
 FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
 #: The group kernels' loops run vectorised or, where a run-time alias check fails, as
 #: scalar code, and which depends on where the arrays happen to lie in memory; without
-#: contraction and reassociation both paths do the same IEEE operations in the same
-#: order, so a run is bit-identical in every process (measured: with FASTMATH the final
-#: positions of one spec differed by 8e-15 between two processes).
-EXACT_LANES = {"nsz", "arcp", "afn"}
+#: reassociation both paths do the same IEEE operations in the same order, so a run is
+#: bit-identical in every process (measured: with FASTMATH the final positions of one
+#: spec differed by 8e-15 between two processes).  Contraction (a * b + c as one fused
+#: multiply-add) is allowed: it fuses the same products in the vector and the scalar
+#: code (tests/test_simulate.py runs processes with other heap layouts) and makes the
+#: step about 10 % faster (README "Performance", 2026-12-22).
+EXACT_LANES = {"nsz", "arcp", "afn", "contract"}
 
 #: indices into the ``terms`` output array
 T_APICAL, T_BASAL, T_LATERAL, T_CELL_VOLUME, T_LUMEN_VOLUME, T_V_LUMEN, T_FORCE2 = 0, 1, 2, 3, 4, 5, 6
