@@ -5,7 +5,6 @@ import importlib.util
 import sys
 
 import numba
-import pytest
 
 import organoid_cli.kernels as kernels
 from organoid_cli.kernels import dynamics, faces, mechanics, overlap, rng, rosettes, t1
@@ -56,7 +55,3 @@ def test_cached_functions_elsewhere_keep_numbas_own_stamp(tmp_path, monkeypatch)
     assert not type(locator).__name__.startswith("Kernels")
     assert locator.get_source_stamp() != kernels.KERNELS_DIGEST
     assert mod.twice(21) == 42
-
-
-if __name__ == "__main__":
-    sys.exit(pytest.main([__file__, "-q"]))

@@ -41,34 +41,37 @@ def sources_digest(paths) -> bytes:
 KERNELS_DIGEST = sources_digest(KERNELS_DIR.glob("*.py"))
 
 
+class _KernelsLocator:
+    """Mixin for a Numba cache locator: it takes only functions defined in this package
+    and stamps them with :data:`KERNELS_DIGEST` instead of their own file's freshness."""
+
+    def get_source_stamp(self):
+        return KERNELS_DIGEST
+
+    @classmethod
+    def from_function(cls, py_func, py_file):
+        try:
+            inside = Path(py_file).resolve().parent == KERNELS_DIR
+        except (OSError, ValueError):
+            inside = False
+        return super().from_function(py_func, py_file) if inside else None
+
+
 def _install_cache_locators() -> None:
-    """Put, in front of Numba's cache locators, variants of its three file-backed ones
-    (NUMBA_CACHE_DIR, the ``__pycache__`` beside the source, the user-wide directory)
-    that take only functions defined in this package and stamp them with
-    :data:`KERNELS_DIGEST` instead of their own file's freshness."""
+    """Put, in front of Numba's cache locators, :class:`_KernelsLocator` variants of its
+    three file-backed ones (NUMBA_CACHE_DIR, the ``__pycache__`` beside the source, the
+    user-wide directory)."""
     from numba.core import caching
 
     impl = getattr(caching, "CacheImpl", None) or caching._CacheImpl
-    bases = []
+    if any(issubclass(c, _KernelsLocator) for c in impl._locator_classes):
+        return
+    ours = []
     for name in ("UserProvidedCacheLocator", "InTreeCacheLocator", "UserWideCacheLocator"):
         base = getattr(caching, name, None) or getattr(caching, "_" + name, None)
         if base is not None:
-            bases.append(base)
-    ours = []
-    for base in bases:
-        def from_function(cls, py_func, py_file, _base=base):
-            try:
-                inside = Path(py_file).resolve().parent == KERNELS_DIR
-            except (OSError, ValueError):
-                inside = False
-            return _base.from_function.__func__(cls, py_func, py_file) if inside else None
-
-        ours.append(type("Kernels" + base.__name__.lstrip("_"), (base,), {
-            "get_source_stamp": lambda self: KERNELS_DIGEST,
-            "from_function": classmethod(from_function),
-        }))
-    if not any(getattr(c, "__name__", "").startswith("Kernels") for c in impl._locator_classes):
-        impl._locator_classes = ours + list(impl._locator_classes)
+            ours.append(type("Kernels" + base.__name__.lstrip("_"), (_KernelsLocator, base), {}))
+    impl._locator_classes = ours + list(impl._locator_classes)
 
 
 _install_cache_locators()

@@ -51,7 +51,7 @@ FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
 #: spec differed by 8e-15 between two processes).  Contraction (a * b + c as one fused
 #: multiply-add) is allowed: it fuses the same products in the vector and the scalar
 #: code (tests/test_simulate.py runs processes with other heap layouts) and makes the
-#: step about 10 % faster (README "Performance", 2026-12-22).
+#: step about 7 % faster (README "Performance", 2026-12-22).
 EXACT_LANES = {"nsz", "arcp", "afn", "contract"}
 
 #: indices into the ``terms`` output array
