@@ -80,6 +80,9 @@ def run_benchmarks(n_cells: list[int], steps: int = 2000, repeats: int = 7, k_t1
     (each round times every configuration once), so that a noisy, shared machine slows
     them alike and the rows stay comparable with each other.
     """
+    from .warmup import ensure_warm
+
+    ensure_warm()  # kernels compiled in this process would run 1.5x slower (organoid_cli.warmup)
     activities = [(0.0, 0.0)] + ([(k_t1, 0.0)] if k_t1 > 0 else []) + ([(0.0, ou_sigma)] if ou_sigma > 0 else [])
     configs = []
     growths = [0.0] + ([growth_tau_d] if growth_tau_d > 0 else [])

@@ -286,7 +286,9 @@ def simulate(spec, progress=None) -> SimulationResult:
     from .dynamics import STEP_MESSAGES, TARGET_REACHED, Integrator, Mechanics
     from .kernels import params as kp
     from .kernels.params import D_T
+    from .warmup import ensure_warm
 
+    ensure_warm()  # compile in a helper process: kernels compiled here would run 1.5x slower
     t_start = time.perf_counter()
     m, p, o = spec.model, spec.protocol, spec.output
     tissue, flips = initial_tissue(spec)

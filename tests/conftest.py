@@ -144,6 +144,16 @@ def pytest_addoption(parser):
                           "of tests/slurm_sandbox.sh: use make cluster-test")
 
 
+def pytest_sessionstart(session):
+    """Compile the kernels once, in a helper process, before any test runs
+    (organoid_cli.warmup; the controller only, not each xdist worker): the test processes
+    then load them from the cache, and no test sees the helper's message."""
+    if not hasattr(session.config, "workerinput"):
+        from organoid_cli.warmup import ensure_warm
+
+        ensure_warm()
+
+
 def pytest_collection_modifyitems(config, items):
     """Keep each test module on one xdist worker (its module fixtures are built once), and
     the modules of SHARED_FIXTURE_GROUPS together.  Without ``--cluster`` the tests marked
