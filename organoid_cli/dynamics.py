@@ -81,7 +81,8 @@ class T1Rule:
     rosette_time: float = 2e-3
     split_length: float = 5e-4
     length: str = "mean"  # mean: (l_a + l_b)/2; midplane: |m_j - m_k|, m = (a + b)/2
-    resolution: str = "split"  # split: new junction; forces / forces_fastest: the way the forces open, or hold
+    resolution: str = "split"  # split: new junction; forces / forces_fastest: the way the forces open, or hold;
+    # forces_passive: forces for the rosettes of passive T1s, split for the active ones
     flip_back: str = "decreased"  # decreased: l decreased over the last step; hysteresis: also exempt until
     # once >= dl; refractory: also exempt for refractory_time after it formed
     refractory_time: float = 0.1  # [tau_0], the refractory rule only
@@ -121,9 +122,15 @@ class T1Rule:
             self.flip_back, "")
         passive = (f"passive T1 when {measure} < {self.dl:g} and l decreased over the last step{exempt}"
                    if self.passive else "no passive T1s")
+        split_end = (f"split by {self.split_length:g} along the L -> R face-centroid direction perpendicular "
+                     f"to the apico-basal axis")
         if self.resolution == "split":
-            end = (f"then split by {self.split_length:g} along the L -> R face-centroid direction perpendicular "
-                   f"to the apico-basal axis")
+            end = f"then {split_end}"
+        elif self.resolution == "forces_passive":
+            end = (f"then, for a rosette an active T1 began, {split_end}; for one a passive T1 began the forces "
+                   f"decide: the pair is split by {self.split_length:g} in the new and in the old topology "
+                   f"(trial); the new way is taken if its opening rate dw/ds is negative, else the old way "
+                   f"(reverting the T1) if its rate is; else the rosette is held for another {self.rosette_time:g}")
         else:
             choice = ("the way with the more negative opening rate dw/ds is taken if that rate is negative"
                       if self.resolution == "forces_fastest" else

@@ -162,11 +162,12 @@ class T1Params(StrictModel):
                                  "junction is exempt for refractory_time after it formed)")
     refractory_time: float = Field(0.1, gt=0.0, description="with flip_back refractory: how long a fresh junction "
                                                             "is exempt from passive T1s [tau_0]")
-    resolution: Literal["split", "forces", "forces_fastest"] = Field(
+    resolution: Literal["split", "forces", "forces_fastest", "forces_passive"] = Field(
         "split", description="how a rosette ends after rosette_time: split (the new junction, the paper's); forces "
                              "(the new junction if the forces open it, else the old one if they open that, else "
                              "held for another rosette_time); forces_fastest (whichever of the two opens faster, "
-                             "else held)")
+                             "else held); forces_passive (forces for the rosettes passive T1s began, split for "
+                             "the active ones)")
 
 
 class ActivityParams(StrictModel):

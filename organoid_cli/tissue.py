@@ -35,7 +35,8 @@ class Tissue:
     v0_cell    (Nc,) float64  preferred cell volumes [V_cell]
     alias      (V,) int32  representative of each vertex: itself, or j for the partner k
                of a junction (j, k) collapsed into a rosette while the rosette lasts
-    in_rosette (E,) int8  1 for a junction collapsed into a rosette (its quad is left out)
+    in_rosette (E,) int8  nonzero for a junction collapsed into a rosette (its quad is left out):
+                          1 begun by an active T1, 2 by a passive one (kernels.params.ROSETTE_*)
     face_centre  the fan centre of every face (model.face_centre, MODEL.md "Mesh"):
                "vertex_mean" (1/n) sum_i p_i or "perimeter" sum_i l_i (p_i + p_{i+1}) / (2L);
                energy, gradient and volumes (:func:`cell_volumes`) use it

@@ -67,9 +67,9 @@ def _clone(t: Tissue) -> Tissue:
 
 
 def _integrator(tissue, passive=True, k0=0.0, profile="constant", seed=0, t_max=1.0, split=SPLIT, length="mean",
-                flip_back="decreased", refractory_time=0.1):
+                flip_back="decreased", refractory_time=0.1, resolution="split"):
     rule = T1Rule(passive=passive, dl=0.15, split_length=split, profile=profile, k0=k0, t_max=t_max, length=length,
-                  flip_back=flip_back, refractory_time=refractory_time)
+                  flip_back=flip_back, refractory_time=refractory_time, resolution=resolution)
     return Integrator(tissue, MECH, rule, dt=DT, seed=seed, t0=0.0)
 
 
@@ -80,12 +80,13 @@ def _refresh_faces(integ):
     integ.counts[kp.C_N_FACES] = integ.buf["n_faces"]
 
 
-def _start(integ, e, refresh=True):
-    """start_rosette on junction e with the integrator's rosette table; returns the code."""
+def _start(integ, e, refresh=True, kind=kp.ROSETTE_ACTIVE):
+    """start_rosette on junction e with the integrator's rosette table (as an active T1
+    begins one, or a passive T1 with ``kind`` ROSETTE_PASSIVE); returns the code."""
     tis = integ.tissue
     code = kr.start_rosette(tis.pos, tis.n_verts, tis.rings, tis.n_sides, tis.junctions, tis.n_junctions,
                             tis.alias, tis.in_rosette, integ.cell_ros, integ.ros_e, integ.ros_cells,
-                            integ.ros_t, integ.counts, int(e), integ.t + integ.rule.rosette_time)
+                            integ.ros_t, integ.counts, int(e), integ.t + integ.rule.rosette_time, kind)
     if refresh:
         _refresh_faces(integ)
     return int(code)
@@ -1100,6 +1101,74 @@ def test_force_decided_resolution_in_an_active_run(shell):
     integ.resolve_rosettes()
     check_invariants(tis)
     assert "forces decide" in rule.describe()
+
+
+def test_forces_passive_decides_the_rosettes_of_passive_t1s_and_splits_the_active_ones(relaxed):
+    """t1.resolution = forces_passive: the longest junctions of the relaxed shell, which the
+    forces want back (rosette_decision says DECIDE_REVERT), are flipped by hand, once as an
+    active T1 begins its rosette (in_rosette = ROSETTE_ACTIVE) and once as a passive one
+    does (ROSETTE_PASSIVE), passive and active T1s off.  When the rosette is due, the active
+    one is split in the new topology (the new pair of cells keeps the junction, nothing
+    reverted), the passive one is reverted (the original pair back, t1_reverted = 1), as
+    the forces rule would; the topology is valid after each."""
+    lengths = junction_lengths(relaxed)
+    steps = int(round(2e-3 / DT)) + 1  # rosette_time, and one step more
+    checked = 0
+    for e in np.argsort(-lengths)[:8]:
+        e = int(e)
+        probe = _clone(relaxed)
+        integ = _integrator(probe, passive=False, resolution="forces")
+        assert _start(integ, e) == kt.T1_OK
+        b = probe.buffers()
+        decision = kr.rosette_decision(
+            probe.pos, probe.n_verts, probe.rings, probe.n_sides, probe.junctions, probe.alias, probe.in_rosette,
+            probe.v0_cell, integ.ros_e, integ.ros_cells, 0, SPLIT, integ.work, b["fptr"], b["fidx"], b["fown"],
+            b["batches"], b["grad"], b["cell_vol"], b["terms"], integ.fpar, integ.trial)
+        assert probe.in_rosette[e] == kp.ROSETTE_ACTIVE  # rosette_decision restores the flag
+        if decision != kr.DECIDE_REVERT:
+            continue
+        old_pair = frozenset(relaxed.junctions[e, 2:4].tolist())
+        for kind in (kp.ROSETTE_ACTIVE, kp.ROSETTE_PASSIVE):
+            tis = _clone(relaxed)
+            integ = _integrator(tis, passive=False, resolution="forces_passive")
+            assert _start(integ, e, kind=kind) == kt.T1_OK
+            new_pair = frozenset(tis.junctions[e, 2:4].tolist())
+            assert tis.in_rosette[e] == kind and new_pair != old_pair
+            assert integ.advance(steps) == (0, steps)
+            assert integ.n_rosettes == 0 and tis.in_rosette[e] == kp.ROSETTE_NONE
+            check_invariants(tis, check_volumes=False)
+            c = integ.t1_counts()
+            pair = frozenset(tis.junctions[e, 2:4].tolist())
+            if kind == kp.ROSETTE_ACTIVE:
+                assert pair == new_pair and c["t1_reverted"] == 0 and c["t1_held"] == 0
+            else:
+                assert pair == old_pair and c["t1_reverted"] == 1
+        checked += 1
+    assert checked >= 2
+
+
+def test_forces_passive_in_an_active_run(shell):
+    """An active run (k_T1 = 200, t = 1) with t1.resolution = forces_passive: the topology
+    is valid every 100 steps and at the end; some rosettes (passive ones) are reverted,
+    fewer than under forces, where the active ones are decided by the forces too; the rule
+    text says which rosettes the forces decide."""
+    reverted = {}
+    for resolution in ("forces_passive", "forces"):
+        tis = _clone(shell)
+        rule = T1Rule(passive=True, dl=0.15, split_length=SPLIT, profile="constant", k0=200.0, t_max=1.0,
+                      resolution=resolution)
+        integ = Integrator(tis, MECH, rule, dt=DT, seed=3, t0=0.0)
+        for _ in range(100):
+            assert integ.advance(100) == (0, 100)
+            check_invariants(tis, check_volumes=False)
+            assert set(np.unique(tis.in_rosette)) <= {kp.ROSETTE_NONE, kp.ROSETTE_ACTIVE, kp.ROSETTE_PASSIVE}
+        c = integ.t1_counts()
+        assert c["t1_active"] > 100 and c["t1_passive"] > 0
+        reverted[resolution] = c["t1_reverted"]
+        integ.resolve_rosettes()
+        check_invariants(tis)
+    assert 0 < reverted["forces_passive"] < reverted["forces"]
+    assert "for one a passive T1 began the forces decide" in T1Rule(resolution="forces_passive").describe()
 
 
 def test_hysteresis_exempts_a_fresh_junction_until_it_was_once_longer_than_dl(relaxed):

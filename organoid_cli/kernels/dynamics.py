@@ -32,7 +32,10 @@ One call advances ``n_steps`` steps without returning to Python.  Each step
    the checks above look at grad w itself, which bounds the step from above;
 3. t <- t + dt; rosettes older than ``rosette_time`` are resolved: the pair is split by
    ``split_length`` along the direction from cell L's face centroid to cell R's (L, R:
-   the cells that lost a side), perpendicular to the local apico-basal axis;
+   the cells that lost a side), perpendicular to the local apico-basal axis (or, with
+   the ``forces`` rules, the way the forces open, ``rosettes.rosette_decision``; with
+   ``forces_passive`` only for a rosette a passive T1 began, ``in_rosette`` =
+   ROSETTE_PASSIVE);
 4. passive T1s: every junction not in a rosette with l = (l_a + l_b)/2 < dl (or, with
    the ``midplane`` length, l = |m_j - m_k| with m = (a + b)/2) whose length
    decreased over the last step (the rule against flip-flop: a fresh junction that the
@@ -83,8 +86,8 @@ from .params import (
     F_BETA, F_DL, F_DT, F_K0, F_K_CELL, F_K_LUMEN, F_MAX_STEP, F_REFRACTORY, F_RISE_WINDOW,
     F_ROSETTE_TIME, F_SPLIT, F_TAU_D, F_TAU_G, F_T_MAX, F_V_LUMEN, I_FLIP_BACK, I_GROWTH, I_LENGTH,
     I_PASSIVE, I_PROFILE, I_RESOLUTION, I_SCHEME, LENGTH_MIDPLANE, PROFILE_CONSTANT, PROFILE_LINEAR,
-    PROFILE_NONE, RESOLUTION_FORCES_FASTEST, RESOLUTION_SPLIT, SCHEME_LUMEN_IMPLICIT, D_OU_NEXT, F_OU_DT,
-    F_SIGMA0, F_TAU_OU, I_ACTIVITY,
+    PROFILE_NONE, RESOLUTION_FORCES, RESOLUTION_FORCES_FASTEST, RESOLUTION_FORCES_PASSIVE, ROSETTE_ACTIVE,
+    ROSETTE_PASSIVE, SCHEME_LUMEN_IMPLICIT, D_OU_NEXT, F_OU_DT, F_SIGMA0, F_TAU_OU, I_ACTIVITY,
 )
 from .rosettes import (
     DECIDE_HOLD, DECIDE_REVERT, DECIDE_SPLIT, RosetteTrial, resolve_rosette, revert_rosette, rosette_decision,
@@ -245,7 +248,8 @@ def run_steps(st, n_steps):
     profile = ipar[I_PROFILE]
     lumen_implicit = ipar[I_SCHEME] == SCHEME_LUMEN_IMPLICIT
     midplane = ipar[I_LENGTH] == LENGTH_MIDPLANE
-    by_forces = ipar[I_RESOLUTION] != RESOLUTION_SPLIT
+    by_forces = ipar[I_RESOLUTION] == RESOLUTION_FORCES or ipar[I_RESOLUTION] == RESOLUTION_FORCES_FASTEST
+    passive_by_forces = ipar[I_RESOLUTION] == RESOLUTION_FORCES_PASSIVE
     fastest = ipar[I_RESOLUTION] == RESOLUTION_FORCES_FASTEST
     hysteresis = ipar[I_FLIP_BACK] == FLIP_BACK_HYSTERESIS
     refractory = ipar[I_FLIP_BACK] == FLIP_BACK_REFRACTORY
@@ -335,7 +339,7 @@ def run_steps(st, n_steps):
             if ros_t[r] <= t + 0.5 * dt:
                 changed = True
                 decision = DECIDE_SPLIT
-                if by_forces:
+                if by_forces or (passive_by_forces and in_rosette[ros_e[r]] == ROSETTE_PASSIVE):
                     decision = rosette_decision(pos, n_verts, rings, n_sides, junctions, alias, in_rosette,
                                                 v0_cell, ros_e, ros_cells, r, split, work, fptr, fidx, fown,
                                                 batches, grad, cell_vol, terms, fpar, trial, fastest)
@@ -384,7 +388,7 @@ def run_steps(st, n_steps):
                 if length < dl and length < prev_len[e]:
                     if start_rosette(pos, n_verts, rings, n_sides, junctions, n_junctions, alias, in_rosette,
                                      cell_ros, ros_e, ros_cells, ros_t, counts, e,
-                                     t + rosette_time) == kt.T1_OK:
+                                     t + rosette_time, ROSETTE_PASSIVE) == kt.T1_OK:
                         counts[C_PASSIVE] += 1
                         changed = True
                     else:
@@ -398,7 +402,8 @@ def run_steps(st, n_steps):
                 tau = rng.exponential(rng_state)
                 e = rng.below(rng_state, n_junctions)
                 if start_rosette(pos, n_verts, rings, n_sides, junctions, n_junctions, alias, in_rosette,
-                                 cell_ros, ros_e, ros_cells, ros_t, counts, e, t + rosette_time) == kt.T1_OK:
+                                 cell_ros, ros_e, ros_cells, ros_t, counts, e, t + rosette_time,
+                                 ROSETTE_ACTIVE) == kt.T1_OK:
                     counts[C_ACTIVE] += 1
                     changed = True
                 else:

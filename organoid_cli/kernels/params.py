@@ -23,9 +23,15 @@ FLIP_BACKS = {"decreased": FLIP_BACK_DECREASED, "hysteresis": FLIP_BACK_HYSTERES
               "refractory": FLIP_BACK_REFRACTORY}
 #: prev_len of a fresh junction under the hysteresis rule: exempt until it has once been >= dl
 EXEMPT = -1.0
-# how a rosette ends (ipar[I_RESOLUTION]): split in the new topology, or as the forces decide
-RESOLUTION_SPLIT, RESOLUTION_FORCES, RESOLUTION_FORCES_FASTEST = 0, 1, 2
-RESOLUTIONS = {"split": RESOLUTION_SPLIT, "forces": RESOLUTION_FORCES, "forces_fastest": RESOLUTION_FORCES_FASTEST}
+# how a rosette ends (ipar[I_RESOLUTION]): split in the new topology, or as the forces
+# decide -- every rosette (forces, forces_fastest) or only those a passive T1 began
+# (forces_passive: the active ones split, as the paper's)
+RESOLUTION_SPLIT, RESOLUTION_FORCES, RESOLUTION_FORCES_FASTEST, RESOLUTION_FORCES_PASSIVE = 0, 1, 2, 3
+RESOLUTIONS = {"split": RESOLUTION_SPLIT, "forces": RESOLUTION_FORCES, "forces_fastest": RESOLUTION_FORCES_FASTEST,
+               "forces_passive": RESOLUTION_FORCES_PASSIVE}
+#: values of a junction's in_rosette flag: not in a rosette, in one an active T1 began, in
+#: one a passive T1 began (every test of the flag is "!= 0" but forces_passive's)
+ROSETTE_NONE, ROSETTE_ACTIVE, ROSETTE_PASSIVE = 0, 1, 2
 # junction length of the passive threshold (ipar[I_LENGTH])
 LENGTH_MEAN, LENGTH_MIDPLANE = 0, 1
 LENGTHS = {"mean": LENGTH_MEAN, "midplane": LENGTH_MIDPLANE}

@@ -1,7 +1,8 @@
 """Compiled rosettes (MODEL.md "T1 transitions"): a T1 collapses the junction's two vertex
 pairs into one 4-fold vertex for ``rosette_time``, then the pair is split -- in the new
 topology (``t1.resolution: split``) or the way the forces open it (``forces``,
-``forces_fastest``: :func:`rosette_decision`).  Numba only; called by the time loop
+``forces_fastest``: :func:`rosette_decision`; ``forces_passive``: only the rosettes a
+passive T1 began).  Numba only; called by the time loop
 (kernels.dynamics.run_steps)."""
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ from numba import njit
 from . import faces as kf
 from . import mechanics as mk
 from . import t1 as kt
-from .params import C_N_ROSETTES, F_ALPHA, F_BETA, F_K_CELL, F_K_LUMEN, F_V_LUMEN
+from .params import C_N_ROSETTES, F_ALPHA, F_BETA, F_K_CELL, F_K_LUMEN, F_V_LUMEN, ROSETTE_ACTIVE
 
 
 @njit(cache=True)
@@ -38,8 +39,10 @@ def t1_refusal(junctions, n_junctions, n_sides, cell_ros, in_rosette, e):
 
 @njit(cache=True)
 def start_rosette(pos, n_verts, rings, n_sides, junctions, n_junctions, alias, in_rosette, cell_ros,
-                  ros_e, ros_cells, ros_t, counts, e, t_end):
-    """T1 on junction e and collapse of its pairs into a rosette; returns a T1 status code."""
+                  ros_e, ros_cells, ros_t, counts, e, t_end, kind=ROSETTE_ACTIVE):
+    """T1 on junction e and collapse of its pairs into a rosette; returns a T1 status code.
+    ``in_rosette[e]`` becomes ``kind``: params.ROSETTE_ACTIVE or ROSETTE_PASSIVE (which
+    T1 began it; ``t1.resolution: forces_passive`` ends only the passive ones by the forces)."""
     refusal = t1_refusal(junctions, n_junctions, n_sides, cell_ros, in_rosette, e)
     if refusal != kt.T1_OK:
         return refusal
@@ -58,7 +61,7 @@ def start_rosette(pos, n_verts, rings, n_sides, junctions, n_junctions, alias, i
             pos[a, d] = m
             pos[b, d] = m
     alias[k] = j
-    in_rosette[e] = 1
+    in_rosette[e] = kind
     for q in range(4):
         cell_ros[cells[q]] += 1
     ros_e[r] = e
@@ -207,6 +210,7 @@ def rosette_decision(pos, n_verts, rings, n_sides, junctions, alias, in_rosette,
     _copy_topology(rings, n_sides, junctions, trial.rings, trial.n_sides, trial.junctions)
     _pair_rows(pos, n_verts, j, k, trial.pos, False)
     alias[k] = k
+    kind = in_rosette[e]
     in_rosette[e] = 0
     rate_new = _trial_opening(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, v0_cell, j, k,
                               ros_cells[r, 0], ros_cells[r, 1], split, work, fptr, fidx, fown, batches, grad,
@@ -220,7 +224,7 @@ def rosette_decision(pos, n_verts, rings, n_sides, junctions, alias, in_rosette,
     _copy_topology(trial.rings, trial.n_sides, trial.junctions, rings, n_sides, junctions)
     _pair_rows(pos, n_verts, j, k, trial.pos, True)
     alias[k] = j
-    in_rosette[e] = 1
+    in_rosette[e] = kind
     if rate_new < 0.0 and (not fastest or rate_new <= rate_old):
         return DECIDE_SPLIT
     if rate_old < 0.0:
