@@ -124,20 +124,18 @@ class T1Rule:
                    if self.passive else "no passive T1s")
         split_end = (f"split by {self.split_length:g} along the L -> R face-centroid direction perpendicular "
                      f"to the apico-basal axis")
+        choice = ("the way with the more negative opening rate dw/ds is taken if that rate is negative"
+                  if self.resolution == "forces_fastest" else
+                  "the new way is taken if its opening rate dw/ds is negative, else the old way (reverting "
+                  "the T1) if its rate is")
+        forces_end = (f"the forces decide: the pair is split by {self.split_length:g} in the new and in the old "
+                      f"topology (trial); {choice}; else the rosette is held for another {self.rosette_time:g}")
         if self.resolution == "split":
             end = f"then {split_end}"
         elif self.resolution == "forces_passive":
-            end = (f"then, for a rosette an active T1 began, {split_end}; for one a passive T1 began the forces "
-                   f"decide: the pair is split by {self.split_length:g} in the new and in the old topology "
-                   f"(trial); the new way is taken if its opening rate dw/ds is negative, else the old way "
-                   f"(reverting the T1) if its rate is; else the rosette is held for another {self.rosette_time:g}")
+            end = f"then, for a rosette an active T1 began, {split_end}; for one a passive T1 began {forces_end}"
         else:
-            choice = ("the way with the more negative opening rate dw/ds is taken if that rate is negative"
-                      if self.resolution == "forces_fastest" else
-                      "the new way is taken if its opening rate dw/ds is negative, else the old way (reverting "
-                      "the T1) if its rate is")
-            end = (f"then the forces decide: the pair is split by {self.split_length:g} in the new and in the old "
-                   f"topology (trial); {choice}; else the rosette is held for another {self.rosette_time:g}")
+            end = f"then {forces_end}"
         if self.activity == "ou":
             activity = (f"no active T1s; fluctuating line tensions w_gamma = sum_i gamma_i (l_a,i + l_b,i), each "
                         f"gamma_i an Ornstein-Uhlenbeck process of tau = {self.tau_ou:g} and long-time s.d. "

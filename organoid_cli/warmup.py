@@ -13,8 +13,8 @@ So before a run (``simulate.simulate``, ``bench.run_benchmarks``) :func:`ensure_
 checks a marker file beside the kernels' cache; if it is missing, a child process
 (``python -m organoid_cli.warmup``) runs :data:`WARM_SPECS` -- tiny runs that take every
 path of ``simulate`` through the kernels (active and passive T1s with rosettes split or
-resolved by the forces, the implicit lumen step, the OU scheme, growth with divisions) -- which compiles and caches
-them, then writes the marker.  The marker's name carries the kernels' digest
+resolved by the forces, the implicit lumen step, the OU scheme, growth with divisions),
+which compiles and caches them, then writes the marker.  The marker's name carries the kernels' digest
 (``kernels.KERNELS_DIGEST``), the Numba and Python versions and the CPU Numba compiles
 for, so a changed kernel, a new Numba or another CPU warms up again.  A lock file makes
 concurrent first runs (sweep workers, job-array tasks on one cache) wait for one
@@ -30,25 +30,28 @@ import sys
 import time
 from pathlib import Path
 
+def _warm_spec(name: str, **blocks) -> dict:
+    """A tiny run spec: 32 cells (rescaled lumen), t = 0.02 + 0.1 at dt = 1e-4, trace every
+    0.05, with ``blocks`` (spec sections) on top."""
+    spec = dict(name=name, model=dict(n_cells=32, lumen_rescaling=True, v_lumen=None),
+                protocol=dict(t_pre=0.02, t_max=0.1, dt=1e-4), output=dict(trace_dt=0.05))
+    for section, fields in blocks.items():
+        spec[section] = {**spec.get(section, {}), **fields}
+    return spec
+
+
 #: tiny run specs whose simulation passes through every kernel ``simulate`` calls
 WARM_SPECS: tuple[dict, ...] = (
     # rate scheme: passive and active T1s, rosettes resolved by splitting, Euler
-    dict(name="warm-rate", model=dict(n_cells=32, lumen_rescaling=True, v_lumen=None),
-         protocol=dict(t_pre=0.02, t_max=0.1, dt=1e-4),
-         activity=dict(profile="constant", k_t1=400.0), output=dict(trace_dt=0.05)),
+    _warm_spec("warm-rate", activity=dict(profile="constant", k_t1=400.0)),
     # rosettes resolved by the forces, the implicit lumen step
-    dict(name="warm-forces", model=dict(n_cells=32, lumen_rescaling=True, v_lumen=None),
-         protocol=dict(t_pre=0.02, t_max=0.1, dt=1e-4, integrator="lumen_implicit"),
-         t1=dict(resolution="forces"), activity=dict(profile="constant", k_t1=400.0),
-         output=dict(trace_dt=0.05)),
+    _warm_spec("warm-forces", protocol=dict(integrator="lumen_implicit"), t1=dict(resolution="forces"),
+               activity=dict(profile="constant", k_t1=400.0)),
     # the OU scheme (passive T1s at a large threshold, so that some happen)
-    dict(name="warm-ou", model=dict(n_cells=32, lumen_rescaling=True, v_lumen=None),
-         protocol=dict(t_pre=0.02, t_max=0.1, dt=1e-4), t1=dict(dl=0.3),
-         activity=dict(scheme="ou", profile="constant", sigma=0.3), output=dict(trace_dt=0.05)),
+    _warm_spec("warm-ou", t1=dict(dl=0.3), activity=dict(scheme="ou", profile="constant", sigma=0.3)),
     # growth with divisions
-    dict(name="warm-growth", model=dict(n_cells=32, lumen_rescaling=True, v_lumen=None),
-         protocol=dict(t_pre=0.02, t_max=0.15, dt=1e-4),
-         growth=dict(enabled=True, tau_d=0.5, tau_g=0.02, target_n_cells=40), output=dict(trace_dt=0.05)),
+    _warm_spec("warm-growth", protocol=dict(t_max=0.15),
+               growth=dict(enabled=True, tau_d=0.5, tau_g=0.02, target_n_cells=40)),
 )
 
 ENV_SWITCH = "ORGANOID_WARMUP"
