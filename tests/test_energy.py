@@ -87,6 +87,53 @@ def test_total_energy_is_sum_of_terms_and_gradient_is_sum_of_term_gradients(geom
     assert np.abs(g - g_sum).max() <= 1e-12 * np.abs(g).max()
 
 
+def test_gradient_matches_central_differences_on_rings_of_every_size():
+    """Rings of 3 to 9 sides: the quads, pentagons and hexagons take the unrolled fan
+    passes, the other sizes the lane-major one (kernels.mechanics._gradient_lanes).
+
+    The 100-cell shell (coordinates perturbed by N(0, 0.03^2), seed 4) after random T1s
+    (topology.t1, split 0.1, junctions drawn with seed 3) until it has cells of 3, 7, 8
+    and 9 sides; the full energy (alpha 1.3, beta 0.8, K_cell = K_lumen = 100): central
+    differences, h = 1e-6, on every coordinate of every vertex of those cells (apical
+    and basal) match the analytic gradient to 1e-6 of its largest entry.
+    """
+    from organoid_cli.rearrange import t1
+
+    a, b, ptr, verts = organoid_cli.spherical_shell(100, v_lumen=V_LUMEN_100)
+    rng = np.random.default_rng(4)
+    tissue = Tissue.from_csr(a + 0.03 * rng.standard_normal(a.shape), b + 0.03 * rng.standard_normal(b.shape),
+                             ptr, verts)
+    pick = np.random.default_rng(3)
+    wanted = {3, 7, 8, 9}
+    for _ in range(2000):
+        if wanted <= set(tissue.n_sides.tolist()):
+            break
+        t1(tissue, int(pick.integers(tissue.n_junctions)), separation=0.1)
+    sizes = set(tissue.n_sides.tolist())
+    assert wanted <= sizes, sizes
+    check_invariants(tissue, check_volumes=False)
+    nv = tissue.n_verts
+    _, _, ptr, verts = tissue.to_csr()
+    x = tissue.pos.copy()
+    params = (1.3, 0.8, 100.0, 100.0)
+    _, _, g = _energy(x, nv, ptr, verts, params, V_LUMEN_100)
+    cells = np.flatnonzero(np.isin(tissue.n_sides, sorted(wanted)))
+    rows = np.unique(np.concatenate([tissue.rings[c, : tissue.n_sides[c]] for c in cells]))
+    rows = np.concatenate([rows, rows + nv])
+    h = 1e-6
+    err = 0.0
+    for r in rows:
+        for d in range(3):
+            xp = x.copy()
+            xm = x.copy()
+            xp[r, d] += h
+            xm[r, d] -= h
+            fd = (_energy(xp, nv, ptr, verts, params, V_LUMEN_100)[0]
+                  - _energy(xm, nv, ptr, verts, params, V_LUMEN_100)[0]) / (2 * h)
+            err = max(err, abs(fd - g[r, d]))
+    assert err <= 1e-6 * np.abs(g).max(), (err, np.abs(g).max())
+
+
 # --------------------------------------------------------------------------------------
 # 2. volumes: sum of cells + lumen = basal enclosed volume
 # --------------------------------------------------------------------------------------
