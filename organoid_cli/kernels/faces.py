@@ -140,9 +140,6 @@ class FaceBatches(NamedTuple):
     fgam: np.ndarray        # (faces,) line tension gamma_i of a lateral face's junction (OU scheme; else 0)
     eline: np.ndarray       # (faces,) gamma_i (l_a + l_b) of a lateral face (when meta[META_LINE] = 1)
     perim: np.ndarray       # (faces,) perimeter L of the face (with the perimeter-weighted centre; else unused)
-    gcx: np.ndarray         # (faces,) the centre's share of the face's gradient (scratch of the lane-major
-    gcy: np.ndarray         #   gradient pass, mechanics._gradient_lanes)
-    gcz: np.ndarray
     pres: np.ndarray        # (Nc + 1,) 2 K_cell (V_c - V0_c); entry Nc (no cell) is 0
     lumen_grad: np.ndarray  # (2V, 3) gradient of the lumen volume, dV_lumen/dr (apical rows; basal rows 0)
 
@@ -171,7 +168,7 @@ def new_face_batches(n_faces: int, n_slots: int, n_cells: int, n_rows: int) -> F
                np.zeros(n_slots, dtype=np.uint64)]
     faces_i = [np.zeros(n_faces, dtype=np.int64)] + [np.zeros(n_faces, dtype=np.uint64) for _ in range(3)]
     slots_f = [np.zeros(n_slots) for _ in range(6)]
-    faces_f = [np.zeros(n_faces) for _ in range(15)]
+    faces_f = [np.zeros(n_faces) for _ in range(12)]
     return FaceBatches(np.zeros(5, dtype=np.int64), *groups, *slots_u, *faces_i, *slots_f, *faces_f,
                        np.zeros(n_cells + 1), np.zeros((n_rows, 3)))
 

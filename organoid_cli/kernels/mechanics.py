@@ -242,72 +242,6 @@ def _group_gradient(m, nf, s0, f0, xs, ys, zs, cx, cy, cz, sx, sy, sz, hgam, pco
             eline[f] = _quad_line_tension(nf, s0, i, xs, ys, zs, fgam[f], dx, dy, dz)
 
 
-@njit(cache=True, fastmath=EXACT_LANES, error_model="numpy", inline="always")
-def _lane_triangle(nf, a, b, f0, xs, ys, zs, cx, cy, cz, hgam, pcoef, area2, gcx, gcy, gcz, dx, dy, dz,
-                   first, last):
-    """Triangle k of every face of a group, the lanes the inner loop: the fan triangle from
-    ring vertex k (slots from ``a``) to k + 1 (slots from ``b``) around the centre c.
-
-    Same terms as :func:`_fan_triangles`: vertex k gets a_{k+1} x W_k, vertex k + 1
-    gets W_k x a_k (W_k = hg m_k / |m_k| + w c), |m_k| goes to ``area2`` and both
-    terms to the centre's running sum ``gcx``, ``gcy``, ``gcz``.  With ``first``
-    (k = 0) those three and both slots are written, not added to; otherwise slot k is
-    added to (triangle k - 1 wrote it) and slot k + 1 written, except with ``last``
-    (k = m - 1, whose vertex k + 1 is slot 0, written by triangle 0) where it is added
-    to.  ``first`` and ``last`` are compile-time constants in every call.
-    """
-    for i in range(nf):
-        f = f0 + i
-        ccx = cx[f]
-        ccy = cy[f]
-        ccz = cz[f]
-        w = pcoef[f]
-        ux = xs[a + i] - ccx
-        uy = ys[a + i] - ccy
-        uz = zs[a + i] - ccz
-        vx = xs[b + i] - ccx
-        vy = ys[b + i] - ccy
-        vz = zs[b + i] - ccz
-        nx = uy * vz - uz * vy
-        ny = uz * vx - ux * vz
-        nz = ux * vy - uy * vx
-        ln = np.sqrt(nx * nx + ny * ny + nz * nz)
-        sc = hgam[f] / ln if ln > 0.0 else 0.0  # a zero-area triangle has no area gradient
-        hx = sc * nx + w * ccx
-        hy = sc * ny + w * ccy
-        hz = sc * nz + w * ccz
-        dax = vy * hz - vz * hy
-        day = vz * hx - vx * hz
-        daz = vx * hy - vy * hx
-        dbx = hy * uz - hz * uy
-        dby = hz * ux - hx * uz
-        dbz = hx * uy - hy * ux
-        if first:
-            area2[f] = ln
-            gcx[f] = dax + dbx
-            gcy[f] = day + dby
-            gcz[f] = daz + dbz
-            dx[a + i] = dax
-            dy[a + i] = day
-            dz[a + i] = daz
-        else:
-            area2[f] += ln
-            gcx[f] += dax + dbx
-            gcy[f] += day + dby
-            gcz[f] += daz + dbz
-            dx[a + i] += dax
-            dy[a + i] += day
-            dz[a + i] += daz
-        if last:
-            dx[b + i] += dbx
-            dy[b + i] += dby
-            dz[b + i] += dbz
-        else:
-            dx[b + i] = dbx
-            dy[b + i] = dby
-            dz[b + i] = dbz
-
-
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def _line_energy(fb):
     """w_gamma = sum of ``fb.eline`` over the quad group (the lateral faces), after the
@@ -322,17 +256,13 @@ def _line_energy(fb):
 
 
 # The passes over the groups.  Each heavy pass is its own compiled function (compiled
-# with EXACT_LANES, whatever its caller's flags).  The geometry pass is compiled once per
-# ring size that occurs often (4: the lateral quads; 5, 6, 7: most cells; ``m`` a
-# literal, so the ring loop unrolls and the loop over the lanes is the innermost one) and
-# once for any other size (m at run time).  The gradient pass, whose fan is several
-# times longer, has fixed passes for m = 4, 5 and 6 (the hexagon vectorises only when
-# the pass is linked into :func:`energy_gradient`; compiled alone it runs as scalar code)
-# and runs every other size lane-major (:func:`_gradient_lanes`): LLVM leaves the fan of
-# a heptagon rolled, and then its lanes run as scalar code.  The loops over the groups are inlined into their caller
-# (``inline``), so that the heavy passes are linked into as few compiled functions as
-# possible: Numba re-optimises and re-generates the machine code of every function it
-# links into each caller, and the cold compile time grows with that depth.
+# with EXACT_LANES, whatever its caller's flags), once per ring size that occurs often
+# (4: the lateral quads; 5, 6, 7: most cells; ``m`` a literal, so the ring loop unrolls
+# and the loop over the lanes is the innermost one) and once for any other size (m at
+# run time).  The loops over the groups are inlined into their caller (``inline``), so
+# that the heavy passes are linked into as few compiled functions as possible: Numba
+# re-optimises and re-generates the machine code of every function it links into each
+# caller, and the cold compile time grows with that depth.
 
 @njit(cache=True, fastmath=EXACT_LANES, error_model="numpy")
 def _geometry_fixed(m, nf, s0, f0, fb):
@@ -348,9 +278,9 @@ def _geometry_any(m, nf, s0, f0, fb):
 
 
 @njit(cache=True, fastmath=EXACT_LANES, error_model="numpy")
-def _geometry_perimeter(m, nf, s0, f0, fb):
+def _geometry_perimeter(m, nf, s0, f0, fb, line):
     """Geometry pass on one group with the perimeter-weighted centre (model.face_centre:
-    perimeter), ring size m at run time.  After the vertex-mean pass
+    perimeter), ring size m at run time; ``line`` is ignored.  After the vertex-mean pass
     (S, and c for a face of zero perimeter), c = sum_k l_k (p_k + p_{k+1}) / (2L),
     l_k = |p_{k+1} - p_k|, L = sum_k l_k into ``fb.perim``."""
     _group_geometry(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz)
@@ -392,48 +322,10 @@ def _gradient_fixed(m, nf, s0, f0, fb):
 
 
 @njit(cache=True, fastmath=EXACT_LANES, error_model="numpy")
-def _gradient_lanes(m, nf, s0, f0, fb):
-    """Gradient pass on one group of ring size m >= 3 (at run time), lane-major: the loop
-    over the triangles k is the outer one and each of its m inner loops runs over the
-    lanes (:func:`_lane_triangle`), so LLVM vectorises it without unrolling the ring
-    (it does not unroll the fan of a heptagon: :func:`_gradient_fixed` with m = 7 runs
-    as scalar code; on the hexagons, where the fixed pass does vectorise inside
-    :func:`energy_gradient`, the lane-major pass measured ~5% slower on the whole
-    step, so it serves the heptagons and the rare sizes; README "Performance").  Then every ring vertex gets (P S / 6 - sum of the triangles'
-    terms) / m, the centre's share, as in :func:`_group_gradient`: the same sums in the
-    same order, per lane.
-    """
-    xs = fb.xs
-    ys = fb.ys
-    zs = fb.zs
-    dx = fb.ax
-    dy = fb.ay
-    dz = fb.az
-    gcx = fb.gcx
-    gcy = fb.gcy
-    gcz = fb.gcz
-    _lane_triangle(nf, s0, s0 + nf, f0, xs, ys, zs, fb.cx, fb.cy, fb.cz, fb.hgam, fb.pcoef, fb.area2,
-                   gcx, gcy, gcz, dx, dy, dz, True, False)
-    for k in range(U1, m - U1):
-        a = s0 + k * nf
-        _lane_triangle(nf, a, a + nf, f0, xs, ys, zs, fb.cx, fb.cy, fb.cz, fb.hgam, fb.pcoef, fb.area2,
-                       gcx, gcy, gcz, dx, dy, dz, False, False)
-    _lane_triangle(nf, s0 + (m - U1) * nf, s0, f0, xs, ys, zs, fb.cx, fb.cy, fb.cz, fb.hgam, fb.pcoef, fb.area2,
-                   gcx, gcy, gcz, dx, dy, dz, False, True)
-    inv = 1.0 / m
-    for i in range(nf):
-        f = f0 + i
-        w = fb.pcoef[f]
-        gcx[f] = (w * fb.sx[f] - gcx[f]) * inv
-        gcy[f] = (w * fb.sy[f] - gcy[f]) * inv
-        gcz[f] = (w * fb.sz[f] - gcz[f]) * inv
-    for k in range(m):
-        a = s0 + k * nf
-        for i in range(nf):
-            f = f0 + i
-            dx[a + i] += gcx[f]
-            dy[a + i] += gcy[f]
-            dz[a + i] += gcz[f]
+def _gradient_any(m, nf, s0, f0, fb):
+    """Gradient pass on one group, ring size m at run time (the rare sizes)."""
+    _group_gradient(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz, fb.hgam,
+                    fb.pcoef, fb.area2, fb.ax, fb.ay, fb.az, False, fb.fgam, fb.eline)
 
 
 @njit(cache=True, fastmath=EXACT_LANES, error_model="numpy")
@@ -518,56 +410,45 @@ def _gradient_perimeter(m, nf, s0, f0, fb, line):
             fb.eline[f] = _quad_line_tension(nf, s0, i, xs, ys, zs, fb.fgam[f], dx, dy, dz)
 
 
-@njit(inline="always")
-def _every_geometry(fb):
-    """Geometry pass over every group: :func:`_geometry_fixed` on the ring sizes 4 to 7,
-    :func:`_geometry_any` on the others; with the perimeter-weighted centre
-    (``fb.meta[META_CENTRE]``) :func:`_geometry_perimeter` on every group."""
-    perimeter = fb.meta[META_CENTRE] == CENTRE_PERIMETER
-    for g in range(fb.meta[0]):
-        m = fb.g_size[g]
-        nf = fb.g_nface[g]
-        s0 = fb.g_slot0[g]
-        f0 = fb.g_face0[g]
-        if perimeter:
-            _geometry_perimeter(m, nf, s0, f0, fb)
-        elif m == 4:
-            _geometry_fixed(4, nf, s0, f0, fb)
-        elif m == 6:
-            _geometry_fixed(6, nf, s0, f0, fb)
-        elif m == 5:
-            _geometry_fixed(5, nf, s0, f0, fb)
-        elif m == 7:
-            _geometry_fixed(7, nf, s0, f0, fb)
-        else:
-            _geometry_any(m, nf, s0, f0, fb)
+def _over_groups(fixed, any_size, quads_line, perimeter):
+    """A loop over every group of the batches, inlined into its caller, that runs one pass
+    per group: ``fixed`` (m a literal) on the ring sizes 4, 5, 6 and 7, ``any_size`` on
+    the others, and ``quads_line`` instead of ``fixed`` on the quad group when its
+    argument ``line`` is true (the OU line tensions, ``fb.meta[META_LINE]``); with the
+    perimeter-weighted centre (``fb.meta[META_CENTRE]``) ``perimeter`` on every group."""
 
-
-@njit(inline="always")
-def _every_gradient(fb, line):
-    """Gradient pass over every group: :func:`_gradient_fixed` on the quads (or, when
-    ``line``, the OU line tensions on, :func:`_gradient_line_quads`), the pentagons and
-    the hexagons, :func:`_gradient_lanes` on every other ring size; with the perimeter-weighted centre
-    (``fb.meta[META_CENTRE]``) :func:`_gradient_perimeter` on every group."""
-    perimeter = fb.meta[META_CENTRE] == CENTRE_PERIMETER
-    for g in range(fb.meta[0]):
-        m = fb.g_size[g]
-        nf = fb.g_nface[g]
-        s0 = fb.g_slot0[g]
-        f0 = fb.g_face0[g]
-        if perimeter:
-            _gradient_perimeter(m, nf, s0, f0, fb, line)
-        elif m == 4:
-            if line:
-                _gradient_line_quads(4, nf, s0, f0, fb)
+    @njit(inline="always")
+    def over_groups(fb, line):
+        if fb.meta[META_CENTRE] == CENTRE_PERIMETER:
+            for g in range(fb.meta[0]):
+                perimeter(fb.g_size[g], fb.g_nface[g], fb.g_slot0[g], fb.g_face0[g], fb, line)
+            return
+        for g in range(fb.meta[0]):
+            m = fb.g_size[g]
+            nf = fb.g_nface[g]
+            s0 = fb.g_slot0[g]
+            f0 = fb.g_face0[g]
+            if m == 4:
+                if line:
+                    quads_line(4, nf, s0, f0, fb)
+                else:
+                    fixed(4, nf, s0, f0, fb)
+            elif m == 6:
+                fixed(6, nf, s0, f0, fb)
+            elif m == 5:
+                fixed(5, nf, s0, f0, fb)
+            elif m == 7:
+                fixed(7, nf, s0, f0, fb)
             else:
-                _gradient_fixed(4, nf, s0, f0, fb)
-        elif m == 6:
-            _gradient_fixed(6, nf, s0, f0, fb)
-        elif m == 5:
-            _gradient_fixed(5, nf, s0, f0, fb)
-        else:
-            _gradient_lanes(m, nf, s0, f0, fb)
+                any_size(m, nf, s0, f0, fb)
+
+    return over_groups
+
+
+#: geometry pass over every group (``line`` is ignored: the geometry has no line term)
+_every_geometry = _over_groups(_geometry_fixed, _geometry_any, _geometry_fixed, _geometry_perimeter)
+#: gradient pass over every group, with the line tensions on the quads when ``line``
+_every_gradient = _over_groups(_gradient_fixed, _gradient_any, _gradient_line_quads, _gradient_perimeter)
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
@@ -592,7 +473,7 @@ def _volumes(pos, n_cells, fb, cell_vol):
     the cell volumes.  Returns the lumen volume (enclosed by the apical faces).
     """
     _gather(pos, fb)
-    _every_geometry(fb)
+    _every_geometry(fb, False)
     cx = fb.cx
     cy = fb.cy
     cz = fb.cz
