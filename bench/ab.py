@@ -1,0 +1,167 @@
+"""Step rate of several versions of the kernels, timed in the same sitting.
+
+    python bench/ab.py [--rounds 8] [--nc 300] [--steps 2000] [--repeats 9] [--k-t1 200]
+                       [--json] REV [REV ...]
+
+Each REV is a git revision of this repository (a commit, a tag, ``HEAD~3``) or ``.`` for
+the working tree as it is.  A revision is checked out once into its own git worktree
+(``--worktrees``, by default ``<tmp>/organoid-ab/<commit>``; kept, so that a later call
+finds its kernels already compiled in the worktree's ``__pycache__``).  Then:
+
+1. one untimed ``organoid bench`` process per version, which compiles its kernels (or
+   loads them) -- a process that compiled the kernels itself runs them about 1.5x slower
+   (README "Performance"), and versions before the warm-up helper (2026-12-22) compile
+   in the benchmarking process;
+2. ``--rounds`` rounds, each running one ``organoid bench --json`` process per version,
+   in turn, so that the machine's drift falls on every version alike.
+
+Printed per version and row (no T1s; with ``--k-t1`` also the row with passive and
+active T1s): the median over the rounds of the per-process median us/step, its range,
+the best process, steps/s of the median, and against the first version the median of
+the per-round ratios and the ratio of the best processes.  The machine is shared and
+noisy: compare medians of several rounds, never single processes.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def cpu_name() -> str:
+    """The CPU's model name (``/proc/cpuinfo``), else the platform's processor string."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown CPU"
+
+
+def _git(*args: str, cwd: Path = REPO) -> str:
+    return subprocess.run(["git", *args], cwd=cwd, check=True, capture_output=True, text=True).stdout.strip()
+
+
+def checkout(rev: str, worktrees: Path) -> tuple[str, Path]:
+    """(label, tree) of ``rev``: ``.`` is the working tree itself; a revision gets (or
+    reuses) a detached worktree ``worktrees/<commit>``.  Raises ValueError for a revision
+    git does not know."""
+    if rev == ".":
+        return "working tree", REPO
+    try:
+        sha = _git("rev-parse", "--verify", "--quiet", f"{rev}^{{commit}}")
+    except subprocess.CalledProcessError:
+        raise ValueError(f"not a git revision of {REPO}: {rev!r}") from None
+    tree = worktrees / sha[:12]
+    if tree.exists():
+        if _git("rev-parse", "HEAD", cwd=tree) != sha:
+            raise ValueError(f"{tree} exists but is not a checkout of {sha[:12]}; remove it")
+    else:
+        worktrees.mkdir(parents=True, exist_ok=True)
+        _git("worktree", "prune")
+        _git("worktree", "add", "--detach", "--force", str(tree), sha)
+    label = rev if rev == sha[:len(rev)] else f"{rev} ({sha[:7]})"
+    return label, tree
+
+
+def bench_once(tree: Path, nc: int, steps: int, repeats: int, k_t1: float) -> list[dict]:
+    """One ``organoid bench --json`` process of the version in ``tree`` (its own package
+    first on the path); returns its rows."""
+    cmd = [sys.executable, "-m", "organoid_cli.cli", "bench", "--nc", str(nc), "--steps", str(steps),
+           "--repeats", str(repeats), "--json"]
+    if k_t1 > 0:
+        cmd += ["--k-t1", repr(k_t1)]
+    env = dict(os.environ, PYTHONPATH=str(tree))
+    done = subprocess.run(cmd, cwd=tree, env=env, capture_output=True, text=True)
+    if done.returncode != 0:
+        tail = (done.stderr.strip().splitlines() or ["(no message)"])[-1]
+        raise RuntimeError(f"organoid bench failed in {tree}: {tail}")
+    return json.loads(done.stdout)
+
+
+def summarise(samples: dict[str, dict[float, list[float]]]) -> list[dict]:
+    """One record per (version, k_T1 row) from ``samples[label][k_t1]`` = the us/step of
+    each round's process (same round order for every version).  The ratios compare each
+    version with the first label's same row: ``ratio_median`` the median of the per-round
+    ratios first / this (> 1: this version is faster), ``ratio_best`` best / best."""
+    labels = list(samples)
+    out = []
+    for label in labels:
+        for k, us in samples[label].items():
+            ref = samples[labels[0]][k]
+            ratios = [a / b for a, b in zip(ref, us)]
+            med = statistics.median(us)
+            out.append(dict(version=label, k_t1=k, processes=len(us), us_median=med, us_min=min(us),
+                            us_max=max(us), steps_per_s=1e6 / med, ratio_median=statistics.median(ratios),
+                            ratio_best=min(ref) / min(us)))
+    return out
+
+
+def table(records: list[dict], first: str) -> str:
+    """Markdown table of :func:`summarise`'s records."""
+    lines = [f"| version | T1s | processes | us/step: median (range) | best | steps/s (median) "
+             f"| {first} / this: paired median, best |",
+             "|---|---|---|---|---|---|---|"]
+    for r in records:
+        t1 = "none" if r["k_t1"] == 0 else f"k_T1 = {r['k_t1']:g}"
+        lines.append(f"| {r['version']} | {t1} | {r['processes']} | {r['us_median']:.1f} "
+                     f"({r['us_min']:.1f} - {r['us_max']:.1f}) | {r['us_min']:.1f} | {r['steps_per_s']:,.0f} "
+                     f"| {r['ratio_median']:.2f}, {r['ratio_best']:.2f} |")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("revs", nargs="+", metavar="REV", help="git revisions, or . for the working tree")
+    p.add_argument("--rounds", type=int, default=8)
+    p.add_argument("--nc", type=int, default=300)
+    p.add_argument("--steps", type=int, default=2000)
+    p.add_argument("--repeats", type=int, default=9)
+    p.add_argument("--k-t1", type=float, default=0.0, help="also time the row with T1s at this active rate")
+    p.add_argument("--worktrees", type=Path, default=Path(tempfile.gettempdir()) / "organoid-ab")
+    p.add_argument("--json", action="store_true", help="print the records as JSON instead of a table")
+    a = p.parse_args(argv)
+    if a.rounds < 1 or a.steps < 1 or a.repeats < 1:
+        print("ab.py: --rounds, --steps and --repeats must be at least 1", file=sys.stderr)
+        return 2
+    try:
+        versions = [checkout(rev, a.worktrees) for rev in a.revs]
+    except ValueError as e:
+        print(f"ab.py: {e}", file=sys.stderr)
+        return 2
+    if len({label for label, _ in versions}) != len(versions):
+        print("ab.py: the same version is named twice", file=sys.stderr)
+        return 2
+    samples: dict[str, dict[float, list[float]]] = {label: {} for label, _ in versions}
+    try:
+        for label, tree in versions:  # warm: compile or load, untimed
+            bench_once(tree, a.nc, min(a.steps, 200), 1, a.k_t1)
+        for rnd in range(a.rounds):
+            for label, tree in versions:
+                for row in bench_once(tree, a.nc, a.steps, a.repeats, a.k_t1):
+                    samples[label].setdefault(float(row["k_t1"]), []).append(float(row["us_per_step"]))
+            print(f"ab.py: round {rnd + 1} of {a.rounds} done", file=sys.stderr)
+    except RuntimeError as e:
+        print(f"ab.py: {e}", file=sys.stderr)
+        return 1
+    records = summarise(samples)
+    if a.json:
+        print(json.dumps(records, indent=2))
+    else:
+        print(f"N_c = {a.nc}, {a.rounds} rounds of one process per version ({a.repeats} x {a.steps} steps "
+              f"each), {cpu_name()}, {os.cpu_count()} logical CPUs\n")
+        print(table(records, versions[0][0]))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
