@@ -20,6 +20,7 @@ SPEC_COLUMNS = {"name": "name", "n_cells": "model.n_cells", "alpha": "model.alph
                 "t_max": "protocol.t_max", "dt": "protocol.dt", "integrator": "protocol.integrator",
                 "t1_length": "t1.length", "t1_resolution": "t1.resolution",
                 "t1_flip_back": "t1.flip_back", "t1_refractory_time": "t1.refractory_time",
+                "t1_active_on": "t1.active_on",
                 "t1_passive_enabled": "t1.passive", "t1_dl": "t1.dl", "t1_rosette_time": "t1.rosette_time",
                 "t1_split_length": "t1.split_length",
                 "position_noise": "initial.position_noise", "face_centre": "model.face_centre",
@@ -29,7 +30,7 @@ SPEC_COLUMNS = {"name": "name", "n_cells": "model.n_cells", "alpha": "model.alph
 #: "n_cells" final_n_cells (n_cells is the spec's initial N_c; they differ in growing runs).
 CATALOG_TRACE_COLUMNS = ("t", "n_cells", "energy", *ENERGY_COLUMNS, "v_lumen", "cell_volume_mean", "reduced_volume",
                          "t1_passive", "t1_active", "t1_refused",
-                         "t1_active_lost", "t1_held", "t1_reverted", "cells_n4", "cells_n5", "cells_n6", "cells_n7",
+                         "t1_active_lost", "t1_active_short", "t1_held", "t1_reverted", "cells_n4", "cells_n5", "cells_n6", "cells_n7",
                          "cells_n8")
 #: trace columns whose catalog column gets the prefix final_ (the bare name means something else)
 FINAL_PREFIXED = ("t", "n_cells")

@@ -86,6 +86,8 @@ class T1Rule:
     flip_back: str = "decreased"  # decreased: l decreased over the last step; hysteresis: also exempt until
     # once >= dl; refractory: also exempt for refractory_time after it formed
     refractory_time: float = 0.1  # [tau_0], the refractory rule only
+    active_on: str = "any"  # any: an active event flips its junction whatever its length; longer_than_dl:
+    # an event on a junction shorter than dl is dropped (the Methods' "junctions longer than the threshold")
     profile: str = "none"  # none | constant | linear | step: k_T1(t) (rate scheme) or sigma(t) (OU scheme)
     k0: float = 0.0  # k_T1^(0), already rescaled with N_c if asked [1/tau_0]
     t_max: float = 0.0  # T of the linear and step profiles (activity.duration, else protocol.t_max)
@@ -143,8 +145,10 @@ class T1Rule:
                         f"at t = 0, then the exact transition every {self.ou_dt:g} (sigma at the interval's "
                         f"midpoint); a junction a rosette leaves draws gamma from N(0, sigma(t)^2)")
         else:
+            on = ("uniform junction" if self.active_on == "any" else
+                  f"uniform junction, an event on a junction with l < {self.dl:g} dropped")
             activity = (f"active T1s as a Poisson process of rate k_T1(t) (profile {self.profile}, "
-                        f"k0 = {self.k0:g}, next-event sampling, uniform junction)")
+                        f"k0 = {self.k0:g}, next-event sampling, {on})")
         return (f"threshold scheme: {passive}; {activity}; "
                 f"refused if a cell losing a side has 3 sides or a cell is in a rosette; rosette "
                 f"(merged 4-fold vertex) for {self.rosette_time:g}, {end}")
@@ -195,7 +199,7 @@ class Integrator:
         self.ipar = np.array([int(rule.passive), kp.PROFILES[rule.profile], kp.SCHEMES[scheme],
                               kp.LENGTHS[rule.length], kp.RESOLUTIONS[rule.resolution],
                               kp.FLIP_BACKS[rule.flip_back], int(growth is not None),
-                              kp.ACTIVITY_SCHEMES[rule.activity]], dtype=np.int64)
+                              kp.ACTIVITY_SCHEMES[rule.activity], kp.ACTIVE_ONS[rule.active_on]], dtype=np.int64)
         self.dstate = np.zeros(kp.N_DSTATE)
         self.dstate[kp.D_T] = t0
         self.dstate[kp.D_ENERGY] = np.inf
@@ -417,7 +421,7 @@ class Integrator:
         return {"t1_passive": int(c[kp.C_PASSIVE]), "t1_active": int(c[kp.C_ACTIVE]),
                 "t1_refused": int(c[kp.C_REFUSED]), "t1_active_lost": int(c[kp.C_ACTIVE_LOST]),
                 "n_rosettes": int(c[kp.C_N_ROSETTES]), "t1_held": int(c[kp.C_HELD]),
-                "t1_reverted": int(c[kp.C_REVERTED])}
+                "t1_reverted": int(c[kp.C_REVERTED]), "t1_active_short": int(c[kp.C_ACTIVE_SHORT])}
 
     def growth_counts(self) -> dict[str, int]:
         c = self.counts

@@ -42,10 +42,12 @@ class SimulationResult:
 TRACE_COLUMNS = (
     "t", "phase", "energy", "force_max", *ENERGY_COLUMNS, "v_lumen", "cell_volume_mean", "cell_volume_std",
     "reduced_volume",
-    "k_t1", "sigma", "gamma_sd", "t1_passive", "t1_active", "t1_refused", "t1_active_lost", "n_rosettes", "t1_held", "t1_reverted",
+    "k_t1", "sigma", "gamma_sd", "t1_passive", "t1_active", "t1_refused", "t1_active_lost", "t1_active_short",
+    "n_rosettes", "t1_held", "t1_reverted",
     "n_cells", *[f"cells_n{n}" for n in SIDE_CLASSES], "cells_n13plus",
 )
-INT_COLUMNS = ("phase", "t1_passive", "t1_active", "t1_refused", "t1_active_lost", "n_rosettes", "t1_held",
+INT_COLUMNS = ("phase", "t1_passive", "t1_active", "t1_refused", "t1_active_lost", "t1_active_short", "n_rosettes",
+               "t1_held",
                "t1_reverted", "n_cells",
                *[f"cells_n{n}" for n in SIDE_CLASSES], "cells_n13plus")
 
@@ -122,7 +124,7 @@ def t1_rule(spec):
     act = spec.activity
     return T1Rule(passive=spec.t1.passive, dl=spec.t1.dl, rosette_time=spec.t1.rosette_time,
                   split_length=spec.t1.split_length, length=spec.t1.length,
-                  resolution=spec.t1.resolution, flip_back=spec.t1.flip_back,
+                  resolution=spec.t1.resolution, flip_back=spec.t1.flip_back, active_on=spec.t1.active_on,
                   refractory_time=spec.t1.refractory_time, profile=act.profile,
                   k0=act.k_t1 * act.rate_scale(spec.model.n_cells),
                   t_max=act.duration if act.duration is not None else spec.protocol.t_max,
@@ -247,7 +249,7 @@ class _Recorder:
                           float(vols.mean()), float(vols.std()), reduced_volume(*tissue_midplane_area_volume(tissue)),
                           0.0 if ou else rule.level(t), rule.level(t) if ou else 0.0,
                           float(integrator.gamma[tissue.in_rosette == 0].std()) if ou else 0.0,
-                          c["t1_passive"], c["t1_active"], c["t1_refused"], c["t1_active_lost"],
+                          c["t1_passive"], c["t1_active"], c["t1_refused"], c["t1_active_lost"], c["t1_active_short"],
                           c["n_rosettes"], c["t1_held"], c["t1_reverted"], tissue.n_cells, *census.values()))
         return w
 

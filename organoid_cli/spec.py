@@ -162,6 +162,11 @@ class T1Params(StrictModel):
                                  "junction is exempt for refractory_time after it formed)")
     refractory_time: float = Field(0.1, gt=0.0, description="with flip_back refractory: how long a fresh junction "
                                                             "is exempt from passive T1s [tau_0]")
+    active_on: Literal["any", "longer_than_dl"] = Field(
+        "any", description="junctions an active T1 may flip: any (a uniformly random junction, whatever its "
+                           "length) or longer_than_dl (an event on a junction shorter than dl is dropped: the "
+                           "Methods' 'junctions longer than the threshold undergo the transition with a "
+                           "probability k_T1 dt / E')")
     resolution: Literal["split", "forces", "forces_fastest", "forces_passive"] = Field(
         "split", description="how a rosette ends after rosette_time: split (the new junction, the paper's); forces "
                              "(the new junction if the forces open it, else the old one if they open that, else "

@@ -67,9 +67,9 @@ def _clone(t: Tissue) -> Tissue:
 
 
 def _integrator(tissue, passive=True, k0=0.0, profile="constant", seed=0, t_max=1.0, split=SPLIT, length="mean",
-                flip_back="decreased", refractory_time=0.1, resolution="split"):
-    rule = T1Rule(passive=passive, dl=0.15, split_length=split, profile=profile, k0=k0, t_max=t_max, length=length,
-                  flip_back=flip_back, refractory_time=refractory_time, resolution=resolution)
+                flip_back="decreased", refractory_time=0.1, resolution="split", active_on="any", dl=0.15):
+    rule = T1Rule(passive=passive, dl=dl, split_length=split, profile=profile, k0=k0, t_max=t_max, length=length,
+                  flip_back=flip_back, refractory_time=refractory_time, resolution=resolution, active_on=active_on)
     return Integrator(tissue, MECH, rule, dt=DT, seed=seed, t0=0.0)
 
 
@@ -577,6 +577,56 @@ def test_no_active_attempt_during_pre_relaxation(shell):
     assert pre == (0, 0.0), (
         f"the pre-relaxation step ending at t = 0 made {pre[0]} active attempts and integrated "
         f"{pre[1]:.3g} of rate (k_T1 evaluated at the end of the step, k_t1(0) = k0)")
+
+
+@pytest.mark.parametrize("length", ["mean", "midplane"])
+def test_active_on_longer_than_dl_drops_exactly_the_events_on_short_junctions(shell, length):
+    """t1.active_on longer_than_dl, passive T1s off, k_T1 = 500 for 2000 steps (about 100
+    events), the same seed throughout.  dl above every junction: every event is dropped,
+    the topology stays, and the run is bit-identical to one without activity (a dropped
+    event only draws random numbers).  dl = 1e-9, below every junction, the fresh ones
+    (split to 5e-4) too: the run is bit-identical to active_on any (no event is dropped).  dl at the median junction length, stepping
+    one step at a time: the dropped events match their expectation (each event drops
+    with the step's fraction of free junctions shorter than dl; binomial, 4 sigma), and
+    every kept T1 began on a junction at least dl long (its length before the step)."""
+    from organoid_cli.rearrange import junction_lengths
+
+    lengths = junction_lengths(shell, length)
+    steps = 2000
+    runs = {}
+    for name, dl, active_on, k0 in [("none", 0.15, "any", 0.0), ("above", 1.01 * lengths.max(), "longer_than_dl", 500.0),
+                                    ("below", 1e-9, "longer_than_dl", 500.0), ("any", 1e-9, "any", 500.0)]:
+        integ = _integrator(_clone(shell), passive=False, k0=k0, seed=5, length=length, active_on=active_on, dl=dl)
+        assert integ.advance(steps) == (0, steps)
+        runs[name] = integ
+    above = runs["above"].t1_counts()
+    assert above["t1_active"] == 0 and above["t1_active_lost"] == 0 and above["t1_active_short"] > 50
+    assert _same(_full_state(runs["above"])[:6], _full_state(runs["none"])[:6])  # positions and topology
+    below, any_ = runs["below"].t1_counts(), runs["any"].t1_counts()
+    assert below["t1_active_short"] == 0 and below["t1_active"] > 50
+    assert below == any_ and _same(_full_state(runs["below"]), _full_state(runs["any"]))
+
+    median = float(np.median(lengths))
+    integ = _integrator(_clone(shell), passive=False, k0=500.0, seed=5, length=length,
+                        active_on="longer_than_dl", dl=median)
+    kept_lengths = []
+    expected = variance = 0.0  # of the dropped events: each event drops with p = (short, free junctions) / E
+    for _ in range(steps):
+        before = junction_lengths(integ.tissue, length)
+        in_before = integ.tissue.in_rosette.copy()
+        p = float(np.mean((before < median) & (in_before == 0)))
+        c0 = integ.t1_counts()
+        assert integ.advance(1) == (0, 1)
+        c1 = integ.t1_counts()
+        n_events = sum(c1[k] - c0[k] for k in ("t1_active", "t1_active_lost", "t1_active_short"))
+        expected += n_events * p
+        variance += n_events * p * (1.0 - p)
+        if c1["t1_active"] > c0["t1_active"]:
+            started = np.flatnonzero((integ.tissue.in_rosette == kp.ROSETTE_ACTIVE) & (in_before == 0))
+            kept_lengths.extend(before[started].tolist())
+    c = integ.t1_counts()
+    assert c["t1_active_short"] > 0 and abs(c["t1_active_short"] - expected) <= 4 * math.sqrt(variance), (c, expected)
+    assert kept_lengths and min(kept_lengths) >= median
 
 
 # --------------------------------------------------------------------------------------

@@ -47,7 +47,11 @@ One call advances ``n_steps`` steps without returning to Python.  Each step
 5. active T1s: a Poisson process of total rate k_T1(t) (per unit time) drawn by
    next-event sampling -- the integrated rate is compared with an Exp(1) threshold,
    and each event picks a uniformly random junction, which is the same as a probability
-   k_T1 dt / E per junction and step without a random number per junction;
+   k_T1 dt / E per junction and step without a random number per junction; with
+   ``ipar[I_ACTIVE_ON]`` = ACTIVE_ON_LONGER an event whose junction (not in a rosette) is
+   shorter than dl, by the passive threshold's length measure, is dropped
+   (``counts[C_ACTIVE_SHORT]``), so that only junctions at least dl long flip actively,
+   each with probability k_T1 dt / E, as the Methods state;
 6. after any topology change the face list is rebuilt (no allocation);
 7. growth (``ipar[I_GROWTH]``, MODEL.md "Growth and division"): the V0 of every cell in
    the growing list rises by dt/tau_g (to 2 at most; the step that brings it within half
@@ -80,11 +84,11 @@ from . import mechanics as mk
 from . import rng
 from . import t1 as kt
 from .params import (
-    ACTIVITY_OU, C_ACTIVE, C_ACTIVE_LOST, C_DIVIDE_CELL, C_HELD, C_N_FACES, C_N_GROWING, C_N_ROSETTES, C_ONSETS,
+    ACTIVE_ON_LONGER, ACTIVITY_OU, C_ACTIVE, C_ACTIVE_LOST, C_ACTIVE_SHORT, C_DIVIDE_CELL, C_HELD, C_N_FACES, C_N_GROWING, C_N_ROSETTES, C_ONSETS,
     C_PASSIVE, C_REFUSED, C_REVERTED, D_ENERGY, D_GROW_LAMBDA, D_GROW_TAU, D_LAMBDA, D_RISING,
     D_STEPS, D_T, D_T1_RATE, D_TAU, EXEMPT, FLIP_BACK_HYSTERESIS, FLIP_BACK_REFRACTORY, F_ALPHA,
     F_BETA, F_DL, F_DT, F_K0, F_K_CELL, F_K_LUMEN, F_MAX_STEP, F_REFRACTORY, F_RISE_WINDOW,
-    F_ROSETTE_TIME, F_SPLIT, F_TAU_D, F_TAU_G, F_T_MAX, F_V_LUMEN, I_FLIP_BACK, I_GROWTH, I_LENGTH,
+    F_ROSETTE_TIME, F_SPLIT, F_TAU_D, F_TAU_G, F_T_MAX, F_V_LUMEN, I_ACTIVE_ON, I_FLIP_BACK, I_GROWTH, I_LENGTH,
     I_PASSIVE, I_PROFILE, I_RESOLUTION, I_SCHEME, LENGTH_MIDPLANE, PROFILE_CONSTANT, PROFILE_LINEAR,
     PROFILE_NONE, RESOLUTION_FORCES, RESOLUTION_FORCES_FASTEST, RESOLUTION_FORCES_PASSIVE, ROSETTE_ACTIVE,
     ROSETTE_PASSIVE, SCHEME_LUMEN_IMPLICIT, D_OU_NEXT, F_OU_DT, F_SIGMA0, F_TAU_OU, I_ACTIVITY,
@@ -251,6 +255,7 @@ def run_steps(st, n_steps):
     by_forces = ipar[I_RESOLUTION] == RESOLUTION_FORCES or ipar[I_RESOLUTION] == RESOLUTION_FORCES_FASTEST
     passive_by_forces = ipar[I_RESOLUTION] == RESOLUTION_FORCES_PASSIVE
     fastest = ipar[I_RESOLUTION] == RESOLUTION_FORCES_FASTEST
+    active_longer = ipar[I_ACTIVE_ON] == ACTIVE_ON_LONGER
     hysteresis = ipar[I_FLIP_BACK] == FLIP_BACK_HYSTERESIS
     refractory = ipar[I_FLIP_BACK] == FLIP_BACK_REFRACTORY
     t_refractory = fpar[F_REFRACTORY]
@@ -401,6 +406,14 @@ def run_steps(st, n_steps):
                 lam -= tau
                 tau = rng.exponential(rng_state)
                 e = rng.below(rng_state, n_junctions)
+                if active_longer and in_rosette[e] == 0:
+                    va = junctions[e, 0]
+                    vb = junctions[e, 1]
+                    length = (np.sqrt(kt.junction_midplane_squared_length(pos, n_verts, va, vb)) if midplane
+                              else kt.junction_length(pos, n_verts, va, vb))
+                    if length < dl:  # only junctions at least dl long are active (Methods)
+                        counts[C_ACTIVE_SHORT] += 1
+                        continue
                 if start_rosette(pos, n_verts, rings, n_sides, junctions, n_junctions, alias, in_rosette,
                                  cell_ros, ros_e, ros_cells, ros_t, counts, e, t + rosette_time,
                                  ROSETTE_ACTIVE) == kt.T1_OK:

@@ -13,7 +13,13 @@ F_SIGMA0, F_TAU_OU, F_OU_DT = 16, 17, 18
 N_FPAR = 19
 # integer parameters (ipar)
 I_PASSIVE, I_PROFILE, I_SCHEME, I_LENGTH, I_RESOLUTION, I_FLIP_BACK, I_GROWTH, I_ACTIVITY = 0, 1, 2, 3, 4, 5, 6, 7
-N_IPAR = 8
+I_ACTIVE_ON = 8
+N_IPAR = 9
+# which junctions an active T1 event may flip (ipar[I_ACTIVE_ON]): any junction, or only one
+# at least dl long (the Methods: "junctions longer than the threshold undergo the transition
+# with a probability k_T1 dt / E"; an event on a shorter one is dropped)
+ACTIVE_ON_ANY, ACTIVE_ON_LONGER = 0, 1
+ACTIVE_ONS = {"any": ACTIVE_ON_ANY, "longer_than_dl": ACTIVE_ON_LONGER}
 # activity scheme (ipar[I_ACTIVITY]): active T1 rate k_T1(t), or fluctuating (OU) line tensions sigma(t)
 ACTIVITY_RATE, ACTIVITY_OU = 0, 1
 ACTIVITY_SCHEMES = {"rate": ACTIVITY_RATE, "ou": ACTIVITY_OU}
@@ -51,4 +57,6 @@ C_PASSIVE, C_ACTIVE, C_REFUSED, C_N_ROSETTES, C_N_FACES, C_ACTIVE_LOST, C_HELD, 
 # growth: cells in the growing list, growth onsets so far, the cell the loop returned for (STEP_DIVIDE),
 # divisions done and division attempts refused (the cell waits) -- the last two counted by the Python side
 C_N_GROWING, C_ONSETS, C_DIVIDE_CELL, C_DIVISIONS, C_DIVISION_WAITS = 8, 9, 10, 11, 12
-N_COUNTS = 13
+# active T1 events dropped because their junction was shorter than dl (ipar[I_ACTIVE_ON] = ACTIVE_ON_LONGER)
+C_ACTIVE_SHORT = 13
+N_COUNTS = 14

@@ -29,7 +29,8 @@ TRACE_PANELS = {
     "energy and its terms": ("energy", "e_apical", "e_basal", "e_lateral", "e_cell_volume", "e_lumen_volume",
                              "e_line_tension"),
     "reduced volume v": ("reduced_volume",),
-    "T1 transitions (cumulative)": ("t1_passive", "t1_active", "t1_refused", "t1_active_lost", "t1_reverted"),
+    "T1 transitions (cumulative)": ("t1_passive", "t1_active", "t1_refused", "t1_active_lost", "t1_active_short",
+                                    "t1_reverted"),
     "cells by number of sides": tuple(f"cells_n{n}" for n in range(3, 13)) + ("cells_n13plus",),
 }
 
