@@ -68,7 +68,10 @@ def checkout(rev: str, worktrees: Path) -> tuple[str, Path]:
     else:
         worktrees.mkdir(parents=True, exist_ok=True)
         _git("worktree", "prune")
-        _git("worktree", "add", "--detach", "--force", str(tree), sha)
+        try:
+            _git("worktree", "add", "--detach", "--force", str(tree), sha)
+        except subprocess.CalledProcessError as e:
+            raise ValueError(f"git worktree add {tree} failed: {e.stderr.strip()}") from None
     label = rev if rev == sha[:len(rev)] else f"{rev} ({sha[:7]})"
     return label, tree
 

@@ -30,6 +30,7 @@ import sys
 import time
 from pathlib import Path
 
+
 def _warm_spec(name: str, **blocks) -> dict:
     """A tiny run spec: 32 cells (rescaled lumen), t = 0.02 + 0.1 at dt = 1e-4, trace every
     0.05, with ``blocks`` (spec sections) on top."""

@@ -88,8 +88,9 @@ def test_total_energy_is_sum_of_terms_and_gradient_is_sum_of_term_gradients(geom
 
 
 def test_gradient_matches_central_differences_on_rings_of_every_size():
-    """Rings of 3 to 9 sides: the quads, pentagons and hexagons take the unrolled fan
-    passes, the other sizes the lane-major one (kernels.mechanics._gradient_lanes).
+    """Rings of 3 to 9 sides: sizes 4 to 7 take the fixed-size gradient passes
+    (kernels.mechanics._gradient_fixed), 3, 8 and 9 the run-time-size one
+    (_gradient_any), which the relaxed shells of the other tests never reach.
 
     The 100-cell shell (coordinates perturbed by N(0, 0.03^2), seed 4) after random T1s
     (topology.t1, split 0.1, junctions drawn with seed 3) until it has cells of 3, 7, 8

@@ -406,14 +406,10 @@ def run_steps(st, n_steps):
                 lam -= tau
                 tau = rng.exponential(rng_state)
                 e = rng.below(rng_state, n_junctions)
-                if active_longer and in_rosette[e] == 0:
-                    va = junctions[e, 0]
-                    vb = junctions[e, 1]
-                    length = (np.sqrt(kt.junction_midplane_squared_length(pos, n_verts, va, vb)) if midplane
-                              else kt.junction_length(pos, n_verts, va, vb))
-                    if length < dl:  # only junctions at least dl long are active (Methods)
-                        counts[C_ACTIVE_SHORT] += 1
-                        continue
+                if (active_longer and in_rosette[e] == 0
+                        and kt.junction_measure(pos, n_verts, junctions[e, 0], junctions[e, 1], midplane) < dl):
+                    counts[C_ACTIVE_SHORT] += 1  # only junctions at least dl long are active (Methods)
+                    continue
                 if start_rosette(pos, n_verts, rings, n_sides, junctions, n_junctions, alias, in_rosette,
                                  cell_ros, ros_e, ros_cells, ros_t, counts, e, t + rosette_time,
                                  ROSETTE_ACTIVE) == kt.T1_OK:

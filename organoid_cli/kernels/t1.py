@@ -170,14 +170,20 @@ def junction_length(pos, n_verts, j, k):
 
 
 @njit(cache=True)
+def junction_measure(pos, n_verts, j, k, midplane):
+    """The length the T1 threshold compares with dl, of the junction (j, k)
+    [V_cell^(1/3)]: l = (l_apical + l_basal)/2, or the midplane edge length |m_j - m_k|
+    when ``midplane`` (t1.length)."""
+    if midplane:
+        return np.sqrt(junction_midplane_squared_length(pos, n_verts, j, k))
+    return junction_length(pos, n_verts, j, k)
+
+
+@njit(cache=True)
 def junction_lengths(pos, n_verts, junctions, n_junctions, out, midplane=False):
-    """Junction length of every junction into ``out``: l = (l_apical + l_basal)/2, or the
-    midplane edge length |m_j - m_k| when ``midplane``."""
+    """Junction length of every junction into ``out`` (:func:`junction_measure`)."""
     for e in range(n_junctions):
-        if midplane:
-            out[e] = np.sqrt(junction_midplane_squared_length(pos, n_verts, junctions[e, 0], junctions[e, 1]))
-        else:
-            out[e] = junction_length(pos, n_verts, junctions[e, 0], junctions[e, 1])
+        out[e] = junction_measure(pos, n_verts, junctions[e, 0], junctions[e, 1], midplane)
 
 
 @njit(cache=True)
