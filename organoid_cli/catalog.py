@@ -18,6 +18,7 @@ SPEC_COLUMNS = {"name": "name", "n_cells": "model.n_cells", "alpha": "model.alph
                 "v_lumen_target": "model.v_lumen", "k_t1": "activity.k_t1", "profile": "activity.profile",
                 "activity_scheme": "activity.scheme", "sigma0": "activity.sigma",
                 "t_max": "protocol.t_max", "dt": "protocol.dt", "integrator": "protocol.integrator",
+                "unstable_retries": "protocol.unstable_retries",
                 "t1_length": "t1.length", "t1_resolution": "t1.resolution",
                 "t1_flip_back": "t1.flip_back", "t1_refractory_time": "t1.refractory_time",
                 "t1_active_on": "t1.active_on",
@@ -89,7 +90,7 @@ def build_catalog(files: Iterable[str | Path], manifest: dict | None = None, roo
         taken.add(col)
     columns = ["run_id", "status", "message", "index", *(["refine_level"] if level_of else []), *axis_cols,
                "replica", *SPEC_COLUMNS, "k_t1_effective",
-               *[trace_catalog_column(c) for c in CATALOG_TRACE_COLUMNS], "steps", "wall_s", "version",
+               *[trace_catalog_column(c) for c in CATALOG_TRACE_COLUMNS], "dt_used", "steps", "wall_s", "version",
                "created", "file"]
     rows = []
     found = set()
@@ -116,6 +117,8 @@ def build_catalog(files: Iterable[str | Path], manifest: dict | None = None, roo
         activity = s["spec"].get("activity", {})
         row["k_t1_effective"] = (activity.get("k_t1", 0.0) * ActivityParams.model_validate(activity)
                                  .rate_scale(s["spec"]["model"]["n_cells"])) if activity else None
+        dt_used = (s.get("rules") or {}).get("dt_used")  # a file from before the retries: the spec's dt
+        row["dt_used"] = float(dt_used) if dt_used is not None else row["dt"]
         last = s.get("last", {})
         for c in CATALOG_TRACE_COLUMNS:
             row[trace_catalog_column(c)] = last.get(c)

@@ -180,7 +180,9 @@ def model_rules(spec, flips: int) -> dict[str, str]:
                         "off (run to t_max)"),
         "instability": (f"stop when energy/gradient non-finite, dt*|grad| > {spec.protocol.max_step}, "
                         f"energy rising in over 1/4 of a {spec.protocol.rise_window}-step window, or a T1 storm "
-                        f"(more than one T1 per step averaged over that window)"),
+                        f"(more than one T1 per step averaged over that window)"
+                        + (f"; an unstable run is rerun from its start at half the step, up to "
+                           f"{spec.protocol.unstable_retries} time(s)" if spec.protocol.unstable_retries else "")),
     }
 
 
@@ -272,7 +274,52 @@ class _Recorder:
 
 
 def simulate(spec, progress=None) -> SimulationResult:
-    """Run one spec: initial shell -> pre-relaxation (k_T1 = 0) -> main phase.
+    """Run one spec (:func:`simulate_at_dt`), rerun at half the step while it stops unstable.
+
+    With ``protocol.unstable_retries`` = n > 0 a run that stops with status "unstable"
+    is rerun from its start at dt/2, dt/4, ... up to n times; the first attempt that
+    does not stop unstable (or the last one) is the result.  Each attempt is the
+    deterministic run of the spec at its dt, so the result depends only on the spec.
+    The result's ``rules`` name the step it was computed with (``dt_used``) and each
+    earlier attempt's stop (``retries``); its ``steps`` and ``wall_s`` count every
+    attempt, and its message ends with the retries.  The stored spec is the one asked
+    for (its protocol.dt is the first attempt's).
+    """
+    import time
+
+    from .warmup import ensure_warm
+
+    ensure_warm()  # compile in a helper process: kernels compiled here would run 1.5x slower
+    t_start = time.perf_counter()
+    retries: list[str] = []
+    steps = 0
+    for attempt in range(spec.protocol.unstable_retries + 1):
+        dt = spec.protocol.dt / 2 ** attempt
+        run_spec = spec if attempt == 0 else with_dt(spec, dt)
+        result = simulate_at_dt(run_spec, progress)
+        steps += result.steps
+        if result.status != "unstable" or attempt == spec.protocol.unstable_retries:
+            break
+        retries.append(f"dt = {dt:g}: {result.message} ({result.steps} steps)")
+    result.steps = steps
+    result.wall_s = time.perf_counter() - t_start
+    result.rules["dt_used"] = f"{dt:g}"
+    if spec.protocol.unstable_retries:
+        result.rules["retries"] = "; ".join(retries) if retries else "none"
+    if retries:
+        note = f"after {len(retries)} unstable attempt(s) at dt = " + ", ".join(
+            f"{spec.protocol.dt / 2 ** k:g}" for k in range(len(retries))) + f"; this one at dt = {dt:g}"
+        result.message = f"{result.message} ({note})" if result.message else note
+    return result
+
+
+def with_dt(spec, dt: float):
+    """The spec with protocol.dt replaced (a halved step keeps every time a whole number of steps)."""
+    return spec.model_copy(update={"protocol": spec.protocol.model_copy(update={"dt": dt})})
+
+
+def simulate_at_dt(spec, progress=None) -> SimulationResult:
+    """Run one spec at its protocol.dt: initial shell -> pre-relaxation (k_T1 = 0) -> main phase.
 
     ``progress(t_done, t_total)`` is called after every compiled chunk (at most
     :func:`chunk_steps` steps, so also between trace rows far apart).  The run stops
@@ -288,9 +335,6 @@ def simulate(spec, progress=None) -> SimulationResult:
     from .dynamics import STEP_MESSAGES, TARGET_REACHED, Integrator, Mechanics
     from .kernels import params as kp
     from .kernels.params import D_T
-    from .warmup import ensure_warm
-
-    ensure_warm()  # compile in a helper process: kernels compiled here would run 1.5x slower
     t_start = time.perf_counter()
     m, p, o = spec.model, spec.protocol, spec.output
     tissue, flips = initial_tissue(spec)

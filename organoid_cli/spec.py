@@ -121,6 +121,10 @@ class ProtocolParams(StrictModel):
         1e-7, gt=0.0, description="converged: |w(t) - w(t - window)| <= converge_energy |w(t)|")
     converge_displacement: float = Field(
         1e-3, gt=0.0, description="converged: no vertex moved farther than this over the window [V_cell^(1/3)]")
+    unstable_retries: int = Field(
+        0, ge=0, le=4, description="a run that stops unstable is rerun from its start at half the previous dt, "
+                                   "up to this many times (0: the unstable run is the result); the dt of the "
+                                   "result is recorded (rules dt_used, catalog dt_used)")
 
     @model_validator(mode="after")
     def _dt_small(self) -> "ProtocolParams":
@@ -129,6 +133,11 @@ class ProtocolParams(StrictModel):
         for name in ("t_pre", "t_max"):
             check_multiple(getattr(self, name), self.dt, f"protocol.{name}")
         return self
+
+    @property
+    def finest_dt(self) -> float:
+        """The smallest time step a run may take: dt halved once per allowed retry."""
+        return self.dt / 2 ** self.unstable_retries
 
 
 class InitialParams(StrictModel):
@@ -288,9 +297,10 @@ class RunSpec(StrictModel):
         intervals = [("protocol.t_max", p.t_pre + p.t_max, " (t_pre + t_max)"), ("output.trace_dt", self.output.trace_dt, ""),
                      ("output.snapshot_dt", self.output.snapshot_dt or 0.0, ""), ("activity.ou_dt", self.activity.ou_dt, "")]
         for name, interval, what in intervals:
-            if interval / p.dt > lim.max_steps:
-                raise _over_limit(name, interval / p.dt, "limits.max_steps", lim.max_steps,
-                                  f" time steps{what} at dt = {p.dt:g}")
+            if interval / p.finest_dt > lim.max_steps:
+                raise _over_limit(name, interval / p.finest_dt, "limits.max_steps", lim.max_steps,
+                                  f" time steps{what} at dt = {p.finest_dt:g}"
+                                  + (" (protocol.dt halved by protocol.unstable_retries)" if p.unstable_retries else ""))
         if self.activity.scheme == "rate":
             a = self.activity
             check_active_rate(a.k_t1 * a.rate_scale(self.model.n_cells), p.dt, n_junctions(self.model.n_cells))

@@ -72,6 +72,8 @@ DEEP = "[" * 3000 + "]" * 3000
     (["protocol.t_max=1e300"], "limits.max_steps"),                                     # 5
     (["initial.thomson_starts=100000"], "limits.max_thomson_starts"),                    # 1
     (["protocol.dt=1e-300"], "limits.max_steps"),                                       # 9
+    (["protocol.unstable_retries=5"], "protocol.unstable_retries"),                     # 5
+    (["protocol.t_max=20000", "protocol.unstable_retries=4"], "halved by protocol.unstable_retries"),  # 5
     (["protocol.t_pre=0", "protocol.t_max=0", "protocol.dt=1e-300"], "output.trace_dt"),  # 9
     (["seed=18446744073709551616"], "seed"),                                            # 10
     (["initial.shell_seed=18446744073709551616"], "initial.shell_seed"),                # 10

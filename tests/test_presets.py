@@ -33,6 +33,7 @@ RUN_COUNTS = {
     "grid_k0_nc300": 6,
     "fig1e_refined": sum(1 for i in range(13) for j in range(13) if i + j <= 12),  # 0.1 + 0.2 i, level 0
     "fig1e_fast": sum(1 for i in range(13) for j in range(13) if i + j <= 12),  # the same level 0
+    "fig1e_coarse": sum(1 for i in range(7) for j in range(7) if i + j <= 6),  # 0.1 + 0.4 i, level 0
     "dt_study_nc100": 4 * 2 * 5,  # Fig. 1d points x (Euler 1e-4, lumen-implicit 5e-4) x seeds 1-5
     "dt_study_nc300": 4 * 2 * 5,
     "suppfig4b": 5 * 3,
@@ -285,6 +286,24 @@ def test_fig1e_fast_is_fig1e_refined_with_the_implicit_lumen_step_refined_to_0_1
             d.pop("name")
             d["protocol"].pop("integrator")
             d["protocol"].pop("dt")
+        assert a == b
+
+
+def test_fig1e_coarse_is_fig1e_refined_from_a_0_4_grid_refined_to_0_2():
+    """Fig. 1e with the default step on one session's budget: the fig1e_refined runs (Euler
+    at dt = 1e-4, the early stop) at the points of a 0.4 grid, which are 0.2-grid points of
+    fig1e_refined and fig1e_fast, refined once, to 0.2; nothing else differs."""
+    sweep, runs = expand("fig1e_coarse")
+    _, ref_runs = expand("fig1e_refined")
+    grid = sweep.refine_grid()
+    assert grid.levels == 1 and grid.step == (0.4, 0.4) and grid.n == (7, 7)
+    twin = {pair(r): r for r in ref_runs}
+    assert len(runs) == 28 and all(pair(r) in twin for r in runs)
+    for r in runs:
+        a, b = r.spec.model_dump(), twin[pair(r)].spec.model_dump()
+        assert (a["protocol"]["integrator"], a["protocol"]["dt"]) == ("euler", 1e-4)
+        a.pop("name")
+        b.pop("name")
         assert a == b
 
 

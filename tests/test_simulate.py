@@ -131,6 +131,49 @@ def test_growing_instability_is_caught_before_positions_blow_up():
     assert w == pytest.approx(r.trace["energy"][-1], rel=1e-12)
 
 
+def test_an_unstable_run_is_rerun_at_half_the_step():
+    """protocol.unstable_retries: the dt = 5e-3 run above stops after 31 steps; with one
+    retry allowed it is rerun from the start at 2.5e-3, which finishes, and the result is
+    that run bit for bit (trace, final shape), with the step it used, the first
+    attempt's stop and both attempts' steps recorded.  With the retry the message says
+    so; without one the result is the unstable run."""
+    spec = _spec(protocol__dt=5e-3, protocol__t_max=2.0, output__trace_dt=0.1, protocol__unstable_retries=2)
+    r = simulate(spec)
+    direct = simulate(_spec(protocol__dt=2.5e-3, protocol__t_max=2.0, output__trace_dt=0.1))
+    assert r.status == direct.status == "finished"
+    assert list(r.trace) == list(direct.trace)
+    for c in direct.trace:
+        assert np.array_equal(r.trace[c], direct.trace[c]), c
+    assert np.array_equal(r.apical, direct.apical) and np.array_equal(r.basal, direct.basal)
+    assert r.rules["dt_used"] == "0.0025" and direct.rules["dt_used"] == "0.0025"
+    assert r.rules["retries"].startswith("dt = 0.005: unstable at t = ")
+    assert STEP_MESSAGES[mk.STEP_T1_STORM] in r.rules["retries"] and "(31 steps)" in r.rules["retries"]
+    assert r.steps == 31 + direct.steps and direct.steps == int(round(2.5 / 2.5e-3))
+    assert r.message == "after 1 unstable attempt(s) at dt = 0.005; this one at dt = 0.0025"
+    assert "rerun from its start at half the step, up to 2 time(s)" in r.rules["instability"]
+    assert "retries" not in direct.rules  # no retries allowed: nothing to record
+    assert spec.protocol.dt == 5e-3  # the spec asked for is left as it was
+
+
+def test_retries_stop_at_the_limit_and_leave_stable_runs_alone(relaxed_run):
+    """A run that is unstable at every step tried ends unstable after the allowed
+    retries, at the last dt; a run that does not stop unstable runs once, unchanged."""
+    r = simulate(spec_from_dict({
+        "model": {"n_cells": 32, "v_lumen": 100.0},
+        "protocol": {"t_pre": 0.5, "t_max": 1.0, "dt": 1e-3, "unstable_retries": 1},
+        "output": {"trace_dt": 0.1},
+    }))
+    assert r.status == "unstable" and r.rules["dt_used"] == "0.0005"
+    assert r.rules["retries"].startswith("dt = 0.001: unstable at t = ")
+    assert "dt = 0.0005 is likely too large" in r.message
+    assert r.message.endswith("(after 1 unstable attempt(s) at dt = 0.001; this one at dt = 0.0005)")
+    again = simulate(_spec(protocol__unstable_retries=3))
+    assert again.status == "finished" and again.rules["retries"] == "none" and again.rules["dt_used"] == "0.0001"
+    assert again.steps == relaxed_run.steps
+    for c in relaxed_run.trace:
+        assert np.array_equal(again.trace[c], relaxed_run.trace[c]), c
+
+
 def test_one_step_is_explicit_euler():
     """t_pre = 0, t_max = dt: exactly one step r <- r - dt grad w from the initial shell
     (spherical_shell(100) at the rescaled lumen; no junction of it is below

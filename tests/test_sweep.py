@@ -284,6 +284,8 @@ def test_catalog_is_rebuilt_from_the_run_files(tmp_path):
                                                                                t1["length"])
         assert row["t1_passive_enabled"] == t1["passive"] and row["t1_refractory_time"] == t1["refractory_time"]
         assert row["face_centre"] == run["spec"]["model"]["face_centre"] == "vertex_mean"
+        assert row["unstable_retries"] == run["spec"]["protocol"]["unstable_retries"] == 0
+        assert row["dt_used"] == row["dt"] == float(run["rules"]["dt_used"])  # the step of the result
         assert row["energy"] == pytest.approx(run["trace"]["energy"][-1], rel=1e-9)
         assert row["e_lateral"] == pytest.approx(run["trace"]["e_lateral"][-1], rel=1e-9)
         assert row["reduced_volume"] == pytest.approx(run["trace"]["reduced_volume"][-1], rel=1e-9)
