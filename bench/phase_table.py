@@ -1,12 +1,17 @@
 """The phase diagram of a results directory as a Markdown grid, for docs/validation.
 
-    python bench/phase_table.py results/NAME [--k-t1 K] [--level L]
+    python bench/phase_table.py results/NAME [--k-t1 K] [--level L] [--against OTHER.csv]
 
 Rows: beta (largest first); columns: alpha; each cell the run's label (the most common
 over replicas) and its reduced volume, or the status of a run without a shape
 (unstable, pending); with ``--level`` only the points of that refinement level
 (catalog column refine_level, a refined sweep).  Reads the catalog the way `organoid plot phase-diagram` does
 (organoid_cli.plot.data.load_catalog, non-physical shapes kept and labelled so).
+
+With ``--against`` a catalog CSV of another campaign over the same plane (e.g. the same
+diagram with another time step; columns alpha, beta, status, label,
+shape_reduced_volume, energy), a second table follows: every point in both, side by
+side (label and v as in the grid, the final energy, and whether the cells agree).
 """
 from __future__ import annotations
 
@@ -49,15 +54,51 @@ def grid(df, k_t1: float | None = None, level: int | None = None) -> str:
     return "\n".join(lines)
 
 
+def _point_rows(df, a: float, b: float):
+    return df[np.isclose(df["alpha"], a) & np.isclose(df["beta"], b)]
+
+
+def _energy_text(rows) -> str:
+    shaped = rows[rows["status"].isin(["finished", "converged"])]
+    return f"{shaped['energy'].mean():.3f}" if len(shaped) and "energy" in shaped else ""
+
+
+def against(df, other, k_t1: float | None = None, level: int | None = None) -> str:
+    """The points of ``df`` (filtered as in :func:`grid`) that ``other`` has too, one row
+    each: alpha, beta, cell text and energy in both, and "yes" when the cell texts
+    (label and v to two decimals, or the status) are the same."""
+    if k_t1 is not None:
+        df = df[np.isclose(df["k_t1"], k_t1)]
+    if level is not None:
+        df = df[df["refine_level"] == level]
+    pts = sorted({(round(a, 9), round(b, 9)) for a, b in zip(df["alpha"], df["beta"])})
+    lines = ["| alpha | beta | this | E | other | E (other) | same |", "|---|---|---|---|---|---|---|"]
+    for a, b in pts:
+        theirs = _point_rows(other, a, b)
+        if not len(theirs):
+            continue
+        ours = _point_rows(df, a, b)
+        mine, their = cell_text(ours), cell_text(theirs)
+        lines.append(f"| {a:g} | {b:g} | {mine} | {_energy_text(ours)} | {their} | {_energy_text(theirs)} | "
+                     f"{'yes' if mine == their else 'no'} |")
+    return "\n".join(lines)
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("results")
     ap.add_argument("--k-t1", type=float, default=None)
     ap.add_argument("--level", type=int, default=None)
+    ap.add_argument("--against", default=None, help="catalog CSV of another campaign: a side-by-side table")
     args = ap.parse_args(argv)
     df = build_results_catalog(args.results)
     print(grid(df, args.k_t1, args.level))
     print()
+    if args.against:
+        import pandas as pd
+
+        print(against(df, pd.read_csv(args.against), args.k_t1, args.level))
+        print()
     print("labels: " + ", ".join(f"{SHORT.get(k, k)} = {k}" for k in SHORT))
 
 

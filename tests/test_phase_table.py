@@ -37,3 +37,24 @@ def test_grid_of_one_refinement_level():
                  refine_level=1)]
     assert phase_table.grid(pd.DataFrame(rows), level=0).splitlines()[0] == "| beta \\ alpha | 0.5 |"
     assert phase_table.grid(pd.DataFrame(rows), level=1).splitlines()[2] == "| 0.5 | pending |"
+
+
+def test_against_lists_the_shared_points_side_by_side():
+    """--against: only the points both catalogs have, each with its cell text and mean
+    energy of the shaped runs, and whether the cells agree (label and v to 2 decimals, or
+    the status)."""
+    ours = pd.DataFrame([dict(alpha=0.5, beta=0.5, status="finished", label="budded", shape_reduced_volume=0.801,
+                              energy=900.0, k_t1=0.0),
+                         dict(alpha=0.5, beta=0.9, status="unstable", label=None, shape_reduced_volume=None,
+                              energy=None, k_t1=0.0),
+                         dict(alpha=0.9, beta=0.5, status="converged", label="spherical", shape_reduced_volume=0.95,
+                              energy=950.5, k_t1=0.0)])
+    theirs = pd.DataFrame([dict(alpha=0.5, beta=0.5, status="converged", label="budded", shape_reduced_volume=0.799,
+                                energy=900.25),
+                           dict(alpha=0.5, beta=0.9, status="finished", label="stomatocyte",
+                                shape_reduced_volume=0.7, energy=910.0)])
+    text = phase_table.against(ours, theirs).splitlines()
+    assert text[0] == "| alpha | beta | this | E | other | E (other) | same |"
+    assert text[2] == "| 0.5 | 0.5 | bud 0.80 | 900.000 | bud 0.80 | 900.250 | yes |"
+    assert text[3] == "| 0.5 | 0.9 | unstable |  | sto 0.70 | 910.000 | no |"
+    assert len(text) == 4  # (0.9, 0.5) is not in the other catalog
