@@ -277,7 +277,7 @@ def divide_cell(tissue: Tissue, c: int, i: int, j: int):
 
     row_map = np.arange(2 * nv, dtype=np.int64)
     row_map[nv:] += 2
-    out = Tissue(new_pos, rings, n_sides, junctions, v0, alias, in_rosette, tissue.face_centre)
+    out = Tissue(new_pos, rings, n_sides, junctions, v0, alias, in_rosette, tissue.face_centre, tissue.collapse)
     dmap = DivisionMap(junction_map, rows[[i, j]].astype(np.int64), halves, new_junction,
                        np.array([p, q], dtype=np.int64), np.array([a_cell, b_cell], dtype=np.int64),
                        np.array([d_i, d_j], dtype=np.int64), row_map)

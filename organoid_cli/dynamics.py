@@ -88,6 +88,8 @@ class T1Rule:
     refractory_time: float = 0.1  # [tau_0], the refractory rule only
     active_on: str = "any"  # any: an active event flips its junction whatever its length; longer_than_dl:
     # an event on a junction shorter than dl is dropped (the Methods' "junctions longer than the threshold")
+    collapse: str = "both"  # both: a T1 merges the apical and the basal pair; apical: the apical pair only
+    # (the Methods' "the two apical vertices ... are first moved to the average"), the basal pair stays put
     profile: str = "none"  # none | constant | linear | step: k_T1(t) (rate scheme) or sigma(t) (OU scheme)
     k0: float = 0.0  # k_T1^(0), already rescaled with N_c if asked [1/tau_0]
     t_max: float = 0.0  # T of the linear and step profiles (activity.duration, else protocol.t_max)
@@ -149,9 +151,13 @@ class T1Rule:
                   f"uniform junction, an event on a junction with l < {self.dl:g} dropped")
             activity = (f"active T1s as a Poisson process of rate k_T1(t) (profile {self.profile}, "
                         f"k0 = {self.k0:g}, next-event sampling, {on})")
+        merged = ("the apical and the basal pair each merged at its midpoint" if self.collapse == "both" else
+                  "the apical pair merged at its midpoint, the basal pair left where it is (only the basal "
+                  "network reconnected; the junction's lateral face the triangle (a_j, b_k, b_j)), and only the "
+                  "apical pair split at the end")
         return (f"threshold scheme: {passive}; {activity}; "
                 f"refused if a cell losing a side has 3 sides or a cell is in a rosette; rosette "
-                f"(merged 4-fold vertex) for {self.rosette_time:g}, {end}")
+                f"(merged 4-fold vertex: {merged}) for {self.rosette_time:g}, {end}")
 
 
 class Integrator:
@@ -169,6 +175,14 @@ class Integrator:
         from .protocol import check_active_rate
 
         check_active_rate(rule.k0 if rule.activity == "rate" else 0.0, dt, tissue.n_junctions, "k_T1")
+        if rule.collapse != "both" and (rule.resolution != "split" or rule.activity != "rate"):
+            raise ValueError(f"t1.collapse '{rule.collapse}' needs t1.resolution 'split' and the rate scheme "
+                             f"(the force-decided trials and the OU line tensions assume both pairs collapsed)")
+        if tissue.collapse != rule.collapse:  # what the tissue's rosettes merge is the rule's
+            if np.any(tissue.in_rosette != 0):
+                raise ValueError("the tissue has open rosettes of another collapse rule")
+            tissue.collapse = rule.collapse
+            tissue.topology_changed()
         self.tissue = tissue
         self.growth = growth
         self.mechanics = mechanics
@@ -199,7 +213,8 @@ class Integrator:
         self.ipar = np.array([int(rule.passive), kp.PROFILES[rule.profile], kp.SCHEMES[scheme],
                               kp.LENGTHS[rule.length], kp.RESOLUTIONS[rule.resolution],
                               kp.FLIP_BACKS[rule.flip_back], int(growth is not None),
-                              kp.ACTIVITY_SCHEMES[rule.activity], kp.ACTIVE_ONS[rule.active_on]], dtype=np.int64)
+                              kp.ACTIVITY_SCHEMES[rule.activity], kp.ACTIVE_ONS[rule.active_on],
+                              kp.COLLAPSES[rule.collapse]], dtype=np.int64)
         self.dstate = np.zeros(kp.N_DSTATE)
         self.dstate[kp.D_T] = t0
         self.dstate[kp.D_ENERGY] = np.inf
@@ -396,11 +411,11 @@ class Integrator:
         if not self.n_rosettes:
             return tis.to_csr()
         copy = Tissue(tis.pos.copy(), tis.rings.copy(), tis.n_sides.copy(), tis.junctions.copy(),
-                      tis.v0_cell.copy(), tis.alias.copy(), tis.in_rosette.copy(), tis.face_centre)
+                      tis.v0_cell.copy(), tis.alias.copy(), tis.in_rosette.copy(), tis.face_centre, tis.collapse)
         kr.resolve_all(copy.pos, copy.n_verts, copy.rings, copy.n_sides, copy.junctions, copy.alias,
                        copy.in_rosette, self.cell_ros.copy(), self.ros_e.copy(), self.ros_cells.copy(),
                        self.ros_t.copy(), self.counts.copy(), self.rule.split_length, np.zeros((4, 3)),
-                       self.prev_len.copy())
+                       self.prev_len.copy(), tis.collapse == "both")
         return copy.to_csr()
 
     def resolve_rosettes(self) -> None:
@@ -410,7 +425,8 @@ class Integrator:
         if self.n_rosettes:
             kr.resolve_all(tis.pos, tis.n_verts, tis.rings, tis.n_sides, tis.junctions, tis.alias,
                            tis.in_rosette, self.cell_ros, self.ros_e, self.ros_cells, self.ros_t,
-                           self.counts, self.rule.split_length, self.work, self.prev_len)
+                           self.counts, self.rule.split_length, self.work, self.prev_len,
+                           tis.collapse == "both")
             self._fresh_line_tensions(fresh)
             tis.topology_changed()
             self.buf = tis.buffers()

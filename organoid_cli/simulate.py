@@ -125,6 +125,7 @@ def t1_rule(spec):
     return T1Rule(passive=spec.t1.passive, dl=spec.t1.dl, rosette_time=spec.t1.rosette_time,
                   split_length=spec.t1.split_length, length=spec.t1.length,
                   resolution=spec.t1.resolution, flip_back=spec.t1.flip_back, active_on=spec.t1.active_on,
+                  collapse=spec.t1.collapse,
                   refractory_time=spec.t1.refractory_time, profile=act.profile,
                   k0=act.k_t1 * act.rate_scale(spec.model.n_cells),
                   t_max=act.duration if act.duration is not None else spec.protocol.t_max,

@@ -176,6 +176,12 @@ class T1Params(StrictModel):
                            "length) or longer_than_dl (an event on a junction shorter than dl is dropped: the "
                            "Methods' 'junctions longer than the threshold undergo the transition with a "
                            "probability k_T1 dt / E')")
+    collapse: Literal["both", "apical"] = Field(
+        "both", description="what a T1 merges into the rosette and splits at its end: both (the apical and the "
+                            "basal pair) or apical (the apical pair only, the Methods' 'the two apical vertices "
+                            "... are first moved to the average of their previous positions'; the basal vertices "
+                            "stay where they are, only the basal network is reconnected); apical needs "
+                            "resolution split, the rate scheme and no growth")
     resolution: Literal["split", "forces", "forces_fastest", "forces_passive"] = Field(
         "split", description="how a rosette ends after rosette_time: split (the new junction, the paper's); forces "
                              "(the new junction if the forces open it, else the old one if they open that, else "
@@ -326,6 +332,18 @@ class RunSpec(StrictModel):
                              f"cell's V0 rises from 1 to 2 and both daughters start at 1")
         if g.tau_g < self.protocol.dt:
             raise ValueError(f"growth.tau_g: {g.tau_g:g} is shorter than one time step dt = {self.protocol.dt:g}")
+        return self
+
+    @model_validator(mode="after")
+    def _collapse(self) -> "RunSpec":
+        if self.t1.collapse == "both":
+            return self
+        for ok, what in ((self.t1.resolution == "split", f"t1.resolution '{self.t1.resolution}' (use 'split')"),
+                         (self.activity.scheme == "rate", "activity.scheme 'ou' (use 'rate')"),
+                         (not self.growth.enabled, "growth.enabled (not with growth)")):
+            if not ok:
+                raise ValueError(f"t1.collapse: 'apical' is not available with {what}: the force-decided "
+                                 f"trials, the OU line tensions and divisions assume both pairs collapsed")
         return self
 
     @model_validator(mode="after")

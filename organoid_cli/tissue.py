@@ -34,12 +34,16 @@ class Tissue:
     junctions  (E, 4) int32  (j, k, left, right): ``left`` has j -> k in its ring
     v0_cell    (Nc,) float64  preferred cell volumes [V_cell]
     alias      (V,) int32  representative of each vertex: itself, or j for the partner k
-               of a junction (j, k) collapsed into a rosette while the rosette lasts
+               of a junction (j, k) collapsed into a rosette while the rosette lasts (in
+               both layers, or in the apical layer only when ``collapse`` is "apical")
     in_rosette (E,) int8  nonzero for a junction collapsed into a rosette (its quad is left out):
                           1 begun by an active T1, 2 by a passive one (kernels.params.ROSETTE_*)
     face_centre  the fan centre of every face (model.face_centre, MODEL.md "Mesh"):
                "vertex_mean" (1/n) sum_i p_i or "perimeter" sum_i l_i (p_i + p_{i+1}) / (2L);
                energy, gradient and volumes (:func:`cell_volumes`) use it
+    collapse   what a rosette merges (t1.collapse, MODEL.md "T1 transitions"): "both"
+               vertex pairs (the junction's quad left out) or the "apical" pair only
+               (the basal pair stays apart; the quad becomes the triangle (a_j, b_k, b_j))
     """
 
     pos: np.ndarray
@@ -50,6 +54,7 @@ class Tissue:
     alias: np.ndarray = None
     in_rosette: np.ndarray = None
     face_centre: str = "vertex_mean"
+    collapse: str = "both"
     scratch: dict = field(default_factory=dict, repr=False, compare=False)
 
     def __post_init__(self):
@@ -59,6 +64,8 @@ class Tissue:
             self.in_rosette = np.zeros(self.junctions.shape[0], dtype=np.int8)
         if self.face_centre not in kf.CENTRE_CODES:
             raise ValueError(f"face_centre: '{self.face_centre}' is not one of {', '.join(kf.CENTRE_CODES)}")
+        if self.collapse not in ("both", "apical"):
+            raise ValueError(f"collapse: '{self.collapse}' is not one of both, apical")
 
     @property
     def n_verts(self) -> int:
@@ -138,7 +145,7 @@ class Tissue:
             b = self.scratch
             b["n_faces"] = kf.build_faces(self.n_verts, self.rings, self.n_sides, self.junctions,
                                           self.n_junctions, self.alias, self.in_rosette,
-                                          b["fptr"], b["fidx"], b["fown"])
+                                          b["fptr"], b["fidx"], b["fown"], self.collapse == "both")
             kf.build_face_batches(self.n_cells, b["n_faces"], b["fptr"], b["fidx"], b["fown"], b["batches"])
             b["faces_stale"] = False
         self.scratch["batches"].meta[kf.META_CENTRE] = kf.CENTRE_CODES[self.face_centre]

@@ -84,7 +84,7 @@ from . import mechanics as mk
 from . import rng
 from . import t1 as kt
 from .params import (
-    ACTIVE_ON_LONGER, ACTIVITY_OU, C_ACTIVE, C_ACTIVE_LOST, C_ACTIVE_SHORT, C_DIVIDE_CELL, C_HELD, C_N_FACES, C_N_GROWING, C_N_ROSETTES, C_ONSETS,
+    ACTIVE_ON_LONGER, ACTIVITY_OU, COLLAPSE_BOTH, I_COLLAPSE, C_ACTIVE, C_ACTIVE_LOST, C_ACTIVE_SHORT, C_DIVIDE_CELL, C_HELD, C_N_FACES, C_N_GROWING, C_N_ROSETTES, C_ONSETS,
     C_PASSIVE, C_REFUSED, C_REVERTED, D_ENERGY, D_GROW_LAMBDA, D_GROW_TAU, D_LAMBDA, D_RISING,
     D_STEPS, D_T, D_T1_RATE, D_TAU, EXEMPT, FLIP_BACK_HYSTERESIS, FLIP_BACK_REFRACTORY, F_ALPHA,
     F_BETA, F_DL, F_DT, F_K0, F_K_CELL, F_K_LUMEN, F_MAX_STEP, F_REFRACTORY, F_RISE_WINDOW,
@@ -256,6 +256,7 @@ def run_steps(st, n_steps):
     passive_by_forces = ipar[I_RESOLUTION] == RESOLUTION_FORCES_PASSIVE
     fastest = ipar[I_RESOLUTION] == RESOLUTION_FORCES_FASTEST
     active_longer = ipar[I_ACTIVE_ON] == ACTIVE_ON_LONGER
+    collapse_basal = ipar[I_COLLAPSE] == COLLAPSE_BOTH
     hysteresis = ipar[I_FLIP_BACK] == FLIP_BACK_HYSTERESIS
     refractory = ipar[I_FLIP_BACK] == FLIP_BACK_REFRACTORY
     t_refractory = fpar[F_REFRACTORY]
@@ -334,7 +335,8 @@ def run_steps(st, n_steps):
                 a, b = b, a
             for d in range(3):
                 pos[b, d] = pos[a, d]
-                pos[b + n_verts, d] = pos[a + n_verts, d]
+                if collapse_basal:
+                    pos[b + n_verts, d] = pos[a + n_verts, d]
         t_step = t  # the active rate of this step is k_T1 at its start
         t += dt
         done += 1
@@ -362,7 +364,7 @@ def run_steps(st, n_steps):
                     draw_line_tensions(gamma, ros_e[r], ros_e[r] + 1, activity_level(t, profile, sigma0, t_max),
                                        rng_state)
                 resolve_rosette(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, cell_ros,
-                                ros_e, ros_cells, ros_t, counts, r, split, work, prev_len, fresh)
+                                ros_e, ros_cells, ros_t, counts, r, split, work, prev_len, fresh, collapse_basal)
             else:
                 r += 1
         if passive:
@@ -393,7 +395,7 @@ def run_steps(st, n_steps):
                 if length < dl and length < prev_len[e]:
                     if start_rosette(pos, n_verts, rings, n_sides, junctions, n_junctions, alias, in_rosette,
                                      cell_ros, ros_e, ros_cells, ros_t, counts, e,
-                                     t + rosette_time, ROSETTE_PASSIVE) == kt.T1_OK:
+                                     t + rosette_time, ROSETTE_PASSIVE, collapse_basal) == kt.T1_OK:
                         counts[C_PASSIVE] += 1
                         changed = True
                     else:
@@ -412,7 +414,7 @@ def run_steps(st, n_steps):
                     continue
                 if start_rosette(pos, n_verts, rings, n_sides, junctions, n_junctions, alias, in_rosette,
                                  cell_ros, ros_e, ros_cells, ros_t, counts, e, t + rosette_time,
-                                 ROSETTE_ACTIVE) == kt.T1_OK:
+                                 ROSETTE_ACTIVE, collapse_basal) == kt.T1_OK:
                     counts[C_ACTIVE] += 1
                     changed = True
                 else:
@@ -450,7 +452,7 @@ def run_steps(st, n_steps):
         t1_before = t1_now
         if changed:
             counts[C_N_FACES] = kf.build_faces(n_verts, rings, n_sides, junctions, n_junctions, alias,
-                                               in_rosette, fptr, fidx, fown)
+                                               in_rosette, fptr, fidx, fown, collapse_basal)
             kf.build_face_batches(n_cells, counts[C_N_FACES], fptr, fidx, fown, batches)
             if ou:
                 kf.set_line_tensions(batches, n_cells, gamma, in_rosette)

@@ -38,11 +38,12 @@ U1 = np.uint64(1)
 
 
 @njit(cache=True)
-def _emit_ring(rings, n_sides, c, alias, off, fidx, q):
-    """Write cell c's ring (aliased, consecutive repeats dropped) at fidx[q:]; returns new q."""
+def _emit_ring(rings, n_sides, c, alias, off, fidx, q, aliased=True):
+    """Write cell c's ring (aliased unless not ``aliased``, consecutive repeats dropped) at
+    fidx[q:]; returns new q."""
     start = q
     for i in range(n_sides[c]):
-        v = alias[rings[c, i]] + off
+        v = (alias[rings[c, i]] if aliased else rings[c, i]) + off
         if q > start and fidx[q - 1] == v:
             continue
         fidx[q] = v
@@ -53,7 +54,8 @@ def _emit_ring(rings, n_sides, c, alias, off, fidx, q):
 
 
 @njit(cache=True)
-def build_faces(n_verts, rings, n_sides, junctions, n_junctions, alias, in_rosette, fptr, fidx, fown):
+def build_faces(n_verts, rings, n_sides, junctions, n_junctions, alias, in_rosette, fptr, fidx, fown,
+                collapse_basal=True):
     """Fill the face list from rings and junctions; returns the number of faces F.
 
     ``fptr`` (>= 2Nc+E+1,), ``fidx`` (>= 8E,), ``fown`` (>= 2Nc+E, 2).  Rosettes
@@ -62,6 +64,9 @@ def build_faces(n_verts, rings, n_sides, junctions, n_junctions, alias, in_roset
     ring refers to the merged vertex j, so the four cells meet at one true 4-fold vertex
     and the energy stays a smooth function of its position (no degenerate triangles).
     F = 2 Nc + E - (number of rosettes).  Called at start and after every topology change.
+    Without ``collapse_basal`` (``t1.collapse: apical``) only the apical layer is
+    aliased: basal rings keep b_k, and the collapsed junction's lateral face is the
+    triangle (a_j, b_k, b_j); then F = 2 Nc + E.
     """
     n_cells = n_sides.shape[0]
     q = 0
@@ -72,21 +77,28 @@ def build_faces(n_verts, rings, n_sides, junctions, n_junctions, alias, in_roset
         fown[c, 0] = c
         fown[c, 1] = c  # second owner: lateral faces only
     for c in range(n_cells):
-        q = _emit_ring(rings, n_sides, c, alias, n_verts, fidx, q)
+        q = _emit_ring(rings, n_sides, c, alias, n_verts, fidx, q, collapse_basal)
         fptr[n_cells + c + 1] = q
         fown[n_cells + c, 0] = c
         fown[n_cells + c, 1] = c
     f = 2 * n_cells
     for e in range(n_junctions):
-        if in_rosette[e] != 0:
+        if in_rosette[e] != 0 and collapse_basal:
             continue
         j = alias[junctions[e, 0]]
         k = alias[junctions[e, 1]]
         fidx[q] = j
-        fidx[q + 1] = k
-        fidx[q + 2] = k + n_verts
-        fidx[q + 3] = j + n_verts
-        q += 4
+        q += 1
+        if k != j:
+            fidx[q] = k
+            q += 1
+        if collapse_basal:
+            fidx[q] = k + n_verts
+            fidx[q + 1] = j + n_verts
+        else:  # the basal layer is not aliased: a collapsed junction's face is the triangle (a_j, b_k, b_j)
+            fidx[q] = junctions[e, 1] + n_verts
+            fidx[q + 1] = junctions[e, 0] + n_verts
+        q += 2
         fptr[f + 1] = q
         fown[f, 0] = junctions[e, 2]
         fown[f, 1] = junctions[e, 3]

@@ -697,8 +697,9 @@ STEP_DIVIDE = 5  # not an instability: a growing cell is ready to divide (counts
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def midplane_area_volume(pos, n_verts, n_cells, fptr, fidx):
     """Area and enclosed volume of the midplane surface: vertices (a_j + b_j)/2 on the
-    apical faces of the face list (so a rosette's merged vertex counts once), fan
-    triangulated like every face."""
+    apical faces of the face list (so a rosette's merged vertex counts once, with its
+    representative's basal partner b_j: under ``t1.collapse: apical`` the open rosette's
+    b_k is left out), fan triangulated like every face."""
     area = 0.0
     vol = 0.0
     for c in range(n_cells):

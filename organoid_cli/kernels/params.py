@@ -13,8 +13,14 @@ F_SIGMA0, F_TAU_OU, F_OU_DT = 16, 17, 18
 N_FPAR = 19
 # integer parameters (ipar)
 I_PASSIVE, I_PROFILE, I_SCHEME, I_LENGTH, I_RESOLUTION, I_FLIP_BACK, I_GROWTH, I_ACTIVITY = 0, 1, 2, 3, 4, 5, 6, 7
-I_ACTIVE_ON = 8
-N_IPAR = 9
+I_ACTIVE_ON, I_COLLAPSE = 8, 9
+N_IPAR = 10
+# what a T1 collapses into the rosette (ipar[I_COLLAPSE]): the apical and the basal pair
+# (both), or the apical pair only (apical: the Methods' "the two apical vertices ... are
+# first moved to the average of their previous positions"; the basal vertices stay where
+# they are and only the basal network's connectivity changes)
+COLLAPSE_BOTH, COLLAPSE_APICAL = 0, 1
+COLLAPSES = {"both": COLLAPSE_BOTH, "apical": COLLAPSE_APICAL}
 # which junctions an active T1 event may flip (ipar[I_ACTIVE_ON]): any junction, or only one
 # at least dl long (the Methods: "junctions longer than the threshold undergo the transition
 # with a probability k_T1 dt / E"; an event on a shorter one is dropped)

@@ -39,10 +39,13 @@ def t1_refusal(junctions, n_junctions, n_sides, cell_ros, in_rosette, e):
 
 @njit(cache=True)
 def start_rosette(pos, n_verts, rings, n_sides, junctions, n_junctions, alias, in_rosette, cell_ros,
-                  ros_e, ros_cells, ros_t, counts, e, t_end, kind=ROSETTE_ACTIVE):
+                  ros_e, ros_cells, ros_t, counts, e, t_end, kind=ROSETTE_ACTIVE, collapse_basal=True):
     """T1 on junction e and collapse of its pairs into a rosette; returns a T1 status code.
     ``in_rosette[e]`` becomes ``kind``: params.ROSETTE_ACTIVE or ROSETTE_PASSIVE (which
-    T1 began it; ``t1.resolution: forces_passive`` ends only the passive ones by the forces)."""
+    T1 began it; ``t1.resolution: forces_passive`` ends only the passive ones by the forces).
+    Without ``collapse_basal`` (``t1.collapse: apical``) only the apical pair moves to its
+    midpoint; the basal vertices stay where they are (faces.build_faces then keeps them
+    apart)."""
     refusal = t1_refusal(junctions, n_junctions, n_sides, cell_ros, in_rosette, e)
     if refusal != kt.T1_OK:
         return refusal
@@ -53,7 +56,7 @@ def start_rosette(pos, n_verts, rings, n_sides, junctions, n_junctions, alias, i
     status = kt.t1_swap(rings, n_sides, junctions, n_junctions, e, cells)
     if status != kt.T1_OK:
         return status
-    for layer in range(2):
+    for layer in range(2 if collapse_basal else 1):
         a = j + layer * n_verts
         b = k + layer * n_verts
         for d in range(3):
@@ -72,11 +75,12 @@ def start_rosette(pos, n_verts, rings, n_sides, junctions, n_junctions, alias, i
 
 @njit(cache=True)
 def resolve_rosette(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, cell_ros,
-                    ros_e, ros_cells, ros_t, counts, r, split, work, prev_len, fresh=0.0):
+                    ros_e, ros_cells, ros_t, counts, r, split, work, prev_len, fresh=0.0, collapse_basal=True):
     """Split rosette r (table row) and remove it from the table (last row moves to r).
 
     The fresh junction's previous length becomes ``fresh``: 0 (it cannot flip in this
-    step) or EXEMPT (the hysteresis rule: no passive T1 until it has once been >= dl)."""
+    step) or EXEMPT (the hysteresis rule: no passive T1 until it has once been >= dl).
+    Without ``collapse_basal`` only the apical pair is split (the basal one never merged)."""
     e = ros_e[r]
     j = junctions[e, 0]
     k = junctions[e, 1]
@@ -89,7 +93,7 @@ def resolve_rosette(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, 
     # j stays with L (it is the vertex L kept in the swap): place j on L's side
     if kt.ring_position(rings, n_sides, left, j) < 0:
         j, k = k, j
-    kt.split_pair(pos, n_verts, rings, n_sides, j, k, left, right, split, work)
+    kt.split_pair(pos, n_verts, rings, n_sides, j, k, left, right, split, work, 2 if collapse_basal else 1)
     for q in range(4):
         cell_ros[ros_cells[r, q]] -= 1
     prev_len[e] = fresh  # no "last step" for a fresh junction: it cannot flip in this step
@@ -246,8 +250,9 @@ def revert_rosette(rings, n_sides, junctions, ros_e, ros_cells, r, cells):
 
 @njit(cache=True)
 def resolve_all(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, cell_ros,
-                ros_e, ros_cells, ros_t, counts, split, work, prev_len):
+                ros_e, ros_cells, ros_t, counts, split, work, prev_len, collapse_basal=True):
     """Resolve every open rosette now (end of a run)."""
     while counts[C_N_ROSETTES] > 0:
         resolve_rosette(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, cell_ros,
-                        ros_e, ros_cells, ros_t, counts, counts[C_N_ROSETTES] - 1, split, work, prev_len)
+                        ros_e, ros_cells, ros_t, counts, counts[C_N_ROSETTES] - 1, split, work, prev_len, 0.0,
+                        collapse_basal)

@@ -201,13 +201,15 @@ def _face_centroid(pos, rings, n_sides, c, off, out):
 
 
 @njit(cache=True)
-def split_pair(pos, n_verts, rings, n_sides, j, k, L, R, separation, work):
+def split_pair(pos, n_verts, rings, n_sides, j, k, L, R, separation, work, layers=2):
     """Place the vertex pairs (a_j, a_k) and (b_j, b_k) of a fresh junction.
 
     Each pair is centred on its midpoint and separated by ``separation`` along the
     direction from cell L's face centroid to cell R's (j on L's side), made
     perpendicular to the local apico-basal axis (midpoint of the basal pair minus that
-    of the apical pair).  ``work`` is a (4, 3) float64 scratch array.
+    of the apical pair).  ``work`` is a (4, 3) float64 scratch array.  With ``layers``
+    = 1 only the apical pair is placed (``t1.collapse: apical``: the basal pair was
+    never collapsed and stays where it is).
     """
     ma = work[0]
     mb = work[1]
@@ -224,7 +226,7 @@ def split_pair(pos, n_verts, rings, n_sides, j, k, L, R, separation, work):
         ax /= an
         ay /= an
         az /= an
-    for layer in range(2):
+    for layer in range(layers):
         off = layer * n_verts
         _face_centroid(pos, rings, n_sides, L, off, cl)
         _face_centroid(pos, rings, n_sides, R, off, cr)

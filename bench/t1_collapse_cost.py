@@ -1,0 +1,90 @@
+"""What a T1 costs in energy under the two collapse readings (issue 12, MODEL.md "T1 transitions").
+
+    python bench/t1_collapse_cost.py [--alpha 1.5] [--beta 0.3] [--nc 300] [--t 20] [--junctions 60] [--seed 1]
+
+Relaxes the initial shell at (alpha, beta) for t_pre = 5 and t (k_T1 = 0, the paper's
+lumen v_lumen = 100 without rescaling), then for ``--junctions`` junctions drawn at random
+(seed) measures, on copies: the energy change of the collapse (``t1.collapse: both``: the
+apical and the basal pair each moved to its midpoint; ``apical``: the apical pair only)
+and then of the swap of the collapsed junction (rings reconnected, positions kept), and
+prints the median and largest of each.  [Gamma_l V_cell^(2/3)]
+"""
+from __future__ import annotations
+
+import argparse
+import copy
+
+import numpy as np
+
+from organoid_cli.energy import tissue_energy
+from organoid_cli.kernels import t1 as kt
+from organoid_cli.rearrange import t1 as swap
+from organoid_cli.simulate import simulate
+from organoid_cli.spec import spec_from_dict
+from organoid_cli.tissue import Tissue
+
+READINGS = {"apical": (0,), "both": (0, 1)}  # layers collapsed
+
+
+def relaxed_tissue(alpha: float, beta: float, n_cells: int, t: float) -> Tissue:
+    r = simulate(spec_from_dict({
+        "model": {"n_cells": n_cells, "alpha": alpha, "beta": beta, "v_lumen": 100.0, "lumen_rescaling": False},
+        "protocol": {"t_pre": 5.0, "t_max": t, "stop_when_converged": False}, "output": {"trace_dt": 1.0}}))
+    return Tissue.from_csr(r.apical, r.basal, r.cell_ptr, r.cell_verts)
+
+
+def collapse_costs(tissue: Tissue, alpha: float, beta: float, junctions, v_lumen: float = 100.0
+                   ) -> dict[str, np.ndarray]:
+    """Per reading, an (n, 2) array: energy change of the collapse, then of the swap, for
+    every junction of ``junctions`` whose swap is allowed in both readings (K_cell =
+    K_lumen = 100, preferred lumen ``v_lumen``)."""
+    def energy(t):
+        return tissue_energy(t, alpha, beta, 100.0, 100.0, v_lumen)[0]
+
+    w0 = energy(tissue)
+    nv = tissue.n_verts
+    out = {name: [] for name in READINGS}
+    for e in junctions:
+        j, k = (int(x) for x in tissue.junctions[e, :2])
+        row = {}
+        for name, layers in READINGS.items():
+            t = copy.deepcopy(tissue)
+            for layer in layers:
+                m = 0.5 * (t.pos[j + layer * nv] + t.pos[k + layer * nv])
+                t.pos[j + layer * nv] = m
+                t.pos[k + layer * nv] = m
+            w_collapsed = energy(t)
+            if swap(t, int(e)) != kt.T1_OK:
+                break
+            row[name] = (w_collapsed - w0, energy(t) - w_collapsed)
+        if len(row) == len(READINGS):
+            for name in READINGS:
+                out[name].append(row[name])
+    return {name: np.asarray(v).reshape(-1, 2) for name, v in out.items()}
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--alpha", type=float, default=1.5)
+    ap.add_argument("--beta", type=float, default=0.3)
+    ap.add_argument("--nc", type=int, default=300)
+    ap.add_argument("--t", type=float, default=20.0)
+    ap.add_argument("--junctions", type=int, default=60)
+    ap.add_argument("--seed", type=int, default=1)
+    args = ap.parse_args(argv)
+    tis = relaxed_tissue(args.alpha, args.beta, args.nc, args.t)
+    picks = np.random.default_rng(args.seed).choice(tis.n_junctions, args.junctions, replace=False)
+    costs = collapse_costs(tis, args.alpha, args.beta, picks)
+    nv = tis.n_verts
+    la = np.linalg.norm(tis.pos[tis.junctions[picks, 0]] - tis.pos[tis.junctions[picks, 1]], axis=1)
+    lb = np.linalg.norm(tis.pos[tis.junctions[picks, 0] + nv] - tis.pos[tis.junctions[picks, 1] + nv], axis=1)
+    print(f"(alpha, beta) = ({args.alpha:g}, {args.beta:g}), N_c = {args.nc}, relaxed to t = {args.t:g}; "
+          f"{len(costs['both'])} junctions, median l_a {np.median(la):.3f}, l_b {np.median(lb):.3f}")
+    for name, c in costs.items():
+        print(f"collapse {name:6s}: collapse dw median {np.median(c[:, 0]):.4f} max {c[:, 0].max():.4f}; "
+              f"swap dw median {np.median(c[:, 1]):.4f} max |dw| {np.abs(c[:, 1]).max():.4f}; "
+              f"total median {np.median(c.sum(axis=1)):.4f}")
+
+
+if __name__ == "__main__":
+    main()
