@@ -11,7 +11,8 @@ over replicas) and its reduced volume, or the status of a run without a shape
 With ``--against`` a catalog CSV of another campaign over the same plane (e.g. the same
 diagram with another time step; columns alpha, beta, status, label,
 shape_reduced_volume, energy), a second table follows: every point in both, side by
-side (label and v as in the grid, the final energy, and whether the cells agree).
+side (label and v as in the grid, the final energy, and whether the cells agree; "-"
+for a point still pending in either).
 """
 from __future__ import annotations
 
@@ -79,8 +80,8 @@ def against(df, other, k_t1: float | None = None, level: int | None = None) -> s
             continue
         ours = _point_rows(df, a, b)
         mine, their = cell_text(ours), cell_text(theirs)
-        lines.append(f"| {a:g} | {b:g} | {mine} | {_energy_text(ours)} | {their} | {_energy_text(theirs)} | "
-                     f"{'yes' if mine == their else 'no'} |")
+        same = "-" if "pending" in (mine, their) else "yes" if mine == their else "no"
+        lines.append(f"| {a:g} | {b:g} | {mine} | {_energy_text(ours)} | {their} | {_energy_text(theirs)} | {same} |")
     return "\n".join(lines)
 
 

@@ -48,13 +48,18 @@ def test_against_lists_the_shared_points_side_by_side():
                          dict(alpha=0.5, beta=0.9, status="unstable", label=None, shape_reduced_volume=None,
                               energy=None, k_t1=0.0),
                          dict(alpha=0.9, beta=0.5, status="converged", label="spherical", shape_reduced_volume=0.95,
-                              energy=950.5, k_t1=0.0)])
+                              energy=950.5, k_t1=0.0),
+                         dict(alpha=0.9, beta=0.9, status="pending", label=None, shape_reduced_volume=None,
+                              energy=None, k_t1=0.0)])
     theirs = pd.DataFrame([dict(alpha=0.5, beta=0.5, status="converged", label="budded", shape_reduced_volume=0.799,
                                 energy=900.25),
                            dict(alpha=0.5, beta=0.9, status="finished", label="stomatocyte",
-                                shape_reduced_volume=0.7, energy=910.0)])
+                                shape_reduced_volume=0.7, energy=910.0),
+                           dict(alpha=0.9, beta=0.9, status="finished", label="spherical",
+                                shape_reduced_volume=0.99, energy=990.0)])
     text = phase_table.against(ours, theirs).splitlines()
     assert text[0] == "| alpha | beta | this | E | other | E (other) | same |"
     assert text[2] == "| 0.5 | 0.5 | bud 0.80 | 900.000 | bud 0.80 | 900.250 | yes |"
     assert text[3] == "| 0.5 | 0.9 | unstable |  | sto 0.70 | 910.000 | no |"
-    assert len(text) == 4  # (0.9, 0.5) is not in the other catalog
+    assert text[4] == "| 0.9 | 0.9 | pending |  | sph 0.99 | 990.000 | - |"  # nothing to compare yet
+    assert len(text) == 5  # (0.9, 0.5) is not in the other catalog
