@@ -10,9 +10,9 @@
 # (docs/validation/fig1e_coarse.md).
 #
 # Runs: 28 at level 0, plus the points the refinement adds.
-# Cost (the 2-vCPU Zen 3 EPYC, 2026-12-22): about 3 core-hours for level 0 estimated from the
-# run lengths of fig1e_fast (five times its steps at about 85 us per step); measured: see
-# docs/validation/fig1e_coarse.md.
+# Cost (the 2-vCPU Zen 3 EPYC, 2026-12-22): level 0 about 3 core-hours on the idle machine
+# (five times fig1e_fast's steps at about 75 us per step); measured with the cores shared:
+# 5.07 core-hours for 22 of the 28 points (docs/validation/fig1e_coarse.md).
 
 name: fig1e_coarse
 base: fig1c_spherical.yaml
