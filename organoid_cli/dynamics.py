@@ -415,7 +415,7 @@ class Integrator:
         kr.resolve_all(copy.pos, copy.n_verts, copy.rings, copy.n_sides, copy.junctions, copy.alias,
                        copy.in_rosette, self.cell_ros.copy(), self.ros_e.copy(), self.ros_cells.copy(),
                        self.ros_t.copy(), self.counts.copy(), self.rule.split_length, np.zeros((4, 3)),
-                       self.prev_len.copy(), tis.collapse == "both")
+                       self.prev_len.copy(), tis.collapses_basal)
         return copy.to_csr()
 
     def resolve_rosettes(self) -> None:
@@ -426,7 +426,7 @@ class Integrator:
             kr.resolve_all(tis.pos, tis.n_verts, tis.rings, tis.n_sides, tis.junctions, tis.alias,
                            tis.in_rosette, self.cell_ros, self.ros_e, self.ros_cells, self.ros_t,
                            self.counts, self.rule.split_length, self.work, self.prev_len,
-                           tis.collapse == "both")
+                           tis.collapses_basal)
             self._fresh_line_tensions(fresh)
             tis.topology_changed()
             self.buf = tis.buffers()

@@ -68,6 +68,11 @@ class Tissue:
             raise ValueError(f"collapse: '{self.collapse}' is not one of both, apical")
 
     @property
+    def collapses_basal(self) -> bool:
+        """Whether a rosette merges the basal pair too (``collapse`` "both"): the kernels' flag."""
+        return self.collapse == "both"
+
+    @property
     def n_verts(self) -> int:
         return self.pos.shape[0] // 2
 
@@ -145,7 +150,7 @@ class Tissue:
             b = self.scratch
             b["n_faces"] = kf.build_faces(self.n_verts, self.rings, self.n_sides, self.junctions,
                                           self.n_junctions, self.alias, self.in_rosette,
-                                          b["fptr"], b["fidx"], b["fown"], self.collapse == "both")
+                                          b["fptr"], b["fidx"], b["fown"], self.collapses_basal)
             kf.build_face_batches(self.n_cells, b["n_faces"], b["fptr"], b["fidx"], b["fown"], b["batches"])
             b["faces_stale"] = False
         self.scratch["batches"].meta[kf.META_CENTRE] = kf.CENTRE_CODES[self.face_centre]

@@ -50,7 +50,7 @@ def _start(integ, e):
     code = kr.start_rosette(tis.pos, tis.n_verts, tis.rings, tis.n_sides, tis.junctions, tis.n_junctions,
                             tis.alias, tis.in_rosette, integ.cell_ros, integ.ros_e, integ.ros_cells, integ.ros_t,
                             integ.counts, int(e), integ.t + integ.rule.rosette_time, kp.ROSETTE_ACTIVE,
-                            tis.collapse == "both")
+                            tis.collapses_basal)
     _refresh(integ)
     return int(code)
 
