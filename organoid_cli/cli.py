@@ -213,6 +213,10 @@ def sweep(
     except SpecError as err:
         raise _fail(str(err)) from None
     n_jobs = jobs or default_jobs()
+    foreign = plan.foreign_files()
+    if foreign and not quiet:
+        typer.echo(f"organoid: note: {len(foreign)} run file(s) in {output / 'runs'} belong to no run of this "
+                   f"sweep (another spec, or a version that hashes specs differently); kept, not reused", err=True)
     if dry_run:
         typer.echo(dry_run_table(plan, n_jobs))
         return

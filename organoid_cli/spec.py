@@ -476,8 +476,38 @@ def load_spec(path: str | Path, overrides: list[str] | None = None) -> RunSpec:
     return spec_from_dict(read_yaml(path), overrides)
 
 
+#: Spec fields added after the first results were stored, each with the value that does
+#: exactly what the code did before the field existed.  :func:`run_id` leaves such a field
+#: out of the hash while it holds that value, so a run keeps its id across the upgrade
+#: that added the field, and a sweep resumes from the files an older version wrote
+#: (otherwise every new option would orphan them: the sweep would run them all again).
+#: A field added from now on goes here with its neutral value; one whose default changes
+#: what a run does has no neutral value and changes the ids of the runs that use it
+#: (tests/test_store.py pins the fields that are hashed).
+ID_NEUTRAL_DEFAULTS: dict[str, Any] = {
+    "protocol.unstable_retries": 0,
+    "t1.collapse": "both",
+}
+
+
+def id_fields(spec: RunSpec) -> dict[str, Any]:
+    """The resolved spec that :func:`run_id` hashes: every field but those of
+    :data:`ID_NEUTRAL_DEFAULTS` that hold their neutral value."""
+    data = spec.resolved()
+    for dotted, neutral in ID_NEUTRAL_DEFAULTS.items():
+        *parents, leaf = dotted.split(".")
+        node = data
+        for key in parents:
+            node = node[key]
+        if node[leaf] == neutral:
+            del node[leaf]
+    return data
+
+
 def run_id(spec: RunSpec) -> str:
-    """Content id of a run: the first 16 hex digits of sha256 of the resolved spec JSON."""
+    """Content id of a run: the first 16 hex digits of sha256 of the resolved spec JSON
+    (keys sorted), without the fields of :data:`ID_NEUTRAL_DEFAULTS` at their neutral
+    value."""
     import hashlib
 
-    return hashlib.sha256(spec.to_json().encode()).hexdigest()[:16]
+    return hashlib.sha256(json.dumps(id_fields(spec), sort_keys=True).encode()).hexdigest()[:16]

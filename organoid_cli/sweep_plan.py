@@ -101,6 +101,14 @@ class Plan:
     def done(self) -> list[PlannedRun]:
         return [p for p in self.planned if not p.todo]
 
+    def foreign_files(self) -> list[Path]:
+        """Run files in the results directory whose id is that of no run of this sweep
+        (written for another spec, or by a version that hashed the spec differently:
+        spec.ID_NEUTRAL_DEFAULTS); the sweep keeps them and does not reuse them."""
+        ids = {r.run_id for r in self.runs}
+        runs_dir = self.out_dir / RUNS_DIR
+        return sorted(p for p in runs_dir.glob("*.h5") if p.stem not in ids) if runs_dir.is_dir() else []
+
 
 # ----------------------------------------------------------------------------- refinement
 

@@ -10,7 +10,7 @@ import pytest
 import organoid_cli
 from organoid_cli import store
 from organoid_cli.simulate import SimulationResult
-from organoid_cli.spec import RunSpec, run_id, spec_from_dict
+from organoid_cli.spec import ID_NEUTRAL_DEFAULTS, RunSpec, id_fields, run_id, spec_from_dict
 from organoid_cli.store import StoreError, read_attrs, read_run, write_run
 
 
@@ -210,3 +210,58 @@ def test_read_foreign_and_incomplete_files(tmp_path, spec):
         del f.attrs["status"]
     with pytest.raises(StoreError, match="missing attributes: status"):
         read_run(path)
+
+
+#: The fields run_id hashes (those of the first stored results, 2026-12-21); a new spec
+#: field belongs in spec.ID_NEUTRAL_DEFAULTS with the value that keeps the old behaviour,
+#: or, if it has none, here -- and then every earlier run id changes.
+HASHED_FIELDS = [
+    "activity.duration", "activity.k_t1", "activity.ou_dt", "activity.profile", "activity.rescale_with_n_cells",
+    "activity.scheme", "activity.sigma", "activity.tau", "growth.enabled", "growth.target_n_cells", "growth.tau_d",
+    "growth.tau_g", "initial.min_junction", "initial.position_noise", "initial.shell_seed", "initial.thomson_starts",
+    "model.alpha", "model.beta", "model.face_centre", "model.k_cell", "model.k_lumen", "model.lumen_rescaling",
+    "model.n_cells", "model.v0_cell", "model.v_lumen", "name", "output.snapshot_dt", "output.trace_dt",
+    "protocol.converge_displacement", "protocol.converge_energy", "protocol.converge_window", "protocol.dt",
+    "protocol.integrator", "protocol.max_step", "protocol.rise_window", "protocol.stop_when_converged",
+    "protocol.t_max", "protocol.t_pre", "seed", "t1.active_on", "t1.dl", "t1.flip_back", "t1.length", "t1.passive",
+    "t1.refractory_time", "t1.resolution", "t1.rosette_time", "t1.split_length",
+]
+
+
+def _leaves(tree, prefix=""):
+    for key, value in tree.items():
+        if isinstance(value, dict):
+            yield from _leaves(value, f"{prefix}{key}.")
+        else:
+            yield prefix + key
+
+
+def test_run_id_hashes_the_pinned_fields_and_every_later_one_is_registered_neutral():
+    spec = RunSpec()
+    every = sorted(_leaves(spec.resolved()))
+    assert sorted(_leaves(id_fields(spec))) == HASHED_FIELDS
+    unregistered = set(every) - set(HASHED_FIELDS) - set(ID_NEUTRAL_DEFAULTS)
+    assert not unregistered, f"new spec fields {sorted(unregistered)}: add each to spec.ID_NEUTRAL_DEFAULTS"
+    for dotted, neutral in ID_NEUTRAL_DEFAULTS.items():  # the registered value is the default
+        node = spec.resolved()
+        for key in dotted.split("."):
+            node = node[key]
+        assert node == neutral, dotted
+
+
+def test_run_id_of_a_spec_stored_before_a_neutral_field_existed_is_unchanged():
+    import hashlib
+
+    spec = spec_from_dict({"model": {"alpha": 1.3, "beta": 0.5, "n_cells": 32}, "seed": 5})
+    older = spec.resolved()  # what a version without the neutral fields stored
+    del older["protocol"]["unstable_retries"]
+    del older["t1"]["collapse"]
+    text = json.dumps(older, sort_keys=True)
+    stored_id = hashlib.sha256(text.encode()).hexdigest()[:16]
+    assert run_id(spec) == stored_id
+    assert run_id(RunSpec.model_validate(json.loads(text))) == stored_id  # the old file's spec read back
+    # a neutral field at another value is hashed: another run, another id
+    other = {"protocol.unstable_retries": 2, "t1.collapse": "apical"}
+    ids = {run_id(spec_from_dict({"model": {"alpha": 1.3, "beta": 0.5, "n_cells": 32}, "seed": 5},
+                                 [f"{k}={v}"])) for k, v in other.items()}
+    assert len(ids) == 2 and stored_id not in ids

@@ -78,6 +78,23 @@ def test_sweep_runs_every_point_and_a_rerun_skips_them(tmp_path):
     assert manifest["axes"] == ["model.alpha", "model.beta"]
 
 
+def test_run_files_of_another_spec_are_named_kept_and_not_reused(tmp_path):
+    out = tmp_path / "res"
+    first = plan_for(write_sweep(tmp_path), out)
+    sw.run_sweep(first, jobs=1)
+    stamps = file_stamps(out)
+    other = write_sweep(tmp_path, "other.yaml", axes={"model.alpha": [0.7, 1.2], "model.beta": [0.5, 1.3]})
+    plan = plan_for(other, out)
+    assert [p.state for p in plan.planned] == ["finished", "pending", "finished", "pending"]
+    beta_12 = sorted(p.path.name for p in first.planned if p.run.point["model.beta"] == 1.2)
+    assert [p.name for p in plan.foreign_files()] == beta_12
+    dry = cli("sweep", other, "-o", out, "--dry-run")
+    assert dry.returncode == 0, dry.stderr
+    assert f"organoid: note: 2 run file(s) in {out / 'runs'} belong to no run of this sweep" in dry.stderr
+    assert file_stamps(out) == stamps
+    assert "note:" not in cli("sweep", write_sweep(tmp_path), "-o", out, "--dry-run").stderr
+
+
 def test_failing_runs_are_recorded_while_the_others_finish(tmp_path, monkeypatch):
     """One run unstable (dt far too large), one raising: both recorded with status and
     message; the other runs finish; a rerun retries only the raised one."""
