@@ -137,3 +137,112 @@ def bench_table(rows: list[dict]) -> str:
                      f"{r['compile_s']:>9.2f}  {(format(r['growth_tau_d'], 'g') if r.get('growth_tau_d') else '-'):>12}  "
                      f"{r.get('divisions', 0):>9}  {r.get('n_cells_end', r['n_cells']):>6}")
     return "\n".join(lines)
+
+
+#: the passes ``organoid bench --profile`` times on their own (:func:`profile_step`)
+PROFILE_PASSES = ("step", "energy_gradient", "volumes", "gather", "row_sums", "euler_update")
+
+
+def _profile_calls(n_cells: int) -> tuple[dict, Integrator]:
+    """The benchmark integrator at ``n_cells`` (relaxed as in :func:`run_benchmarks`) and,
+    per pass of :data:`PROFILE_PASSES`, a function of n that runs it n times."""
+    from .kernels import params as kp
+    from .kernels import profile as kprof
+
+    integ = bench_integrator(n_cells)
+    code, _ = integ.advance(2000)
+    if code != 0:
+        raise RuntimeError(f"benchmark shell at Nc = {n_cells} went unstable while relaxing")
+    st = integ.loop_state()
+    fp, fb, nc = st.fpar, st.batches, st.n_sides.shape[0]
+    energy_args = (st.pos, nc, fp[kp.F_ALPHA], fp[kp.F_BETA], fp[kp.F_K_CELL], st.v0_cell, fp[kp.F_K_LUMEN],
+                   fp[kp.F_V_LUMEN], st.grad, st.cell_vol, st.terms, fb)
+    scratch = st.pos.copy()  # the update alone runs on a copy, with a tiny step
+    calls = {
+        "step": integ.advance,
+        "energy_gradient": lambda n: kprof.energy_gradient_loop(n, *energy_args),
+        "volumes": lambda n: kprof.face_volumes_loop(n, st.pos, nc, fb, st.cell_vol),
+        "gather": lambda n: kprof.gather_loop(n, st.pos, fb),
+        "row_sums": lambda n: kprof.row_sums_loop(n, st.grad, fb),
+        "euler_update": lambda n: kprof.euler_update_loop(n, scratch, st.grad, 1e-12),
+    }
+    return calls, integ
+
+
+def _compile_profile_loops() -> None:
+    """Compile (or load) the timing loops of kernels.profile on a small shell: run in a
+    child process by :func:`profile_step`, so that the measuring process only loads them
+    (a process that compiled its kernels runs them slower, organoid_cli.warmup)."""
+    calls, _ = _profile_calls(32)
+    for call in calls.values():
+        call(1)
+
+
+def profile_step(n_cells: list[int], steps: int = 2000, repeats: int = 7) -> list[dict]:
+    """Where the time of one step goes (``organoid bench --profile``), one row per cell number.
+
+    On the relaxed benchmark shell (explicit Euler, dt = 1e-4, no T1s) every pass of
+    :data:`PROFILE_PASSES` -- the whole step, ``energy_gradient``, its first pass
+    ``face_volumes`` (gather, geometry, volume sums), the gather alone, the per-row
+    reduction ``row_sums`` and the Euler update -- runs ``steps`` times in a compiled loop
+    (kernels.profile), ``repeats`` rounds in turn; each row has the median us per call of
+    each, and the passes that are not timed alone, by difference: ``geometry`` = volumes -
+    gather, ``gradient_pass`` (coefficients, fan-triangle gradients, areas) =
+    energy_gradient - volumes - row_sums, ``rest`` (checks, bookkeeping of the loop) =
+    step - energy_gradient - euler_update.  The timing loops are compiled in a child
+    process first (:func:`_compile_profile_loops`).
+    """
+    import subprocess
+    import sys
+
+    from .warmup import ensure_warm
+
+    ensure_warm()
+    child = subprocess.run([sys.executable, "-m", "organoid_cli.bench", "--compile-profile-loops"],
+                           capture_output=True, text=True)
+    if child.returncode != 0:
+        tail = (child.stderr.strip().splitlines() or ["no output"])[-1]
+        raise RuntimeError(f"compiling the profile loops failed: {tail}")
+    rows = []
+    for n in n_cells:
+        calls, integ = _profile_calls(n)
+        for call in calls.values():
+            call(2)
+        times: dict[str, list[float]] = {name: [] for name in calls}
+        for _ in range(repeats):
+            for name, call in calls.items():
+                t0 = time.perf_counter()
+                call(steps)
+                times[name].append((time.perf_counter() - t0) / steps * 1e6)
+        m = {name: float(np.median(v)) for name, v in times.items()}
+        fb = integ.buf["batches"]
+        rows.append(dict(n_cells=n, steps=steps, repeats=repeats, slots=int(fb.meta[1]), faces=int(fb.meta[2]),
+                         rows=int(integ.tissue.pos.shape[0]), **{f"{k}_us": v for k, v in m.items()},
+                         geometry_us=m["volumes"] - m["gather"],
+                         gradient_pass_us=m["energy_gradient"] - m["volumes"] - m["row_sums"],
+                         rest_us=m["step"] - m["energy_gradient"] - m["euler_update"]))
+    return rows
+
+
+def profile_table(rows: list[dict]) -> str:
+    """The rows of :func:`profile_step` as the text ``organoid bench --profile`` prints:
+    per cell number, each pass's median us per step and its share of the whole step."""
+    parts = (("gather", "gather_us"), ("geometry", "geometry_us"), ("gradient pass", "gradient_pass_us"),
+             ("row sums", "row_sums_us"), ("Euler update", "euler_update_us"), ("rest of the step", "rest_us"))
+    lines = []
+    for r in rows:
+        lines.append(f"Nc = {r['n_cells']}: {r['slots']} slots, {r['faces']} faces, {r['rows']} rows; "
+                     f"median of {r['repeats']} x {r['steps']} calls per pass")
+        lines.append(f"  {'pass':<18}{'us/step':>9}{'share':>8}")
+        for name, key in parts:
+            lines.append(f"  {name:<18}{r[key]:>9.2f}{100 * r[key] / r['step_us']:>7.0f}%")
+        lines.append(f"  {'whole step':<18}{r['step_us']:>9.2f}  (energy_gradient {r['energy_gradient_us']:.2f}, "
+                     f"face_volumes {r['volumes_us']:.2f})")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    import sys
+
+    if sys.argv[1:] == ["--compile-profile-loops"]:
+        _compile_profile_loops()

@@ -140,6 +140,9 @@ def bench(
     face_centre: Annotated[str, typer.Option(
         "--face-centre", help="Fan centre of the faces: vertex_mean or perimeter (model.face_centre; the scheme "
                               "column then reads e.g. euler+perimeter).")] = "vertex_mean",
+    profile: Annotated[bool, typer.Option(
+        "--profile", help="Instead: where the time of one step goes (Euler, no T1s): each pass timed on its own "
+                          "(gather, geometry, gradient pass, row sums, update, the rest), us/step and share.")] = False,
     as_json: Annotated[bool, typer.Option("--json", help="Print JSON instead of a table.")] = False,
 ) -> None:
     """Time the compiled time loop: steps/s and us/step per Nc (compile time apart)."""
@@ -163,6 +166,16 @@ def bench(
     if face_centre not in ("vertex_mean", "perimeter"):
         raise _fail(f"--face-centre {face_centre}: vertex_mean or perimeter")
     bench_mod = importlib.import_module("organoid_cli.bench")
+    if profile:
+        others = [flag for flag, on in (("--k-t1", k_t1 > 0), ("--integrator", integrator != "euler"),
+                                        ("--dt", dt != 1e-4), ("--growth", growth > 0), ("--ou", ou > 0),
+                                        ("--face-centre", face_centre != "vertex_mean")) if on]
+        if others:
+            raise _fail(f"--profile: times the default step only (explicit Euler, dt = 1e-4, no T1s); "
+                        f"drop {others[0]}")
+        prows = bench_mod.profile_step(cells, steps, repeats=repeats)
+        typer.echo(json.dumps(prows, indent=2) if as_json else bench_mod.profile_table(prows))
+        return
     extra = {"growth_tau_d": growth} if growth > 0 else {}
     if ou > 0:
         extra.update(ou_sigma=ou, ou_dt=ou_dt)

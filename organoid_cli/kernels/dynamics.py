@@ -234,7 +234,6 @@ def run_steps(st, n_steps):
     grad, cell_vol, terms, work, trial = st.grad, st.cell_vol, st.terms, st.work, st.trial
     n_cells = n_sides.shape[0]
     n_junctions = junctions.shape[0]
-    n_rows = pos.shape[0]
     alpha = fpar[F_ALPHA]
     beta = fpar[F_BETA]
     k_cell = fpar[F_K_CELL]
@@ -322,10 +321,7 @@ def run_steps(st, n_steps):
         if lumen_implicit:  # grad becomes (I + 2 K_L dt a a^T)^-1 grad
             mk.lumen_volume_gradient(batches, n_verts)
             mk.implicit_lumen_direction(grad, batches.lumen_grad, n_verts, c_lumen)
-        for i in range(n_rows):
-            pos[i, 0] -= dt * grad[i, 0]
-            pos[i, 1] -= dt * grad[i, 1]
-            pos[i, 2] -= dt * grad[i, 2]
+        mk.euler_update(pos, grad, dt)
         n_ros = counts[C_N_ROSETTES]
         for r in range(n_ros):  # collapsed partners ride on their representative
             e = ros_e[r]

@@ -506,6 +506,44 @@ def face_volumes(pos, n_cells, fb, cell_vol):
     return _volumes(pos, n_cells, fb, cell_vol)
 
 
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
+def row_sums(grad, fb):
+    """(Inlined into :func:`energy_gradient`.)  The gradient of every row of ``pos``,
+    grad_r = sum of the slot gradients ``fb.ax``, ``ay``, ``az`` of its slots
+    (``fb.row_ptr``, ``fb.row_slots``), into ``grad`` (2V, 3): a reduction per row, no
+    scattered read-modify-write.  Returns the largest squared row gradient."""
+    ax = fb.ax
+    ay = fb.ay
+    az = fb.az
+    ptr = fb.row_ptr
+    slots = fb.row_slots
+    force2 = 0.0
+    for r in range(grad.shape[0]):
+        gx = 0.0
+        gy = 0.0
+        gz = 0.0
+        for q in range(ptr[r], ptr[r + 1]):
+            s = slots[q]
+            gx += ax[s]
+            gy += ay[s]
+            gz += az[s]
+        grad[r, 0] = gx
+        grad[r, 1] = gy
+        grad[r, 2] = gz
+        force2 = max(force2, gx * gx + gy * gy + gz * gz)
+    return force2
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
+def euler_update(pos, grad, dt):
+    """(Inlined into the time loop, kernels.dynamics.run_steps.)  The explicit Euler step
+    of the overdamped dynamics, r <- r - dt grad w, in place on ``pos`` (2V, 3)."""
+    for i in range(pos.shape[0]):
+        pos[i, 0] -= dt * grad[i, 0]
+        pos[i, 1] -= dt * grad[i, 1]
+        pos[i, 2] -= dt * grad[i, 2]
+
+
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def energy_gradient(pos, n_cells, alpha, beta, k_cell, v0_cell, k_lumen, v_lumen, grad, cell_vol, terms, fb):
     """Energy w (returned) and its exact gradient (written into ``grad``, (2V, 3)),
@@ -545,25 +583,7 @@ def energy_gradient(pos, n_cells, alpha, beta, k_cell, v0_cell, k_lumen, v_lumen
         hgam[f] = ha if kind == 0 else (hb if kind == 1 else 0.5)
     _every_gradient(fb, fb.meta[META_LINE] != 0)
     w_line = _line_energy(fb) if fb.meta[META_LINE] != 0 else 0.0
-    ax = fb.ax
-    ay = fb.ay
-    az = fb.az
-    ptr = fb.row_ptr
-    slots = fb.row_slots
-    force2 = 0.0
-    for r in range(grad.shape[0]):  # reduction per row: no scattered read-modify-write
-        gx = 0.0
-        gy = 0.0
-        gz = 0.0
-        for q in range(ptr[r], ptr[r + 1]):
-            s = slots[q]
-            gx += ax[s]
-            gy += ay[s]
-            gz += az[s]
-        grad[r, 0] = gx
-        grad[r, 1] = gy
-        grad[r, 2] = gz
-        force2 = max(force2, gx * gx + gy * gy + gz * gz)
+    force2 = row_sums(grad, fb)
     area_a = 0.0
     area_b = 0.0
     area_l = 0.0
