@@ -133,8 +133,12 @@ class Refinement:
     def describe(self) -> str:
         done = len(self.points_per_level) - 1
         per = ", ".join(f"level {i}: {n}" for i, n in enumerate(self.points_per_level))
-        state = ("complete" if self.complete else
-                 f"level {done} waits for {self.waiting} run(s) to finish before level {done + 1} can be planned")
+        if self.complete:
+            state = "complete"
+        elif done >= self.levels:  # the finest level: nothing is planned after it
+            state = f"level {done}, the last, waits for {self.waiting} run(s) to finish"
+        else:
+            state = f"level {done} waits for {self.waiting} run(s) to finish before level {done + 1} can be planned"
         return f"refinement to level {self.levels}: points {per}; {state}"
 
 

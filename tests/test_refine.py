@@ -150,6 +150,20 @@ def test_refined_sweep_runs_the_levels_a_known_map_predicts(tmp_path, fake_label
     assert [r.run_id for r in again.runs] == [r.run_id for r in report.plan.runs]
 
 
+def test_describe_names_the_last_level_without_a_next_one():
+    from organoid_cli.sweep_plan import Refinement
+
+    def described(points, waiting, complete=False):
+        return Refinement(levels=1, runs=[], level={}, points_per_level=points, waiting=waiting,
+                          complete=complete).describe()
+
+    assert described([28], 6) == ("refinement to level 1: points level 0: 28; level 0 waits for 6 run(s) to "
+                                  "finish before level 1 can be planned")
+    assert described([28, 53], 40) == "refinement to level 1: points level 0: 28, level 1: 53; level 1, the last, " \
+                                      "waits for 40 run(s) to finish"
+    assert described([28, 53], 0, complete=True).endswith("; complete")
+
+
 @pytest.mark.slow
 def test_shards_of_a_refined_sweep_wait_for_each_other_and_end_with_the_same_runs(tmp_path, fake_labels):
     path = _write(tmp_path, _sweep())
