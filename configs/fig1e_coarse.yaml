@@ -9,10 +9,13 @@
 # configs/fig1e_fast.yaml, so the two time-stepping schemes can be compared point by point
 # (docs/validation/fig1e_coarse.md).
 #
-# Runs: 28 at level 0, plus the points the refinement adds.
+# Runs: 28 at level 0, plus the points the refinement adds (53 with the labels of
+# 2026-12-22).
 # Cost (the 2-vCPU Zen 3 EPYC, 2026-12-22): level 0 about 3 core-hours on the idle machine
 # (five times fig1e_fast's steps at about 75 us per step); measured with the cores shared:
-# 5.07 core-hours for 22 of the 28 points (docs/validation/fig1e_coarse.md).
+# 6.37 core-hours for the 28 points, 1.61 for the first 12 of level 1, whose 41 others
+# are mostly runs to t = 2000 (about 40 min each with both cores busy)
+# (docs/validation/fig1e_coarse.md).
 
 name: fig1e_coarse
 base: fig1c_spherical.yaml
