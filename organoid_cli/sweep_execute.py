@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import signal
+import sys
 import threading
 import time
 from contextlib import contextmanager
@@ -37,21 +38,45 @@ def _raise_terminated(signum, frame):
     raise Terminated()
 
 
+def _redeliver_swallowed(hook):
+    """A ``sys.unraisablehook`` for :func:`terminate_on_sigterm`: a :class:`Terminated`
+    that the handler raised where Python cannot propagate it (a weakref callback, a
+    ``__del__``: Python would print "Exception ignored in ..." and go on, so the sweep
+    would not end) is not printed but delivered again: SIGTERM to this process from a
+    helper thread 10 ms later (sent from here, the handler would raise at once, still
+    inside the finaliser), when the main thread has left the finaliser and the handler's
+    exception propagates; should it land in one again, the same happens once more.
+    Anything else goes to ``hook``."""
+
+    def unraisable(info):
+        if isinstance(info.exc_value, Terminated):
+            threading.Timer(0.01, os.kill, (os.getpid(), signal.SIGTERM)).start()
+            return
+        hook(info)
+
+    return unraisable
+
+
 @contextmanager
 def terminate_on_sigterm():
     """While the block runs, SIGTERM raises :class:`Terminated` instead of ending the
     process on the spot -- in the main thread of a process whose SIGTERM does the default
     (the sweep's own process, a loky worker); elsewhere (dask runs tasks in threads, a
-    process with a handler of its own) nothing changes."""
+    process with a handler of its own) nothing changes.  A Terminated raised inside a
+    weakref callback or a ``__del__``, where Python would swallow it, is delivered again
+    (:func:`_redeliver_swallowed`)."""
     if threading.current_thread() is not threading.main_thread() or \
             signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL:
         yield
         return
+    hook = sys.unraisablehook
+    sys.unraisablehook = _redeliver_swallowed(hook)
     signal.signal(signal.SIGTERM, _raise_terminated)
     try:
         yield
     finally:
         signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        sys.unraisablehook = hook
 
 
 def default_jobs() -> int:

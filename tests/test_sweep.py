@@ -233,6 +233,39 @@ def test_sigterm_releases_the_runs_in_flight_and_a_rerun_completes_exactly_the_m
     assert all(file_stamps(out)[k] == v for k, v in stamps.items())
 
 
+SWALLOWED_SIGTERM = """
+import os, signal
+from organoid_cli.sweep_execute import Terminated, terminate_on_sigterm
+
+
+class Finaliser:
+    def __del__(self):  # SIGTERM arrives while Python runs a finaliser, which swallows exceptions
+        os.kill(os.getpid(), signal.SIGTERM)
+        for _ in range(200_000):
+            pass
+
+
+try:
+    with terminate_on_sigterm():
+        f = Finaliser()
+        del f
+        for _ in range(20_000_000):
+            pass
+        print("not terminated")
+except Terminated:
+    print("terminated")
+"""
+
+
+def test_sigterm_inside_a_finaliser_still_ends_the_block_and_prints_nothing():
+    """The flake of 2026-12-22: SIGTERM landed in a weakref callback, Python printed
+    'Exception ignored in ...' and the sweep went on; the signal is now delivered again."""
+    res = subprocess.run([sys.executable, "-c", SWALLOWED_SIGTERM], capture_output=True, text=True, cwd=ROOT,
+                         timeout=120)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.strip() == "terminated" and res.stderr == ""
+
+
 def test_shards_partition_the_sweep_and_fill_one_directory(tmp_path):
     path = write_sweep(tmp_path, replicas=2, set={**TINY["set"], "protocol.t_max": 0.2})
     out = tmp_path / "res"
