@@ -65,6 +65,14 @@ def bench_integrator(n_cells: int, k_t1: float = 0.0, seed: int = 0, scheme: str
                       growth=growth)
 
 
+def relax(integ: Integrator, steps: int) -> None:
+    """Advance the benchmark integrator ``steps`` steps before timing it; RuntimeError if
+    the shell goes unstable meanwhile."""
+    code, _ = integ.advance(steps)
+    if code != 0:
+        raise RuntimeError(f"benchmark shell at Nc = {integ.tissue.n_cells} went unstable while relaxing")
+
+
 def run_benchmarks(n_cells: list[int], steps: int = 2000, repeats: int = 7, k_t1: float = 0.0,
                    relax_steps: int = 2000, scheme: str = "euler", dt: float = BENCH_DT,
                    growth_tau_d: float = 0.0, ou_sigma: float = 0.0, ou_dt: float = 1e-3,
@@ -92,9 +100,7 @@ def run_benchmarks(n_cells: list[int], steps: int = 2000, repeats: int = 7, k_t1
         t0 = time.perf_counter()
         integ.advance(1)
         first_call = time.perf_counter() - t0
-        code, _ = integ.advance(relax_steps)
-        if code != 0:
-            raise RuntimeError(f"benchmark shell at Nc = {n} went unstable while relaxing")
+        relax(integ, relax_steps)
         configs.append(dict(integ=integ, n_cells=n, k_t1=k, ou_sigma=sig, compile_s=first_call, times=[],
                             t1_start=integ.t1_counts(), growth_tau_d=g,
                             div_start=integ.growth_counts()["divisions"]))
@@ -150,9 +156,7 @@ def _profile_calls(n_cells: int) -> tuple[dict, Integrator]:
     from .kernels import profile as kprof
 
     integ = bench_integrator(n_cells)
-    code, _ = integ.advance(2000)
-    if code != 0:
-        raise RuntimeError(f"benchmark shell at Nc = {n_cells} went unstable while relaxing")
+    relax(integ, 2000)
     st = integ.loop_state()
     fp, fb, nc = st.fpar, st.batches, st.n_sides.shape[0]
     energy_args = (st.pos, nc, fp[kp.F_ALPHA], fp[kp.F_BETA], fp[kp.F_K_CELL], st.v0_cell, fp[kp.F_K_LUMEN],
