@@ -127,6 +127,62 @@ def run_benchmarks(n_cells: list[int], steps: int = 2000, repeats: int = 7, k_t1
     return rows
 
 
+def simulate_spec(n_cells: int, steps: int, k_t1: float = 0.0, scheme: str = "euler", dt: float = BENCH_DT,
+                  relax_steps: int = 2000) -> dict:
+    """The run spec (a dict for ``RunSpec``) whose ``simulate()`` matches a benchmark row:
+    the benchmark's shell and tensions, ``relax_steps`` of pre-relaxation, then ``steps``
+    main-phase steps with passive T1s off (k_t1 = 0) or passive T1s and a constant active
+    rate k_t1, no early stop, a trace row every 1000 steps, no snapshots."""
+    v_lumen = 100.0 if n_cells >= 100 else None
+    activity = dict(profile="constant", k_t1=k_t1) if k_t1 > 0 else dict(profile="none", k_t1=0.0)
+    return dict(name=f"bench-simulate-{n_cells}", seed=0,
+                model=dict(n_cells=n_cells, alpha=BENCH_ALPHA, beta=BENCH_BETA, v_lumen=v_lumen,
+                           lumen_rescaling=v_lumen is None),
+                protocol=dict(dt=dt, integrator=scheme, t_pre=relax_steps * dt, t_max=steps * dt,
+                              stop_when_converged=False),
+                t1=dict(passive=k_t1 > 0), activity=activity,
+                output=dict(trace_dt=1000 * dt, snapshot_dt=None))
+
+
+def simulate_rate(n_cells: int, steps: int, k_t1: float = 0.0, scheme: str = "euler", dt: float = BENCH_DT,
+                  relax_steps: int = 2000) -> dict:
+    """Steps/s of the whole ``simulate()`` path (``organoid bench --simulate``): the run of
+    :func:`simulate_spec`, timed as ``organoid run`` reports it (all steps over the wall
+    time of ``simulate``: initial shell, pre-relaxation, trace rows and the main phase).
+    Timed before any benchmark integrator is built, so that the row shows what a fresh
+    process running a spec gets.  Untimed first: the Thomson points of the shell
+    (computed or read from their cache, as any run after the first one on a machine
+    finds them) and a tiny run of the same kind (32 cells, 10 steps), which loads the
+    kernels in simulate's own order -- so the row excludes the one-off load (about 1 s)
+    but keeps whatever that order does to the step."""
+    from .initial import thomson_points
+    from .simulate import simulate
+    from .spec import RunSpec
+
+    spec = RunSpec.model_validate(simulate_spec(n_cells, steps, k_t1, scheme, dt, relax_steps))
+    thomson_points(n_cells, seed=spec.initial.shell_seed, n_starts=spec.initial.thomson_starts)
+    simulate(RunSpec.model_validate(simulate_spec(32, 10, k_t1, scheme, dt, relax_steps=10)))
+    result = simulate(spec)
+    if result.status == "unstable":
+        raise RuntimeError(f"the simulate() benchmark at Nc = {n_cells} went unstable: {result.message}")
+    n_t1 = sum(int(result.trace[c][-1]) for c in ("t1_active", "t1_passive") if len(result.trace.get(c, ())))
+    return dict(n_cells=n_cells, k_t1=k_t1, scheme=scheme, dt=dt, steps=int(result.steps), wall_s=result.wall_s,
+                steps_per_s=result.steps / result.wall_s, us_per_step=result.wall_s / result.steps * 1e6,
+                t1_per_1000_steps=1000.0 * n_t1 / max(result.steps, 1))
+
+
+def simulate_table(rows: list[dict]) -> str:
+    """The rows of :func:`simulate_rate` as the lines ``organoid bench --simulate`` prints
+    under the benchmark table."""
+    lines = ["whole simulate() path (organoid run's steps/s: all steps over the wall time, shell and "
+             "pre-relaxation included)"]
+    for r in rows:
+        lines.append(f"{r['n_cells']:>6}  {r['k_t1']:>6g}  {'-':>11}  {r['scheme']:>14}  {r['dt']:>7.1e}  "
+                     f"{r['steps']:>8}  {r['steps_per_s']:>16,.0f}  {r['us_per_step']:>9.2f}  "
+                     f"{r['steps_per_s'] * r['dt']:>8.2f}  {r['t1_per_1000_steps']:>13.2f}")
+    return "\n".join(lines)
+
+
 def bench_table(rows: list[dict]) -> str:
     """The rows of :func:`run_benchmarks` as the text table ``organoid bench`` prints."""
     header = (f"{'Nc':>6}  {'k_T1':>6}  {'OU sigma':>11}  {'scheme':>14}  {'dt':>7}  {'steps':>8}  {'steps/s (median)':>16}  "

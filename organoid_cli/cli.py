@@ -143,6 +143,10 @@ def bench(
     profile: Annotated[bool, typer.Option(
         "--profile", help="Instead: where the time of one step goes (Euler, no T1s): each pass timed on its own "
                           "(gather, geometry, gradient pass, row sums, update, the rest), us/step and share.")] = False,
+    with_simulate: Annotated[bool, typer.Option(
+        "--simulate", help="Also time the whole simulate() path first (what organoid run gets: shell, "
+                           "pre-relaxation, trace and steps over the wall time), per Nc and activity, printed "
+                           "under the table (JSON: key 'simulate').")] = False,
     as_json: Annotated[bool, typer.Option("--json", help="Print JSON instead of a table.")] = False,
 ) -> None:
     """Time the compiled time loop: steps/s and us/step per Nc (compile time apart)."""
@@ -170,6 +174,8 @@ def bench(
         others = [flag for flag, on in (("--k-t1", k_t1 > 0), ("--integrator", integrator != "euler"),
                                         ("--dt", dt != 1e-4), ("--growth", growth > 0), ("--ou", ou > 0),
                                         ("--face-centre", face_centre != "vertex_mean")) if on]
+        if with_simulate:
+            others.insert(0, "--simulate")
         if others:
             raise _fail(f"--profile: times the default step only (explicit Euler, dt = 1e-4, no T1s); "
                         f"drop {others[0]}")
@@ -181,11 +187,23 @@ def bench(
         extra.update(ou_sigma=ou, ou_dt=ou_dt)
     if face_centre != "vertex_mean":
         extra["face_centre"] = face_centre
+    sim_rows = []
+    if with_simulate:
+        if extra:
+            raise _fail("--simulate: times the Euler or implicit step with or without --k-t1; drop "
+                        + ("--growth" if growth > 0 else "--ou" if ou > 0 else "--face-centre"))
+        from .warmup import ensure_warm
+
+        ensure_warm()
+        sim_rows = [bench_mod.simulate_rate(n, steps * repeats, k, integrator, dt)
+                    for n in cells for k in ([0.0] + ([k_t1] if k_t1 > 0 else []))]
     rows = bench_mod.run_benchmarks(cells, steps, repeats=repeats, k_t1=k_t1, scheme=integrator, dt=dt, **extra)
     if as_json:
-        typer.echo(json.dumps(rows, indent=2))
+        typer.echo(json.dumps({"rows": rows, "simulate": sim_rows} if with_simulate else rows, indent=2))
     else:
         typer.echo(bench_mod.bench_table(rows))
+        if sim_rows:
+            typer.echo(bench_mod.simulate_table(sim_rows))
 
 
 # ----------------------------------------------------------------------------- sweep

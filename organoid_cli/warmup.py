@@ -3,11 +3,12 @@
 A process that compiles the Numba kernels itself runs them about 1.5x slower, for its
 whole life, than a process that loads the same machine code from Numba's on-disk cache:
 ``organoid bench --nc 300`` on a cold cache measured 90-94 us per step in the compiling
-process against 61-64 us in the same process when a child had compiled them
-(2026-12-22, Zen 3 machine; README "Performance").  The instructions are the same (only
-absolute addresses differ); code loaded *before* a large compile in the same process
-stays fast, code compiled or loaded after it is slow.  The cause is not known; the
-remedy is to compile elsewhere.
+process against 61-64 us in the same process when a child had compiled them.  The cause
+is symbol interposition (kernels/__init__.py): in the compiling process the standalone
+``energy_gradient`` is compiled, and added to the JIT, before ``run_steps``, whose weak
+copy of it (optimised inside the step's module) then resolves to the standalone code.
+A process that loads from the cache loads the step first and keeps its own copies; the
+remedy for compiling is to do it elsewhere.
 
 So before a run (``simulate.simulate``, ``bench.run_benchmarks``) :func:`ensure_warm`
 checks a marker file beside the kernels' cache; if it is missing, a child process

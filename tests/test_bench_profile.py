@@ -71,3 +71,33 @@ def test_bench_profile_cli_prints_every_pass_and_the_parts_add_up():
     bad = subprocess.run([*cmd, "--k-t1", "200"], capture_output=True, text=True, cwd=ROOT, timeout=300)
     assert bad.returncode == 2 and bad.stderr.strip() == (
         "organoid: error: --profile: times the default step only (explicit Euler, dt = 1e-4, no T1s); drop --k-t1")
+
+
+def test_simulate_rate_runs_the_benchmark_shell_through_simulate():
+    """``organoid bench --simulate``'s row: the whole simulate() path of the benchmark's
+    shell, relax_steps + steps steps, with the T1 count of the active run."""
+    from organoid_cli.bench import simulate_rate, simulate_spec, simulate_table
+    from organoid_cli.spec import RunSpec
+
+    spec = RunSpec.model_validate(simulate_spec(40, 300, k_t1=200.0, relax_steps=100))
+    assert spec.t1.passive and spec.activity.k_t1 == 200.0 and not spec.protocol.stop_when_converged
+    assert round(spec.protocol.t_pre / spec.protocol.dt) == 100 and round(spec.protocol.t_max / spec.protocol.dt) == 300
+    row = simulate_rate(40, 300, k_t1=200.0, relax_steps=100)
+    assert row["steps"] == 400 and row["steps_per_s"] > 0
+    assert row["us_per_step"] == pytest.approx(1e6 / row["steps_per_s"])
+    passive = simulate_rate(40, 300, relax_steps=100)
+    assert passive["t1_per_1000_steps"] == 0.0
+    text = simulate_table([row, passive]).splitlines()
+    assert text[0].startswith("whole simulate() path") and len(text) == 3 and text[1].split()[:2] == ["40", "200"]
+
+
+def test_bench_simulate_refuses_profile_and_growth():
+    from typer.testing import CliRunner
+
+    from organoid_cli.cli import app
+
+    runner = CliRunner()
+    res = runner.invoke(app, ["bench", "--profile", "--simulate"])
+    assert res.exit_code == 2 and "drop --simulate" in res.stderr
+    res = runner.invoke(app, ["bench", "--nc", "32", "--simulate", "--growth", "20"])
+    assert res.exit_code == 2 and "drop --growth" in res.stderr
