@@ -8,7 +8,7 @@
 #   make test    install the test extra into .venv, run the whole test suite (what CI runs)
 #                on TEST_WORKERS processes (pytest-xdist; default 2)
 #   make test-fast  the same without the tests marked slow (the quick loop while editing)
-#   make cluster-test  the cluster recipes of workflows/ on real engines (tests/test_cluster.py):
+#   make cluster-test  the cluster recipes of workflows/ on real engines (tests/campaign/test_cluster.py):
 #                a one-node SLURM (slurm-wlm and munge installed when missing: needs root)
 #                and dask scheduler/worker processes, all in a private network namespace
 #                (tests/slurm_sandbox.sh), all stopped at the end; 6 min on the AMD machine (CI runs it)
@@ -96,7 +96,7 @@ test-fast: $(TESTSTAMP)
 CLUSTER_TIMEOUT ?= 900
 cluster-test: $(TESTSTAMP)
 	@SLURM_SANDBOX_TIMEOUT=$(CLUSTER_TIMEOUT) bash tests/slurm_sandbox.sh \
-	    $(VPY) -m pytest -q -p no:cacheprovider tests/test_cluster.py --cluster --durations=0; rc=$$?; \
+	    $(VPY) -m pytest -q -p no:cacheprovider tests/campaign/test_cluster.py --cluster --durations=0; rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "make cluster-test: pytest collected no tests" >&2; fi; \
 	exit $$rc
 

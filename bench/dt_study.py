@@ -22,7 +22,7 @@ from collections import Counter
 
 import pandas as pd
 
-from organoid_cli.catalog import build_results_catalog
+from organoid_cli.campaign.catalog import build_results_catalog
 
 KEYS = ["n_cells", "alpha", "beta"]
 ARM = ["integrator", "dt"]

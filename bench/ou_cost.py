@@ -23,7 +23,7 @@ import time
 import numpy as np
 
 from organoid_cli.bench import BENCH_ALPHA, BENCH_BETA, bench_tissue
-from organoid_cli.dynamics import Integrator, Mechanics, T1Rule
+from organoid_cli.model.dynamics import Integrator, Mechanics, T1Rule
 
 
 def integrators(sigma: float, n_cells: int = 300) -> dict[str, Integrator]:

@@ -51,9 +51,9 @@ def deform(tissue, eps: float, lmin: int, lmax: int, seed: int) -> None:
 
 
 def junction_report(path: str) -> None:
-    from organoid_cli.geometry import polygon_counts
-    from organoid_cli.rearrange import junction_lengths
-    from organoid_cli.tissue import Tissue
+    from organoid_cli.model.geometry import polygon_counts
+    from organoid_cli.model.rearrange import junction_lengths
+    from organoid_cli.model.tissue import Tissue
 
     with h5py.File(path, "r") as f:
         for key in ("snapshots/0000", "final"):
@@ -86,7 +86,7 @@ def main(argv: list[str]) -> None:
         return tissue, flips
 
     simulate.initial_tissue = deformed
-    from organoid_cli.cli import app
+    from organoid_cli.cli.app import app
 
     sys.argv = ["organoid", "run", *run_args]
     app()

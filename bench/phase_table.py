@@ -21,7 +21,7 @@ from collections import Counter
 
 import numpy as np
 
-from organoid_cli.catalog import build_results_catalog
+from organoid_cli.campaign.catalog import build_results_catalog
 
 SHORT = {"spherical": "sph", "stomatocyte": "sto", "budded": "bud", "branched": "bra", "hybrid": "hyb",
          "non-physical": "n-p"}

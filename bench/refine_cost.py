@@ -2,7 +2,7 @@
 
     python bench/refine_cost.py
 
-Counts the runs of ``refine:`` (organoid_cli.refine.simulate_plan) when the labels are
+Counts the runs of ``refine:`` (organoid_cli.campaign.refine.simulate_plan) when the labels are
 the k_T1 = 0 domains as the paper's Results state them (spherical alpha + beta > 1.9;
 budded alpha > 1 and beta < 0.6; stomatocyte 0.9 < alpha + beta < 1.9 and alpha < 1;
 non-physical alpha + beta < 0.9; anything else "other"), on the fig1e box
@@ -11,7 +11,7 @@ boundaries (hybrids, replicas that disagree), which refine more cells.
 """
 from __future__ import annotations
 
-from organoid_cli.refine import RefineGrid, simulate_plan
+from organoid_cli.campaign.refine import RefineGrid, simulate_plan
 
 TOP = 2.6 + 1e-9
 

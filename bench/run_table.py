@@ -14,7 +14,7 @@ import argparse
 
 import pandas as pd
 
-from organoid_cli.catalog import build_results_catalog
+from organoid_cli.campaign.catalog import build_results_catalog
 
 #: (catalog column, header, format)
 COLUMNS = (

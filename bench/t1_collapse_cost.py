@@ -22,15 +22,15 @@ import copy
 
 import numpy as np
 
-from organoid_cli.dynamics import Integrator, Mechanics, T1Rule
-from organoid_cli.energy import tissue_energy
+from organoid_cli.model.dynamics import Integrator, Mechanics, T1Rule
+from organoid_cli.model.energy import tissue_energy
 from organoid_cli.kernels import params as kp
 from organoid_cli.kernels import rosettes as kr
 from organoid_cli.kernels import t1 as kt
-from organoid_cli.rearrange import t1 as swap
+from organoid_cli.model.rearrange import t1 as swap
 from organoid_cli.simulate import simulate
-from organoid_cli.spec import spec_from_dict
-from organoid_cli.tissue import Tissue
+from organoid_cli.model.spec import spec_from_dict
+from organoid_cli.model.tissue import Tissue
 
 READINGS = {"apical": (0,), "both": (0, 1)}  # layers collapsed
 

@@ -24,9 +24,9 @@ import time
 
 import numpy as np
 
-from .dynamics import Growth, Integrator, Mechanics, T1Rule
-from .protocol import rescaled_lumen_volume
-from .tissue import Tissue
+from .model.dynamics import Growth, Integrator, Mechanics, T1Rule
+from .model.protocol import rescaled_lumen_volume
+from .model.tissue import Tissue
 
 BENCH_ALPHA = 1.2
 BENCH_BETA = 1.2
@@ -36,8 +36,8 @@ BENCH_DT = 1e-4
 def bench_tissue(n_cells: int, seed: int = 0, face_centre: str = "vertex_mean") -> tuple[Tissue, float]:
     """Initial shell of ``n_cells`` (v_lumen = 100, rescaled below 100 cells) with the fan
     centre ``face_centre`` (model.face_centre); returns (tissue, v_lumen)."""
-    from .initial import spherical_shell
-    from .rearrange import resolve_short_junctions
+    from .model.initial import spherical_shell
+    from .model.rearrange import resolve_short_junctions
 
     v_lumen = 100.0 if n_cells >= 100 else rescaled_lumen_volume(n_cells)
     tissue = Tissue.from_csr(*spherical_shell(n_cells, v_lumen=v_lumen, seed=seed), face_centre=face_centre)
@@ -88,9 +88,9 @@ def run_benchmarks(n_cells: list[int], steps: int = 2000, repeats: int = 7, k_t1
     (each round times every configuration once), so that a noisy, shared machine slows
     them alike and the rows stay comparable with each other.
     """
-    from .warmup import ensure_warm
+    from .model.warmup import ensure_warm
 
-    ensure_warm()  # kernels compiled in this process would run 1.5x slower (organoid_cli.warmup)
+    ensure_warm()  # kernels compiled in this process would run 1.5x slower (organoid_cli.model.warmup)
     activities = [(0.0, 0.0)] + ([(k_t1, 0.0)] if k_t1 > 0 else []) + ([(0.0, ou_sigma)] if ou_sigma > 0 else [])
     configs = []
     growths = [0.0] + ([growth_tau_d] if growth_tau_d > 0 else [])
@@ -155,9 +155,9 @@ def simulate_rate(n_cells: int, steps: int, k_t1: float = 0.0, scheme: str = "eu
     finds them) and a tiny run of the same kind (32 cells, 10 steps), which loads the
     kernels in simulate's own order -- so the row excludes the one-off load (about 1 s)
     but keeps whatever that order does to the step."""
-    from .initial import thomson_points
+    from .model.initial import thomson_points
     from .simulate import simulate
-    from .spec import RunSpec
+    from .model.spec import RunSpec
 
     spec = RunSpec.model_validate(simulate_spec(n_cells, steps, k_t1, scheme, dt, relax_steps))
     thomson_points(n_cells, seed=spec.initial.shell_seed, n_starts=spec.initial.thomson_starts)
@@ -232,7 +232,7 @@ def _profile_calls(n_cells: int) -> tuple[dict, Integrator]:
 def _compile_profile_loops() -> None:
     """Compile (or load) the timing loops of kernels.profile on a small shell: run in a
     child process by :func:`profile_step`, so that the measuring process only loads them
-    (a process that compiled its kernels runs them slower, organoid_cli.warmup)."""
+    (a process that compiled its kernels runs them slower, organoid_cli.model.warmup)."""
     calls, _ = _profile_calls(32)
     for call in calls.values():
         call(1)
@@ -255,7 +255,7 @@ def profile_step(n_cells: list[int], steps: int = 2000, repeats: int = 7) -> lis
     import subprocess
     import sys
 
-    from .warmup import ensure_warm
+    from .model.warmup import ensure_warm
 
     ensure_warm()
     child = subprocess.run([sys.executable, "-m", "organoid_cli.bench", "--compile-profile-loops"],

@@ -101,7 +101,7 @@ def cell_values(run: dict, shape: dict, is_final: bool) -> dict[str, np.ndarray]
         h = height_from_centroids(ca, cb)
         out["height"] = h
         out["curvature"] = truncated_cone_curvature(aa, ab, h)
-    from .tissue import Tissue, cell_volumes
+    from .model.tissue import Tissue, cell_volumes
 
     out["volume"] = cell_volumes(Tissue.from_csr(shape["apical"], shape["basal"], ptr, verts))[0]
     flags = run.get("analysis", {}).get("classification", {}).get("cells", {}) if is_final else {}

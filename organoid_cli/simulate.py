@@ -5,9 +5,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .energy import ENERGY_COLUMNS, ENERGY_TERMS, tissue_energy
-from .geometry import SIDE_CLASSES, polygon_counts, reduced_volume, tissue_midplane_area_volume
-from .store import PHASE_MAIN, PHASE_PRE
+from .model.energy import ENERGY_COLUMNS, ENERGY_TERMS, tissue_energy
+from .model.geometry import SIDE_CLASSES, polygon_counts, reduced_volume, tissue_midplane_area_volume
+from .model.protocol import PHASE_MAIN, PHASE_PRE
 
 
 @dataclass
@@ -101,9 +101,9 @@ def initial_tissue(spec):
 
     Returns (tissue, number of junctions flipped).
     """
-    from .initial import spherical_shell
-    from .tissue import Tissue, check_invariants
-    from .rearrange import resolve_short_junctions
+    from .model.initial import spherical_shell
+    from .model.tissue import Tissue, check_invariants
+    from .model.rearrange import resolve_short_junctions
 
     m = spec.model
     apical, basal, cell_ptr, cell_verts = spherical_shell(
@@ -119,7 +119,7 @@ def initial_tissue(spec):
 
 def t1_rule(spec):
     """The T1 rule of a spec (rates already rescaled with N_c when asked)."""
-    from .dynamics import T1Rule
+    from .model.dynamics import T1Rule
 
     act = spec.activity
     return T1Rule(passive=spec.t1.passive, dl=spec.t1.dl, rosette_time=spec.t1.rosette_time,
@@ -134,7 +134,7 @@ def t1_rule(spec):
 
 def growth_rule(spec):
     """The dynamics.Growth of a spec, or None when growth is off."""
-    from .dynamics import Growth
+    from .model.dynamics import Growth
 
     g, act = spec.growth, spec.activity
     if not g.enabled:
@@ -288,7 +288,7 @@ def simulate(spec, progress=None) -> SimulationResult:
     """
     import time
 
-    from .warmup import ensure_warm
+    from .model.warmup import ensure_warm
 
     ensure_warm()  # compile in a helper process: kernels compiled here would run 1.5x slower
     t_start = time.perf_counter()
@@ -333,7 +333,7 @@ def simulate_at_dt(spec, progress=None) -> SimulationResult:
     """
     import time
 
-    from .dynamics import STEP_MESSAGES, TARGET_REACHED, Integrator, Mechanics
+    from .model.dynamics import STEP_MESSAGES, TARGET_REACHED, Integrator, Mechanics
     from .kernels import params as kp
     from .kernels.params import D_T
     t_start = time.perf_counter()

@@ -28,7 +28,8 @@ from typing import Any
 import h5py
 import numpy as np
 
-from . import __version__
+from ._version import __version__
+from .model import protocol as _protocol
 
 #: Value of the root attribute ``format``; read_run refuses files without it.
 FORMAT = "organoid-run"
@@ -40,9 +41,8 @@ FORMAT_VERSION = 1
 #: raised; no /final, see write_failure).
 SHAPE_STATUSES = ("finished", "converged")
 
-#: Values of the trace column ``phase``: pre-relaxation (t < 0, no activity, no growth)
-#: and the main phase.
-PHASE_PRE, PHASE_MAIN = 0, 1
+#: Values of the trace column ``phase`` (model.protocol): pre-relaxation and the main phase.
+PHASE_PRE, PHASE_MAIN = _protocol.PHASE_PRE, _protocol.PHASE_MAIN
 
 #: The four topology/position arrays of /final and of every snapshot.
 SHAPE_KEYS = ("apical", "basal", "cell_ptr", "cell_verts")
@@ -92,7 +92,7 @@ def _write_shape(group: h5py.Group, arrays: dict[str, np.ndarray], compress: boo
 
 
 def _write_attrs(f: h5py.File, spec, result) -> None:
-    from .spec import run_id
+    from .model.spec import run_id
 
     attrs = f.attrs
     attrs["format"] = FORMAT

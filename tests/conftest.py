@@ -101,7 +101,7 @@ def aliased_rings(tissue):
 def volume_identity_error(tissue):
     """|sum_c V_c + V_lumen - V(basal)| / V(basal): the package's cell and lumen volumes
     against the volume inside the basal surface computed here (:func:`enclosed_volume`)."""
-    from organoid_cli.tissue import cell_volumes
+    from organoid_cli.model.tissue import cell_volumes
 
     vols, lumen = cell_volumes(tissue)
     v_basal = enclosed_volume(tissue.pos[tissue.n_verts:], aliased_rings(tissue))
@@ -140,16 +140,16 @@ SHARED_FIXTURE_GROUPS = {"test_plot_diagrams": "plot_results", "test_plot_render
 
 def pytest_addoption(parser):
     parser.addoption("--cluster", action="store_true",
-                     help="run the tests marked cluster (tests/test_cluster.py); they need the one-node SLURM "
+                     help="run the tests marked cluster (tests/campaign/test_cluster.py); they need the one-node SLURM "
                           "of tests/slurm_sandbox.sh: use make cluster-test")
 
 
 def pytest_sessionstart(session):
     """Compile the kernels once, in a helper process, before any test runs
-    (organoid_cli.warmup; the controller only, not each xdist worker): the test processes
+    (organoid_cli.model.warmup; the controller only, not each xdist worker): the test processes
     then load them from the cache, and no test sees the helper's message."""
     if not hasattr(session.config, "workerinput"):
-        from organoid_cli.warmup import ensure_warm
+        from organoid_cli.model.warmup import ensure_warm
 
         ensure_warm()
 

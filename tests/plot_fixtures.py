@@ -44,8 +44,8 @@ GROWING = {
 def run_sweep(data: dict, out: Path) -> Path:
     """Run the sweep of the mapping ``data`` (a sweep file's content) into ``out``
     (one process); asserts that no run failed."""
-    from organoid_cli import sweep as sw
-    from organoid_cli.sweepspec import SweepSpec
+    from organoid_cli.campaign import sweep as sw
+    from organoid_cli.campaign.sweepspec import SweepSpec
 
     report = sw.run_sweep(sw.plan_sweep(SweepSpec.model_validate(data), ROOT, out), jobs=1)
     assert not report.failures, report.failures
@@ -65,7 +65,7 @@ def build_growing(out: Path) -> Path:
 def analyse_results(out: Path) -> Path:
     """Analyse and classify every run of ``out`` in place and write its catalog."""
     from organoid_cli.analysis.runs import analyze_file, classify_file, run_files
-    from organoid_cli.catalog import write_catalog
+    from organoid_cli.campaign.catalog import write_catalog
 
     for f in run_files(out):
         analyze_file(f)

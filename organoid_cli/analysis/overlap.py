@@ -40,7 +40,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..kernels import overlap as ko
-from ..tissue import Tissue, cell_volumes
+from ..model.tissue import Tissue, cell_volumes
 
 #: default relative tolerance (in units of the mean edge length); see the module docstring
 EPS_REL = 1e-6

@@ -81,8 +81,8 @@ def final_energy(run: dict) -> dict[str, float]:
     /final does not keep the tensions, so the line-tension term comes from that row too.
     (A trace from before the OU scheme has no e_line_tension column: 0 there.)
     AnalysisError when such a run's trace lacks that row."""
-    from ..energy import ENERGY_COLUMNS, ENERGY_TERMS, tissue_energy
-    from ..tissue import Tissue
+    from ..model.energy import ENERGY_COLUMNS, ENERGY_TERMS, tissue_energy
+    from ..model.tissue import Tissue
 
     apical, basal, cell_ptr, cell_verts = _final(run)
     names = ("energy", *ENERGY_COLUMNS, "v_lumen")
@@ -178,7 +178,7 @@ def load_thresholds(path: str | Path | None = None, overrides: list[str] | None 
     ``key=value`` overrides; SpecError (one line) on bad input."""
     from pydantic import ValidationError
 
-    from ..spec import SpecError, first_error_line, parse_value, read_yaml
+    from ..model.spec import SpecError, first_error_line, parse_value, read_yaml
     from .classify import Thresholds
 
     data: dict[str, Any] = {}

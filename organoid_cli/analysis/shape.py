@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..geometry import midplane_area_volume, polygon_counts, reduced_volume
+from ..model.geometry import midplane_area_volume, polygon_counts, reduced_volume
 from . import neighbours
 
 #: percentiles of the thickness modulation delta (MODEL.md "Observables")

@@ -80,7 +80,7 @@ def slope_line(alpha, beta, lambda1=LAMBDA1, lambda2=LAMBDA2):
 def shell_height_curvature(n_cells, v_lumen):
     """Height and mean curvature of the perfect spherical shell: h = R_out - R_in,
     c = 2 / (R_in + R_out) = 1 / R_mid (radii from ``protocol.shell_radii``)."""
-    from ..protocol import shell_radii
+    from ..model.protocol import shell_radii
 
     r_in, r_out = shell_radii(n_cells, v_lumen)
     return r_out - r_in, 2.0 / (r_in + r_out)

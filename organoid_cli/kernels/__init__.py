@@ -22,7 +22,7 @@ the gradient passes, optimised inside its module (71,693 bytes of energy kernel 
 standalone kernel first -- ``energy.tissue_energy`` records the first trace row before
 the first step -- ran ``run_steps`` through the standalone copies, 1.6-2x slower, for its
 whole life (the load-order slowdown; the same interposition makes a process that
-compiles the kernels slow, ``organoid_cli.warmup``).  So the first load of any kernel of
+compiles the kernels slow, ``organoid_cli.model.warmup``).  So the first load of any kernel of
 this package from the cache (:func:`_load_step_first`, hooked into Numba's cache
 rebuild) loads ``run_steps`` before it, from the cache only, never compiling: every
 later kernel then resolves its shared callees to the step's copies.
@@ -102,7 +102,7 @@ def _load_step_first() -> None:
     """Load every cached overload of ``dynamics.run_steps`` (those whose index key matches
     this function's bytecode and this CPU) into its dispatcher, once per process, from
     the on-disk cache only: a missing or stale entry is skipped, never compiled here
-    (``organoid_cli.warmup`` compiles in a helper process)."""
+    (``organoid_cli.model.warmup`` compiles in a helper process)."""
     global _step_loaded
     if _step_loaded:
         return

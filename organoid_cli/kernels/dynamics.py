@@ -168,7 +168,7 @@ class LoopState(NamedTuple):
     ``dynamics.Integrator``; arrays are shared, not copied).  Adding per-cell or
     per-junction state to the loop is one field here."""
 
-    # tissue (organoid_cli.tissue)
+    # tissue (organoid_cli.model.tissue)
     pos: np.ndarray         # (2V, 3) float64: apical rows 0..V-1, basal rows V..2V-1
     n_verts: int            # V
     rings: np.ndarray       # (Nc, MAX_SIDES) int32

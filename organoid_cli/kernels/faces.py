@@ -1,7 +1,7 @@
 """Compiled face list and its regrouping by ring size, the data layout of the energy kernel
 (Numba only; the energy and gradient passes are kernels.mechanics).
 
-Layout (structure of arrays, see ``organoid_cli.tissue``):
+Layout (structure of arrays, see ``organoid_cli.model.tissue``):
 
 * ``pos``       (2V, 3) float64: apical vertices in rows 0..V-1, their basal partners in
   rows V..2V-1 (basal j = row V + j).

@@ -1,7 +1,7 @@
 """Index tables and option codes of the compiled time loop's parameter and state arrays
 (``fpar``, ``ipar``, ``dstate``, ``counts`` of kernels.dynamics.LoopState), shared by the
 loop (kernels.dynamics), the rosettes (kernels.rosettes) and the Python front
-(organoid_cli.dynamics).  Plain integers: Numba folds them as compile-time constants."""
+(organoid_cli.model.dynamics).  Plain integers: Numba folds them as compile-time constants."""
 from __future__ import annotations
 
 # float parameters (fpar)

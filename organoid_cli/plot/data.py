@@ -35,8 +35,8 @@ def load_catalog(path: str | Path, include_nonphysical: bool = False,
     by default without self-overlapping and non-physical shapes
     (analysis.runs.physical_only).  Column ``path`` is each run file's absolute path."""
     from ..analysis.runs import physical_only
-    from ..catalog import build_results_catalog
-    from ..results_dir import RUNS_DIR
+    from ..campaign.catalog import build_results_catalog
+    from ..campaign.results_dir import RUNS_DIR
 
     path = Path(path)
     files = run_files_of(path)
@@ -85,7 +85,7 @@ def read_final_run(path: str | Path) -> dict[str, Any]:
 def catalog_of_files(files: Iterable[Path]) -> pd.DataFrame:
     """Catalog rows for loose run files (same columns as a results directory's); ``file``
     and ``path`` are each file's absolute path."""
-    from ..catalog import build_catalog
+    from ..campaign.catalog import build_catalog
 
     df = build_catalog([Path(f).resolve() for f in files])
     df["path"] = list(df["file"])

@@ -48,7 +48,7 @@ def plotly_source() -> Path:
 
 def write_assets(report_dir: Path) -> Path:
     """Write REPORT/assets/ (plotly.js only when missing or of another size); return it."""
-    from ..results_dir import write_text_atomically
+    from ..campaign.results_dir import write_text_atomically
 
     assets = report_dir / ASSETS_DIR
     assets.mkdir(parents=True, exist_ok=True)

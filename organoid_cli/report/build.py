@@ -65,9 +65,9 @@ def build_report(results: str | Path, out: str | Path | None = None,
                  log: Callable[[str], None] | None = None) -> ReportResult:
     """Write or update the report of ``results`` in ``out`` (default RESULTS/report).
     ReportError (one line) for a path that is not a results directory or a missing extra."""
-    from ..catalog import build_results_catalog
-    from ..results_dir import MANIFEST, check_results_dir, read_manifest
-    from ..spec import SpecError
+    from ..campaign.catalog import build_results_catalog
+    from ..campaign.results_dir import MANIFEST, check_results_dir, read_manifest
+    from ..model.spec import SpecError
     from ..store import StoreError, read_run
     from .assets import write_assets
     from .figures import draw_figures

@@ -95,7 +95,7 @@ def page(title: str, body: str, page_path: Path, assets_dir: Path, nav: list[tup
 
 def write_page(path: Path, text: str) -> Path:
     """Write a page atomically (temporary name, then rename)."""
-    from ..results_dir import write_text_atomically
+    from ..campaign.results_dir import write_text_atomically
 
     path.parent.mkdir(parents=True, exist_ok=True)
     return write_text_atomically(path, text)

@@ -110,7 +110,7 @@ def _figure_html(figs: list[Figure], index_path: Path) -> str:
 
 
 def _campaign_html(results: Path, manifest: dict | None, index_path: Path) -> str:
-    from ..results_dir import CATALOG
+    from ..campaign.results_dir import CATALOG
 
     pairs = [("results", esc(str(results.resolve())))]
     if manifest:

@@ -56,7 +56,7 @@ def read_report_manifest(report_dir: Path) -> dict:
 
 def write_report_manifest(report_dir: Path, runs: dict[str, dict], signature: str, results_dir: Path) -> Path:
     """Record the state the report was drawn from (atomically)."""
-    from ..results_dir import write_text_atomically
+    from ..campaign.results_dir import write_text_atomically
 
     doc = {"format": REPORT_FORMAT, "version": REPORT_VERSION, "results": str(results_dir.resolve()),
            "index_signature": signature, "runs": runs}

@@ -250,7 +250,7 @@ STATEMENTS: tuple[Statement, ...] = (
 
 def scope_of(row: dict) -> str | None:
     """The scope (SCOPES) at which a catalog row is compared with the paper, or None."""
-    from ..protocol import rescaled_lumen_volume
+    from ..model.protocol import rescaled_lumen_volume
 
     if str(row.get("growth")).lower() in ("true", "1") or row.get("activity_scheme") == "ou":
         return None

@@ -1,0 +1,89 @@
+"""The step kernel runs at one speed whatever the process loaded before it.
+
+Numba links a weak copy of every callee into its caller's machine code; a weak symbol
+that an earlier load defined resolves to that earlier definition.  Before the fix, a
+process that loaded the standalone energy kernel first (``simulate`` records the first
+trace row with ``energy.tissue_energy`` before the first step) ran ``run_steps`` through
+the standalone copies, 1.6-2x slower (kernels/__init__.py).  These tests run fresh
+processes, as a user's run or a sweep worker is, on the cache the session warmed
+(conftest).
+"""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+#: the orders a process may load the kernels in before it steps
+ORDERS = ("step_first", "energy_first", "simulate_first")
+
+_TIMED = textwrap.dedent("""
+    import json, sys, time
+    order = sys.argv[1]
+    from organoid_cli.bench import bench_integrator, relax, simulate_spec
+    from organoid_cli.model.energy import tissue_energy
+    if order == "simulate_first":
+        from organoid_cli.simulate import simulate
+        from organoid_cli.model.spec import RunSpec
+        simulate(RunSpec.model_validate(simulate_spec(100, 20, relax_steps=20)))
+    integ = bench_integrator(100)
+    if order == "energy_first":
+        tissue_energy(integ.tissue, 1.2, 1.2)
+    relax(integ, 500)
+    times = []
+    for _ in range(9):
+        t0 = time.perf_counter()
+        integ.advance(1000)
+        times.append(time.perf_counter() - t0)
+    if order == "step_first":
+        tissue_energy(integ.tissue, 1.2, 1.2)  # loaded after the step: harmless
+    print(json.dumps(min(times) / 1000 * 1e6))
+""")
+
+
+def _run(code: str, *args: str) -> str:
+    env = dict(os.environ, ORGANOID_WARMUP="1")
+    done = subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True, env=env,
+                          timeout=600)
+    assert done.returncode == 0, done.stderr[-2000:]
+    return done.stdout.strip().splitlines()[-1]
+
+
+def test_the_standalone_energy_kernel_loads_the_step_first():
+    """Calling ``tissue_energy`` in a fresh process loads ``run_steps`` before the energy
+    kernel (the hook of kernels/__init__.py), from the cache, without compiling."""
+    code = textwrap.dedent("""
+        import json
+        from organoid_cli.bench import bench_tissue
+        from organoid_cli.kernels import dynamics as kd, mechanics as mk
+        tissue, _ = bench_tissue(40)   # builds faces: the faces and T1 kernels load here
+        loaded_step = len(kd.run_steps.overloads)
+        from organoid_cli.model.energy import tissue_energy
+        tissue_energy(tissue, 1.2, 1.2)
+        print(json.dumps([loaded_step, len(mk.energy_gradient.overloads),
+                          sum(kd.run_steps.stats.cache_misses.values())]))
+    """)
+    loaded_step, loaded_energy, misses = json.loads(_run(code))
+    assert loaded_step >= 1, "run_steps was not loaded before the first kernel of its callees"
+    assert loaded_energy == 1
+    assert misses == 0, "run_steps was compiled in the process instead of loaded from the cache"
+
+
+@pytest.mark.slow
+def test_every_load_order_steps_at_the_same_speed():
+    """Fresh processes in three load orders (the step first, the standalone energy kernel
+    first, a whole ``simulate()`` first), each twice, interleaved; the best of 9 x 1000
+    steps at N_c = 100 per process.  Before the fix the energy-first and simulate-first
+    orders were 1.6-2x slower; the bound is 1.15x of the fastest order."""
+    best = {order: [] for order in ORDERS}
+    for _ in range(2):
+        for order in ORDERS:
+            best[order].append(json.loads(_run(_TIMED, order)))
+    per_order = {order: min(v) for order, v in best.items()}
+    fastest = min(per_order.values())
+    slow = {order: round(us / fastest, 3) for order, us in per_order.items() if us > 1.15 * fastest}
+    assert not slow, f"us/step per order {per_order}: slower than 1.15x the fastest: {slow}"
