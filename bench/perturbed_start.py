@@ -1,6 +1,7 @@
 """Issue 12's "the start" hypothesis with a smooth deformation instead of per-vertex noise.
 
     python bench/perturbed_start.py EPS LMIN LMAX SEED -- SPEC -o OUT.h5 [--set KEY=VALUE ...]
+    python bench/perturbed_start.py --bumps HEIGHT WIDTH COUNT -- SPEC -o OUT.h5 [--set KEY=VALUE ...]
     python bench/perturbed_start.py --junctions RUN.h5 [RUN.h5 ...]
 
 The first form runs ``organoid run SPEC -o OUT.h5 ...`` with the initial shell deformed
@@ -14,7 +15,16 @@ is that one). This is an experiment, not a spec option: the run file records the
 without the deformation (docs/validation/t1_rules.md, second round, says which runs
 used it).
 
-The second form prints, for the first snapshot and the final shape of each run file, the
+The ``--bumps`` form (issue 39, "localized buds on the initial topology") instead pushes
+COUNT localized outward bumps into the shell, centred on the first COUNT five-fold cells
+(by cell index; a Thomson shell has 12): apical vertex j and basal vertex j are both
+translated outward along the radial direction of their midpoint by
+sum_b HEIGHT exp(-s_jb^2 / (2 w^2)), s_jb the great-circle distance on the midplane
+sphere from bump b's centre and w = WIDTH times the mean cell spacing
+sqrt(4 pi R^2 / N_c), R the midplane radius. HEIGHT is in V_cell^(1/3) (about one cell
+height at 0.5-1), WIDTH in cell spacings; the shell keeps its thickness and topology.
+
+The last form prints, for the first snapshot and the final shape of each run file, the
 distribution of the junction length l = (l_apical + l_basal)/2 (what the passive T1
 threshold dl tests) and the census of cells by number of sides.
 """
@@ -50,6 +60,37 @@ def deform(tissue, eps: float, lmin: int, lmax: int, seed: int) -> None:
         tissue.pos[rows] = centre + (tissue.pos[rows] - centre) * scale[:, None]
 
 
+def bump_field(directions: np.ndarray, centres: np.ndarray, radius: float, height: float,
+               width: float) -> np.ndarray:
+    """Outward displacement sum_b height exp(-s^2 / (2 width^2)) at unit vectors ``directions``
+    (V, 3) for bump centres ``centres`` (B, 3, unit), s the great-circle distance on the
+    sphere of ``radius`` [V_cell^(1/3)]; ``width`` in the same length unit."""
+    cosang = np.clip(directions @ centres.T, -1.0, 1.0)
+    s = radius * np.arccos(cosang)
+    return height * np.exp(-0.5 * (s / width) ** 2).sum(axis=1)
+
+
+def push_bumps(tissue, height: float, width_cells: float, count: int) -> np.ndarray:
+    """Translate apical and basal vertex j outward by :func:`bump_field` on the first
+    ``count`` five-fold cells, in place; returns the indices of the cells bumped."""
+    n = tissue.n_verts
+    mid = 0.5 * (tissue.pos[:n] + tissue.pos[n:])
+    centre = mid.mean(axis=0)
+    rel = mid - centre
+    radius = float(np.linalg.norm(rel, axis=1).mean())
+    directions = rel / np.linalg.norm(rel, axis=1)[:, None]
+    fivefold = np.flatnonzero(tissue.n_sides == 5)[:count]
+    if fivefold.size < count:
+        raise ValueError(f"--bumps: the shell has {fivefold.size} five-fold cells, not {count}")
+    cell_dirs = np.array([rel[tissue.rings[c, :5]].mean(axis=0) for c in fivefold])
+    cell_dirs /= np.linalg.norm(cell_dirs, axis=1)[:, None]
+    spacing = np.sqrt(4.0 * np.pi * radius ** 2 / tissue.n_cells)
+    dz = bump_field(directions, cell_dirs, radius, height, width_cells * spacing)
+    for rows in (slice(0, n), slice(n, 2 * n)):
+        tissue.pos[rows] += dz[:, None] * directions
+    return fivefold
+
+
 def junction_report(path: str) -> None:
     from organoid_cli.model.geometry import polygon_counts
     from organoid_cli.model.rearrange import junction_lengths
@@ -73,8 +114,17 @@ def main(argv: list[str]) -> None:
         for path in argv[1:]:
             junction_report(path)
         return
-    eps, lmin, lmax, seed = float(argv[0]), int(argv[1]), int(argv[2]), int(argv[3])
     run_args = argv[argv.index("--") + 1:]
+    if argv[0] == "--bumps":
+        height, width, count = float(argv[1]), float(argv[2]), int(argv[3])
+
+        def change(tissue):
+            push_bumps(tissue, height, width, count)
+    else:
+        eps, lmin, lmax, seed = float(argv[0]), int(argv[1]), int(argv[2]), int(argv[3])
+
+        def change(tissue):
+            deform(tissue, eps, lmin, lmax, seed)
 
     import organoid_cli.simulate as simulate
 
@@ -82,7 +132,7 @@ def main(argv: list[str]) -> None:
 
     def deformed(spec):
         tissue, flips = plain(spec)
-        deform(tissue, eps, lmin, lmax, seed)
+        change(tissue)
         return tissue, flips
 
     simulate.initial_tissue = deformed

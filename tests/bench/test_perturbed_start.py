@@ -51,3 +51,32 @@ def test_deformation_scales_each_pair_radially_and_keeps_the_topology():
     u0 = (before - centre) / np.linalg.norm(before - centre, axis=1)[:, None]
     u1 = (tissue.pos - centre) / np.linalg.norm(tissue.pos - centre, axis=1)[:, None]
     assert np.allclose(u0, u1)
+
+
+def test_bumps_push_both_layers_out_on_the_five_fold_cells_and_keep_the_topology():
+    tissue = Tissue.from_csr(*organoid_cli.spherical_shell(100, v_lumen=10.0))
+    before = tissue.pos.copy()
+    n = tissue.n_verts
+    cells = perturbed_start.push_bumps(tissue, 0.8, 0.7, 6)
+    check_invariants(tissue, check_volumes=False)
+    assert len(cells) == 6 and np.all(tissue.n_sides[cells] == 5)
+    move = tissue.pos - before
+    assert np.allclose(move[:n], move[n:])  # the pair is translated together: thickness kept
+    centre = (0.5 * (before[:n] + before[n:])).mean(axis=0)
+    radial = (0.5 * (before[:n] + before[n:])) - centre
+    radial /= np.linalg.norm(radial, axis=1)[:, None]
+    out = np.einsum("ij,ij->i", move[:n], radial)
+    assert np.allclose(np.linalg.norm(move[:n], axis=1), out)  # purely outward
+    ring = tissue.rings[cells[0], :5]
+    assert out[ring].min() > 0.5 * 0.8  # near a bump centre: close to its height
+    far = out < 1e-2 * 0.8
+    assert far.sum() > n // 3  # the shell away from six narrow bumps barely moves
+
+
+def test_bump_field_is_a_sum_of_gaussians_in_great_circle_distance():
+    centres = np.array([[0.0, 0.0, 1.0]])
+    d = np.array([[0.0, 0.0, 1.0], [np.sin(0.1), 0.0, np.cos(0.1)], [0.0, 0.0, -1.0]])
+    f = perturbed_start.bump_field(d, centres, radius=2.0, height=0.5, width=0.3)
+    assert f[0] == 0.5
+    assert np.isclose(f[1], 0.5 * np.exp(-0.5 * (0.2 / 0.3) ** 2))
+    assert f[2] < 1e-12
