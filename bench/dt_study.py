@@ -5,6 +5,13 @@
     (the same for nc300), then
     python bench/dt_study.py results/dt_study_nc100 results/dt_study_nc300 [-o table.csv]
 
+A campaign run in parts on several machines is compared from its catalogs: any argument
+that is a CSV file (a catalog, or a runs table such as docs/validation/dt_study_nc300_runs.csv,
+with the columns n_cells, alpha, beta, integrator, dt, status, label, energy, the reduced
+volume, t1_passive, t1_active, steps, wall_s and seed) is read as rows instead of a
+results directory; rows with the same (n_cells, alpha, beta, integrator, dt, seed) from
+two inputs are refused.
+
 For every (N_c, alpha, beta) and time-step arm (integrator, dt) of the analysed,
 classified campaigns: the replicas, their labels, the mean and standard deviation
 (ddof = 1) of the reduced volume v of the final shape and of its energy E, the mean
@@ -26,6 +33,17 @@ from organoid_cli.campaign.catalog import build_results_catalog
 
 KEYS = ["n_cells", "alpha", "beta"]
 ARM = ["integrator", "dt"]
+
+
+def read_rows(path: str) -> pd.DataFrame:
+    """The runs of one input: a results directory's catalog, or a CSV file of runs."""
+    if str(path).endswith(".csv"):
+        cat = pd.read_csv(path)
+        missing = [c for c in KEYS + ARM + ["seed", "status", "energy"] if c not in cat]
+        if missing:
+            raise SystemExit(f"dt_study: {path}: no column {missing[0]}")
+        return cat
+    return build_results_catalog(path)
 
 
 def _label(row) -> str:
@@ -89,10 +107,14 @@ def comparison(arms: pd.DataFrame, reference=("euler", 1e-4)) -> pd.DataFrame:
 
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("results", nargs="+", help="analysed and classified results directories")
+    ap.add_argument("results", nargs="+", help="analysed and classified results directories, or catalog CSVs")
     ap.add_argument("-o", "--output", help="write the per-arm table as CSV (and the comparison beside it)")
     args = ap.parse_args(argv)
-    cat = pd.concat([build_results_catalog(d) for d in args.results], ignore_index=True)
+    cat = pd.concat([read_rows(d) for d in args.results], ignore_index=True)
+    dup = cat[cat["status"] != "pending"].duplicated(KEYS + ARM + ["seed"], keep=False)
+    if dup.any():
+        first = cat[cat["status"] != "pending"][dup].iloc[0]
+        raise SystemExit(f"dt_study: the run {dict(first[KEYS + ARM + ['seed']])} is in two inputs")
     arms = arm_table(cat)
     comp = comparison(arms)
     with pd.option_context("display.width", 250, "display.max_columns", 30, "display.max_colwidth", 60):

@@ -52,3 +52,24 @@ def test_comparison_verdicts_and_distance():
     # one arm with a single replica: the other arm's spread; neither: NaN
     assert dt_study._distance(1.0, math.nan, 1.2, 0.1) == pytest.approx(2.0)
     assert math.isnan(dt_study._distance(1.0, math.nan, 1.2, math.nan))
+
+
+def test_parts_of_a_campaign_are_compared_from_their_csvs(tmp_path, capsys):
+    """Two CSV parts of one campaign (disjoint seeds) give the table of the whole; a run
+    in both parts is refused; a CSV without the key columns is refused."""
+    cat = _catalog()
+    cat["seed"] = range(len(cat))
+    first, second = tmp_path / "a.csv", tmp_path / "b.csv"
+    cat.iloc[:5].to_csv(first, index=False)
+    cat.iloc[5:].to_csv(second, index=False)
+    out = tmp_path / "arms.csv"
+    dt_study.main([str(first), str(second), "-o", str(out)])
+    whole = dt_study.arm_table(cat)
+    parts = pd.read_csv(out)
+    assert parts["replicas"].tolist() == whole["replicas"].tolist()
+    assert parts["v_mean"].tolist() == pytest.approx(whole["v_mean"].tolist())
+    with pytest.raises(SystemExit, match="in two inputs"):
+        dt_study.main([str(first), str(first)])
+    cat.drop(columns=["seed"]).to_csv(tmp_path / "noseed.csv", index=False)
+    with pytest.raises(SystemExit, match="no column seed"):
+        dt_study.main([str(tmp_path / "noseed.csv")])
