@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Any, Iterable
 
 from ..model.energy import ENERGY_COLUMNS
-from .results_dir import CATALOG, RUNS_DIR, read_manifest, read_run_file, write_text_atomically
+from .results_dir import CATALOG, DONE, RUNS_DIR, read_manifest, read_run_file, write_text_atomically
 
 #: Catalog columns taken from the resolved spec of each run file (column -> dotted field).
 SPEC_COLUMNS = {"name": "name", "n_cells": "model.n_cells", "alpha": "model.alpha", "beta": "model.beta",
@@ -46,6 +46,62 @@ def trace_catalog_column(name: str) -> str:
 #: taken by another column gets the section as prefix, e.g. shape_reduced_volume).
 ANALYSIS_SECTIONS = ("shape", "overlap", "classification")
 ANALYSIS_SKIP = ("analysis_version", "thresholds")
+#: pair correlations g_gamma(d) of /analysis/shape/correlations written as one column
+#: each (:func:`profile_text`), after the analysis sections' columns
+CORRELATION_COLUMNS = ("g5", "g7")
+#: significant digits of the values of a profile column (g5, g7)
+PROFILE_DIGITS = 6
+
+
+def profile_text(values) -> str:
+    """A profile g(d), d = 0, 1, ..., as one catalog cell: the values at every d in
+    order, separated by ';', PROFILE_DIGITS significant digits ("0;2.5;3.16667;...")."""
+    return ";".join(f"{float(v):.{PROFILE_DIGITS}g}" for v in values)
+
+
+def parse_profile(text) -> "np.ndarray | None":
+    """The values of a profile cell (:func:`profile_text`), index = d; None for an empty
+    cell; ValueError for text that is not such a list."""
+    import numpy as np
+
+    if not isinstance(text, str) or not text.strip():
+        return None
+    return np.array([float(v) for v in text.split(";")], dtype=np.float64)
+
+
+def shape_digest(shape: dict) -> str:
+    """Fingerprint of a final shape: the first 16 hex digits of the SHA-256 of the bytes
+    of apical and basal (float64, little-endian) and cell_ptr and cell_verts (int64,
+    little-endian), in that order.  Equal digests: the same shape to the last bit."""
+    import hashlib
+
+    import numpy as np
+
+    h = hashlib.sha256()
+    for key, dtype in (("apical", "<f8"), ("basal", "<f8"), ("cell_ptr", "<i8"), ("cell_verts", "<i8")):
+        h.update(np.ascontiguousarray(shape[key], dtype=dtype).tobytes())
+    return h.hexdigest()[:16]
+
+
+def _file_columns(path: Path) -> dict[str, Any]:
+    """final_digest (of /final) and the CORRELATION_COLUMNS (of an analysed file) of one
+    readable run file; what it lacks is left out."""
+    import h5py
+
+    from ..store import SHAPE_KEYS
+
+    out: dict[str, Any] = {}
+    try:
+        with h5py.File(path, "r") as f:
+            if "final" in f and all(k in f["final"] for k in SHAPE_KEYS):
+                out["final_digest"] = shape_digest({k: f["final"][k][()] for k in SHAPE_KEYS})
+            corr = f.get("analysis/shape/correlations")
+            for name in CORRELATION_COLUMNS:
+                if corr is not None and name in corr:
+                    out[name] = profile_text(corr[name][()])
+    except (OSError, KeyError, ValueError, TypeError):
+        return out
+    return out
 
 
 def _axis_column(dotted: str, taken: set[str]) -> str:
@@ -66,10 +122,12 @@ def build_catalog(files: Iterable[str | Path], manifest: dict | None = None, roo
     (from the manifest), replica, the SPEC_COLUMNS, k_t1_effective (k_T1^(0) times the
     N_c rescaling factor when it is on), the final trace row (CATALOG_TRACE_COLUMNS:
     final_t, final_n_cells, energy and its terms, reduced volume, T1 counts, polygon
-    classes), steps, wall_s,
-    version, created, file (relative to ``root`` if given, else as given); then the
-    scalar attributes of the analysis sections (ANALYSIS_SECTIONS) of the files that
-    have them."""
+    classes), dt_used, steps, final_digest (:func:`shape_digest` of /final, every file with
+    a shape), wall_s, version, created, file (relative to ``root`` if given, else as
+    given); then the scalar attributes of the analysis sections (ANALYSIS_SECTIONS) of
+    the files that have them, and the pair correlations g5, g7 of the analysed files
+    (:func:`profile_text` of /analysis/shape/correlations: g_gamma(d) at d = 0, 1, ...,
+    analysis.shape.D_MAX)."""
     import pandas as pd
 
     from .expressions import lookup
@@ -90,8 +148,8 @@ def build_catalog(files: Iterable[str | Path], manifest: dict | None = None, roo
         taken.add(col)
     columns = ["run_id", "status", "message", "index", *(["refine_level"] if level_of else []), *axis_cols,
                "replica", *SPEC_COLUMNS, "k_t1_effective",
-               *[trace_catalog_column(c) for c in CATALOG_TRACE_COLUMNS], "dt_used", "steps", "wall_s", "version",
-               "created", "file"]
+               *[trace_catalog_column(c) for c in CATALOG_TRACE_COLUMNS], "dt_used", "steps", "final_digest", "wall_s",
+               "version", "created", "file"]
     rows = []
     found = set()
     extra: list[str] = []  # analysis columns, in the order first seen
@@ -132,6 +190,11 @@ def build_catalog(files: Iterable[str | Path], manifest: dict | None = None, roo
                 if col not in extra:
                     extra.append(col)
                 row[col] = value
+        found_columns = _file_columns(path)
+        row.update(found_columns)
+        for col in CORRELATION_COLUMNS:
+            if col in found_columns and col not in extra:
+                extra.append(col)
         rows.append(row)
     stems = {path.stem for path in files}
     for r in manifest.get("runs", []):
@@ -155,10 +218,36 @@ def build_catalog(files: Iterable[str | Path], manifest: dict | None = None, roo
 
 def build_results_catalog(out_dir: str | Path):
     """The catalog (:func:`build_catalog`) of a results directory: the run files in
-    runs/, the runs of its manifest, ``file`` relative to ``out_dir``."""
+    runs/, the runs of its manifest, ``file`` relative to ``out_dir``; and the rows of
+    imported.csv (the --done catalogs of its sweeps, combine.py) for its runs that have
+    no result here (no run file, or one without a final status), with their column
+    ``source`` (the catalog each came from; empty for the rows of run files here)."""
+    import pandas as pd
+
+    from .combine import imported_rows
+
     out_dir = Path(out_dir)
     files = sorted((out_dir / RUNS_DIR).glob("*.h5"))
-    return build_catalog(files, read_manifest(out_dir), root=out_dir, named_by_id=True)
+    df = build_catalog(files, read_manifest(out_dir), root=out_dir, named_by_id=True)
+    imported = imported_rows(out_dir)
+    if imported is None:
+        return df
+    here = set(df["run_id"][df["status"].isin(DONE)])
+    imported = imported[~imported["run_id"].isin(here)]
+    if imported.empty:
+        return df.assign(source=None)
+    mine = df.set_index("run_id")
+    plan_columns = [c for c in ("index", "replica", "refine_level") if c in df]
+    imported = imported.assign(file=None, **{c: [mine[c].get(r) for r in imported["run_id"]] for c in plan_columns})
+    df = df[~df["run_id"].isin(set(imported["run_id"]))]
+    columns = list(df.columns) + [c for c in imported.columns if c not in df.columns]
+    if "source" not in columns:
+        columns.append("source")
+    out = pd.concat([df, imported], ignore_index=True).reindex(columns=columns)
+    out = out.sort_values(["index", "run_id"], na_position="last", kind="stable").reset_index(drop=True)
+    for c in plan_columns:
+        out[c] = out[c].astype("Int64")
+    return out
 
 
 def write_catalog(out_dir: str | Path) -> Path:

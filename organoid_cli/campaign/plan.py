@@ -78,6 +78,7 @@ class PlannedRun:
     message: str
     estimate_s: float  # estimated wall seconds on one core
     todo: bool  # run by this invocation
+    source: str = ""  # done in this catalog (--done; combine.load_done), not by a run file here
 
 
 @dataclass
@@ -93,6 +94,10 @@ class Plan:
     refinement: "Refinement | None" = None  # the refinement so far (sweeps with ``refine:``)
     base_dir: Path = Path(".")  # where the sweep file lives (to plan further levels)
     retry_failed: bool = False
+    done_files: tuple[Path, ...] = ()  # the --done catalogs
+    imported: dict | None = None  # run id -> row (text) of the runs they hold as done (combine.load_done)
+    imported_columns: tuple[str, ...] = ()
+    only: tuple[str, ...] = ()  # --only: the run ids (resolved) this invocation runs, empty for all
 
     @property
     def todo(self) -> list[PlannedRun]:
@@ -143,6 +148,15 @@ class Refinement:
         return f"refinement to level {self.levels}: points {per}; {state}"
 
 
+def catalog_label(row: dict | None) -> str | None:
+    """The label of a run for the refinement from its catalog row (text, as from a
+    --done catalog): ``"unstable"`` for an unstable run, its ``label`` otherwise, None
+    when there is no row or it has no label."""
+    if row is None:
+        return None
+    return "unstable" if row.get("status") == "unstable" else (row.get("label") or None)
+
+
 def point_label(path: Path, rid: str, thresholds: dict | None = None, classify: bool = True) -> str | None:
     """The morphology label of a run for the refinement: the stored classification of a
     finished (or converged) run -- analysed and classified now, in place, if it has
@@ -168,7 +182,7 @@ def point_label(path: Path, rid: str, thresholds: dict | None = None, classify: 
 
 
 def refine_sweep(sweep: SweepSpec, base_dir: str | Path, out_dir: str | Path,
-                 classify: bool = True) -> Refinement:
+                 classify: bool = True, imported: dict | None = None) -> Refinement:
     """Walk the refinement levels as far as the run files in ``out_dir`` decide them.
 
     Level 0 is the sweep's expansion.  The cells of each slice (one combination of the
@@ -176,8 +190,10 @@ def refine_sweep(sweep: SweepSpec, base_dir: str | Path, out_dir: str | Path,
     (:func:`organoid_cli.campaign.refine.next_level`) once every run at their corners has a
     decisive result, and a point's label is the most common one of its replicas (ties:
     alphabetical).  Finished runs without a label are classified on the way (with
-    ``refine.thresholds``) unless ``classify`` is false.  Deterministic: the same run
-    files give the same plan."""
+    ``refine.thresholds``) unless ``classify`` is false; runs done in another catalog
+    take their labels from their rows in ``imported`` (run id -> row of the --done
+    catalogs; :func:`catalog_label`) when they have none here.  Deterministic: the same
+    run files (and catalogs) give the same plan."""
     from collections import Counter
 
     from . import refine as rf
@@ -205,7 +221,8 @@ def refine_sweep(sweep: SweepSpec, base_dir: str | Path, out_dir: str | Path,
 
     def label_of_run(r: SweepRun) -> str | None:
         if r.run_id not in labels:
-            labels[r.run_id] = point_label(run_path(out_dir, r.run_id), r.run_id, sweep.refine.thresholds, classify)
+            labels[r.run_id] = (point_label(run_path(out_dir, r.run_id), r.run_id, sweep.refine.thresholds, classify)
+                                or catalog_label((imported or {}).get(r.run_id)))
         return labels[r.run_id]
 
     cells = {key: grid.coarse_cells() for key in slices}
@@ -267,7 +284,9 @@ def dry_run_table(plan: Plan, jobs: int) -> str:
     rows = []
     for p in plan.planned:
         r = p.run
-        rows.append([str(r.index), r.run_id, p.state if not p.todo or p.state == "pending" else f"{p.state}->rerun",
+        state = (f"{p.state} (catalog)" if p.source else p.state if not p.todo or p.state == "pending"
+                 else f"{p.state}->rerun")
+        rows.append([str(r.index), r.run_id, state,
                      *[f"{r.point[f]:g}" if isinstance(r.point[f], float) else str(r.point[f]) for f in fields],
                      str(r.replica), str(r.seed), format_duration(p.estimate_s) if p.todo else "-"])
     widths = [max(len(h), *(len(row[i]) for row in rows)) if rows else len(h) for i, h in enumerate(header)]
@@ -281,8 +300,9 @@ def dry_run_table(plan: Plan, jobs: int) -> str:
               else "default cost model")
     rate = plan.s_per_cell_step if plan.s_per_cell_step is not None else COST_S_PER_CELL_STEP
     lines.append("")
-    lines.append(f"{where}{len(plan.planned)} runs of {len(plan.runs)} in the sweep: {len(plan.done)} done, "
-                 f"{len(todo)} to run")
+    from_catalogs = sum(bool(p.source) for p in plan.planned)
+    lines.append(f"{where}{len(plan.planned)} runs of {len(plan.runs)} in the sweep: {len(plan.done)} done"
+                 + (f" ({from_catalogs} in the --done catalogs)" if from_catalogs else "") + f", {len(todo)} to run")
     if plan.refinement is not None:
         lines.append(f"{plan.refinement.describe()}; later levels add runs as labels come in (not in the estimate)")
     lines.append(f"estimated cost: {core_s / 3600:.3g} core-hours ({format_duration(core_s)} on one core); about {format_duration(wall_s)} on {jobs} "

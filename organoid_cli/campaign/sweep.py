@@ -24,29 +24,87 @@ from .execute import CLAIMED, SweepAborted, default_jobs, dispatch
 #: Seconds between looks at the claims of runs that other live sweeps are running.
 CLAIM_POLL_S = 1.0
 from .plan import Plan, PlannedRun, Refinement, calibrate, estimate_seconds, refine_sweep, write_manifest
-from .sweepspec import SweepSpec, expand_sweep, shard
+from .sweepspec import SweepRun, SweepSpec, expand_sweep, shard
+from .combine import write_imported
+from ..model.spec import SpecError
 
 
 def plan_sweep(sweep: SweepSpec, base_dir: str | Path, out_dir: str | Path,
-               shard_of: tuple[int, int] | None = None, retry_failed: bool = False) -> Plan:
+               shard_of: tuple[int, int] | None = None, retry_failed: bool = False,
+               done: tuple[str | Path, ...] = (), only: tuple[str, ...] = ()) -> Plan:
     """Expand a sweep, select the shard and look at which runs already have a result.
     With ``refine:`` the runs are those of the refinement levels the results so far
-    determine (:func:`refine_sweep`).  Reads only; raises SpecError (one line) for a
-    bad sweep."""
+    determine (:func:`refine_sweep`).  ``done``: catalog CSVs (--done) whose rows with
+    a final status count as done (combine.load_done; with those of the directory's
+    imported.csv), unless a run file here says otherwise; ``only``: run ids or unique
+    prefixes (--only) -- only these runs are planned, and they are run even when a
+    catalog holds them as done (a reproducibility check), not when a run file here
+    does.  Reads only; raises SpecError (one line) for a bad sweep, catalog or id."""
+    from .combine import load_done
+
     out_dir = Path(out_dir)
-    refinement = refine_sweep(sweep, base_dir, out_dir) if sweep.refine is not None else None
+    if only and shard_of:
+        raise SpecError("--only and --shard: choose one")
+    columns, imported = load_done(done, out_dir)
+    refinement = refine_sweep(sweep, base_dir, out_dir, imported=imported) if sweep.refine is not None else None
     runs = refinement.runs if refinement else expand_sweep(sweep, base_dir)
-    mine = shard(runs, *shard_of) if shard_of else runs
+    only_ids = resolve_only(runs, only, refinement is not None)
+    mine = [r for r in runs if r.run_id in only_ids] if only else shard(runs, *shard_of) if shard_of else runs
     rate = calibrate(out_dir) if (out_dir / RUNS_DIR).is_dir() else None
     planned = []
     for run in mine:
         path = run_path(out_dir, run.run_id)
         state, message = run_state(path, run.run_id)
+        todo, source = needs_run(state, retry_failed), ""
+        row = imported.get(run.run_id)
+        if todo and row is not None and run.run_id not in only_ids and not needs_run(row["status"], retry_failed):
+            state, message, todo, source = row["status"], row.get("message", ""), False, row.get("source") or "catalog"
         planned.append(PlannedRun(run=run, path=path, state=state, message=message,
-                                  estimate_s=estimate_seconds(run.spec, rate),
-                                  todo=needs_run(state, retry_failed)))
+                                  estimate_s=estimate_seconds(run.spec, rate), todo=todo, source=source))
     return Plan(sweep=sweep, out_dir=out_dir, runs=runs, planned=planned, s_per_cell_step=rate, shard=shard_of,
-                refinement=refinement, base_dir=Path(base_dir), retry_failed=retry_failed)
+                refinement=refinement, base_dir=Path(base_dir), retry_failed=retry_failed,
+                done_files=tuple(Path(p) for p in done), imported=imported, imported_columns=tuple(columns),
+                only=tuple(sorted(only_ids)))
+
+
+def resolve_only(runs: list[SweepRun], only: tuple[str, ...], refined: bool = False) -> set[str]:
+    """The run ids meant by ``--only`` values (a run id, or a prefix of exactly one);
+    SpecError naming the first value that matches no run (or several)."""
+    ids = [r.run_id for r in runs]
+    out = set()
+    for want in only:
+        want = want.strip()
+        hits = [rid for rid in ids if rid == want] or [rid for rid in ids if want and rid.startswith(want)]
+        if not hits:
+            later = "; a refined sweep knows the runs of the levels its results so far decide" if refined else ""
+            raise SpecError(f"--only {want}: no run of this sweep has this id ({len(ids)} runs{later})")
+        if len(hits) > 1:
+            raise SpecError(f"--only {want}: {len(hits)} runs start with it; give more of the id")
+        out.add(hits[0])
+    return out
+
+
+def reproduction_checks(report: "SweepReport") -> list[tuple[str, str, list[tuple[str, str, str]], int]]:
+    """For every run this sweep ran that a --done catalog also holds (a rerun of
+    ``--only``): (run id, that catalog, its disagreeing result columns as (column, here,
+    there), how many result columns both fill), from the rebuilt catalog.  Empty when
+    nothing of the kind ran."""
+    from .combine import BOOKKEEPING, disagreements, read_catalog_text
+
+    imported = report.plan.imported or {}
+    ran = [o.planned.run.run_id for o in report.outcomes if o.ran and o.planned.run.run_id in imported]
+    if not ran or report.catalog is None:
+        return []
+    _, rows = read_catalog_text(report.catalog)
+    here = {row["run_id"]: row for row in rows}
+    out = []
+    for rid in ran:
+        mine, theirs = here.get(rid), imported[rid]
+        if mine is None:
+            continue
+        shared = sum(1 for c, v in mine.items() if c not in BOOKKEEPING and v != "" and theirs.get(c, "") != "")
+        out.append((rid, theirs.get("source") or "catalog", disagreements(mine, theirs), shared))
+    return out
 
 
 @dataclass
@@ -114,7 +172,8 @@ def run_sweep(plan: Plan, jobs: int | None = None, backend: str = "loky", schedu
     outcomes = {o.planned.run.run_id: o for o in report.outcomes}
     attempted = {rid for rid, o in outcomes.items() if o.ran}
     while plan.refinement is not None and not report.aborted:
-        plan = plan_sweep(plan.sweep, plan.base_dir, plan.out_dir, plan.shard, plan.retry_failed)
+        plan = plan_sweep(plan.sweep, plan.base_dir, plan.out_dir, plan.shard, plan.retry_failed,
+                          plan.done_files, plan.only)
         events.refined(plan.refinement)
         for p in plan.planned:
             if p.todo and p.run.run_id in attempted:
@@ -142,6 +201,8 @@ def _run_plan(plan: Plan, jobs: int, backend: str, scheduler: str | None, events
     runs_dir = plan.out_dir / RUNS_DIR
     runs_dir.mkdir(parents=True, exist_ok=True)
     write_manifest(plan, source)
+    if plan.done_files:
+        write_imported(plan.out_dir, list(plan.imported_columns), plan.imported or {})
     remove_stale(plan.out_dir)
     report = SweepReport(plan=plan)
     for p in plan.done:

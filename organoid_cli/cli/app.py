@@ -22,6 +22,7 @@ from .errors import EXIT_FAILED, EXIT_OK, OneLineErrors
 from .errors import check_output as _check_output
 from .errors import check_results_target as _check_results_target
 from .errors import fail as _fail
+from .catalogs import catalog_app
 from ..store import SHAPE_STATUSES
 
 
@@ -226,6 +227,12 @@ def sweep(
     dry_run: Annotated[bool, typer.Option("--dry-run", help="List the runs and the estimated cost; run nothing.")] = False,
     retry_failed: Annotated[bool, typer.Option("--retry-failed", help="Also rerun runs recorded as unstable.")] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress display.")] = False,
+    done_files: Annotated[Optional[list[Path]], typer.Option(
+        "--done", metavar="CATALOG.csv", help="A catalog (e.g. merged from other machines) whose runs with a final "
+                                              "status count as done: not run, listed in this catalog (repeatable).")] = None,
+    only: Annotated[Optional[list[str]], typer.Option(
+        "--only", metavar="RUN_ID", help="Run only this run of the sweep, even if a --done catalog holds it: a rerun "
+                                         "checks its row (repeatable; a unique prefix will do).")] = None,
 ) -> None:
     """Run a sweep: expand the grid, skip finished runs, dispatch the rest, rebuild the catalog."""
     from ..campaign import sweep as sw
@@ -240,7 +247,7 @@ def sweep(
         check_backend(backend, scheduler)
         spec, where = load_sweep(sweep_file)
         _check_results_target(output)
-        plan = sw.plan_sweep(spec, where, output, shard_of, retry_failed)
+        plan = sw.plan_sweep(spec, where, output, shard_of, retry_failed, tuple(done_files or ()), tuple(only or ()))
     except SpecError as err:
         raise _fail(str(err)) from None
     n_jobs = jobs or default_jobs()
@@ -277,19 +284,34 @@ def sweep(
     if report.aborted:
         raise _fail(f"sweep aborted: {report.aborted}; {len(report.not_run)} runs not run; rerun to resume",
                     EXIT_FAILED)
+    differ = _report_reruns(sw.reproduction_checks(report))
     if report.failures:
         typer.echo(f"organoid: {len(report.failures)} run(s) failed:", err=True)
         for o in report.failures:
-            typer.echo(f"  {o.planned.path}: {o.status}: {o.message}", err=True)
+            typer.echo(f"  {o.planned.source or o.planned.path}: {o.status}: {o.message}", err=True)
+        raise typer.Exit(EXIT_FAILED)
+    if differ:
         raise typer.Exit(EXIT_FAILED)
 
 
-@app.command()
+def _report_reruns(checks: list) -> bool:
+    """Print whether each rerun (--only) of a run of a --done catalog reproduces its row; True if one differs."""
+    for rid, where, bad, shared in checks:
+        if bad:
+            col, here, there = bad[0]
+            typer.echo(f"organoid: run {rid} does not reproduce its row of {where}: {len(bad)} of {shared} result "
+                       f"columns differ, first {col} ({here} here, {there} there)", err=True)
+        else:
+            typer.echo(f"run {rid} reproduces its row of {where}: {shared} result columns agree")
+    return any(bad for _, _, bad, _ in checks)
+
+
+@catalog_app.command("build")
 def catalog(
     results: Annotated[Path, typer.Argument(metavar="results/NAME", help="Results directory.", show_default=False)],
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Only write the catalog; print its path.")] = False,
 ) -> None:
-    """Rebuild results/NAME/catalog.csv from the run files and print it."""
+    """Rebuild results/NAME/catalog.csv from the run files and print it (also: organoid catalog results/NAME)."""
     from ..campaign.catalog import catalog_preview, write_catalog
     from ..campaign.results_dir import check_results_dir
     from ..model.spec import SpecError
@@ -459,8 +481,9 @@ def _options(items: list[str]) -> dict[str, Any]:
 def plot(
     kind: Annotated[str, typer.Argument(metavar="KIND", help="Figure kind (organoid plot list shows them).",
                                         show_default=False)],
-    path: Annotated[Optional[Path], typer.Argument(metavar="PATH", help="A results directory or a run file.",
-                                                   show_default=False)] = None,
+    path: Annotated[Optional[Path], typer.Argument(
+        metavar="PATH", help="A results directory, a run file, or a catalog CSV (figures that draw no shapes).",
+        show_default=False)] = None,
     output: Annotated[Optional[Path], typer.Option("--output", "-o", metavar="FILE",
                                                    help="Image to write (.png, .pdf, .svg; movies .gif, .mp4).",
                                                    show_default=False)] = None,
@@ -539,6 +562,9 @@ def report(
         import webbrowser
 
         webbrowser.open(result.index.resolve().as_uri())
+
+
+app.add_typer(catalog_app, name="catalog")  # organoid catalog [build] results/NAME | merge A.csv ... -o ALL.csv
 
 
 if __name__ == "__main__":  # pragma: no cover

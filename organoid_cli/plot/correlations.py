@@ -1,16 +1,17 @@
 """Kind ``defect-correlations``: the topological pair correlations g5(d), g7(d) of
-pentagons and heptagons (/analysis/shape/correlations of each run), mean and s.d. over
-the runs of each (alpha, beta, k_T1^(0)) point, one panel per point (Fig. 2c; Supp.
-Fig. 8)."""
+pentagons and heptagons (/analysis/shape/correlations of each run, as the catalog's
+columns g5, g7: campaign.catalog.profile_text), mean and s.d. over the runs of each
+(alpha, beta, k_T1^(0)) point, one panel per point (Fig. 2c; Supp. Fig. 8).  Drawn
+from the catalog alone, so a catalog CSV will do."""
 from __future__ import annotations
 
 from pathlib import Path
 
 import numpy as np
 
-from .data import PlotError
+from .data import PlotError, require
 from .options import Options
-from .selection import analysis_arrays, catalog_rows, mode_label, need_physical_check, select, select_points, with_keys
+from .selection import catalog_rows, mode_label, need_physical_check, select, select_points, with_keys
 from .style import KT1, MAX_PANELS, NC, OKABE_ITO, SYMBOLS, check_output, fmt, hide_unused, new_figure, panel_grid, save
 
 CORR_OPTIONS = ("alpha", "beta", "k_t1", "n_cells", "points", "d_max", "include_nonphysical")
@@ -27,6 +28,7 @@ def plot_defect_correlations(path: Path, out: Path, options: dict) -> Path:
     out = check_output(out)
     df = catalog_rows(path, opts, what)
     need_physical_check(df, opts, what)
+    require(df, ["g5", "g7"], what)
     df = with_keys(select_points(select(df, opts, what, single=("n_cells",)), opts, what))
     groups = [(key, g) for key, g in df.groupby(["_k", "_a", "_b"], sort=True)]
     if len(groups) > MAX_PANELS:
@@ -34,13 +36,10 @@ def plot_defect_correlations(path: Path, out: Path, options: dict) -> Path:
                         f"with --set points='a1,b1;a2,b2' (or alpha, beta, k_t1)")
     curves = []
     for key, g in groups:
-        g5, g7, d = [], [], None
-        for p in g["path"]:
-            arr = analysis_arrays(p, ("d", "g5", "g7"), what, group="shape/correlations")
-            d = arr["d"]
-            g5.append(arr["g5"])
-            g7.append(arr["g7"])
-        curves.append((key, g, d, np.array(g5, dtype=float), np.array(g7, dtype=float)))
+        g5, g7 = _profiles(g["g5"], what), _profiles(g["g7"], what)
+        n = max(g5.shape[1], g7.shape[1])
+        g5, g7 = (np.pad(c, ((0, 0), (0, n - c.shape[1]))) for c in (g5, g7))
+        curves.append((key, g, np.arange(n), g5, g7))
     d_max = opts.int("d_max", None, minimum=1)
     if d_max is None:
         nz = [int(d[np.flatnonzero((c5.mean(0) > 0) | (c7.mean(0) > 0))].max()) for _, _, d, c5, c7 in curves
@@ -76,6 +75,25 @@ def plot_defect_correlations(path: Path, out: Path, options: dict) -> Path:
     fig.legend(handles=handles, loc="outside lower center", ncol=3, frameon=False)
     fig.suptitle(f"Topological pair correlations of defects, {NC} = {int(df['_n'].iloc[0])}")
     return save(fig, out)
+
+
+def _profiles(cells, what: str) -> np.ndarray:
+    """(runs, d) array of the profile cells (catalog.parse_profile) of one point's runs,
+    padded with zeros to the longest; PlotError for an empty or unreadable cell."""
+    from ..campaign.catalog import parse_profile
+
+    rows = []
+    for cell in cells:
+        try:
+            values = parse_profile(cell)
+        except ValueError:
+            values = None
+        if values is None:
+            raise PlotError(f"{what} needs g5 and g7 of every analysed run: run `organoid analyze` on the results "
+                            f"first (a catalog from before the g5, g7 columns: rebuild it with organoid catalog)")
+        rows.append(values)
+    n = max(len(r) for r in rows)
+    return np.array([np.pad(r, (0, n - len(r))) for r in rows], dtype=float)
 
 
 KINDS = {"defect-correlations": plot_defect_correlations}

@@ -1,6 +1,8 @@
 """What the figures read: the catalog of a results directory (rebuilt from the run
-files, so it is never stale), single run files, and clear errors when something the
-figure needs is missing."""
+files, so it is never stale), a catalog CSV (e.g. merged from several machines:
+``organoid catalog merge``), single run files, and clear errors when something the
+figure needs is missing (a kind that draws shapes, per-cell arrays or traces from a
+catalog CSV: :func:`need_run_files`)."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -31,24 +33,46 @@ class PlotError(ValueError):
 def load_catalog(path: str | Path, include_nonphysical: bool = False,
                  statuses: tuple[str, ...] = SHAPE_STATUSES) -> pd.DataFrame:
     """Catalog rows of a results directory (or of the run files in a plain directory,
-    or of one run file) whose status is in ``statuses`` (finished runs only by default),
-    by default without self-overlapping and non-physical shapes
-    (analysis.runs.physical_only).  Column ``path`` is each run file's absolute path."""
+    or of one run file, or of a catalog CSV) whose status is in ``statuses`` (finished
+    runs only by default), by default without self-overlapping and non-physical shapes
+    (analysis.runs.physical_only).  Column ``path`` is each run file's absolute path
+    (None for the rows of a catalog CSV, and for rows a results directory imported from
+    one with ``organoid sweep --done``)."""
     from ..analysis.runs import physical_only
     from ..campaign.catalog import build_results_catalog
+    from ..campaign.combine import read_catalog_csv
     from ..campaign.results_dir import RUNS_DIR
+    from ..model.spec import SpecError
 
     path = Path(path)
-    files = run_files_of(path)
-    if path.is_dir() and (path / RUNS_DIR).is_dir():
+    if is_catalog_csv(path):
+        try:
+            df = read_catalog_csv(path).copy()
+        except SpecError as err:
+            raise PlotError(str(err)) from None
+        df["path"] = None
+    elif path.is_dir() and (path / RUNS_DIR).is_dir():  # its run files, and the rows it imported (--done)
         df = build_results_catalog(path)
         df["path"] = [str((path / f).resolve()) if isinstance(f, str) else None for f in df["file"]]
     else:
-        df = catalog_of_files(files)
+        df = catalog_of_files(run_files_of(path))
     df = df[df["status"].isin(statuses)].reset_index(drop=True)
     if df.empty or not df["status"].isin(SHAPE_STATUSES).any():
         raise PlotError(f"{path}: no finished runs")
     return physical_only(df, include_nonphysical).reset_index(drop=True)
+
+
+def is_catalog_csv(path: str | Path) -> bool:
+    """Whether PATH is a catalog CSV (a file ending in .csv) rather than run files."""
+    return Path(path).suffix.lower() == ".csv"
+
+
+def need_run_files(path: str | Path, what: str) -> None:
+    """PlotError (one line) when ``path`` is a catalog CSV: figure ``what`` draws from
+    the run files (shapes, per-cell arrays or traces), which a catalog does not hold."""
+    if is_catalog_csv(path):
+        raise PlotError(f"{what} draws from the run files (shapes, per-cell arrays or traces), not from the catalog "
+                        f"{path}: give its results directory or a run file")
 
 
 def run_files_of(path: str | Path) -> list[Path]:
@@ -65,8 +89,14 @@ def run_files_of(path: str | Path) -> list[Path]:
 
 
 def read_run_file(path: str | Path) -> dict[str, Any]:
-    """store.read_run; PlotError (one line) when the file cannot be read."""
+    """store.read_run; PlotError (one line) when the file cannot be read, or when a
+    catalog row has no run file here (``path`` None: a row of a catalog CSV or one a
+    results directory imported with ``--done``)."""
     from ..store import StoreError, read_run
+
+    if not isinstance(path, (str, Path)) or not str(path):
+        raise PlotError("a run without a run file here (a row of a catalog CSV, or one imported with "
+                        "organoid sweep --done): this figure needs its run file")
 
     try:
         return read_run(path)

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from ..store import PHASE_MAIN
-from .data import PlotError, read_run_file
+from .data import PlotError, need_run_files, read_run_file
 from .options import Options
 from .selection import catalog_rows, select, select_points, with_keys
 from .style import KT1, NC, OKABE_ITO, SYMBOLS, check_output, fmt, n_runs, new_figure, outside_legend, save
@@ -62,6 +62,7 @@ def plot_growth(path: Path, out: Path, options: dict) -> Path:
     what = "growth"
     opts = Options(what, options, GROWTH_OPTIONS)
     out = check_output(out)
+    need_run_files(path, what)  # the traces
     df = catalog_rows(path, opts, what)
     grows = df["growth"].fillna(False).astype(bool) if "growth" in df else None
     if grows is None or not grows.any():

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .data import PlotError, read_final_run
+from .data import PlotError, need_run_files, read_final_run
 from .mesh3d import drawn_faces, limits_of, principal_frame, view_angles
 from .options import Options
 from .render import (VIEW_KEYS, draw_faces_3d, edge_width, resolve_run, run_title, setup_3d, side_colors, sides_legend,
@@ -71,6 +71,7 @@ def plot_movie(path: Path, out: Path, options: dict) -> Path:
         raise PlotError(f"movie: color={opts['color']} is not available (cell heights are stored for /final only); "
                         "use color=sides")
     out, ffmpeg = _check_movie_output(out)
+    need_run_files(path, "movie")
     run_path = resolve_run(path, opts["run"])
     run = read_final_run(run_path)
     snaps = run["snapshots"]

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from ..store import SHAPE_STATUSES
-from .data import PlotError, require
+from .data import PlotError, need_run_files, require
 from .mesh3d import CUTS
 from .options import Options
 from .plane import HATCH_ABOVE, plane_axes, plane_steps, squares
@@ -29,6 +29,8 @@ def plot_phase_diagram(path: Path, out: Path, options: dict) -> Path:
     thumbs = opts.points("thumbnails")
     thumb_cut = opts.str("thumbnail_cut", "none", choices=CUTS)
     show_unstable = opts.bool("unstable", True)
+    if thumbs:
+        need_run_files(path, f"{what} with thumbnails")
     df = catalog_rows(path, opts, what, default_nonphysical=True,
                       statuses=(*SHAPE_STATUSES, "unstable") if show_unstable else SHAPE_STATUSES)
     require(df[df["status"].isin(SHAPE_STATUSES)], ["label"], what)

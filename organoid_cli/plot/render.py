@@ -43,7 +43,7 @@ from typing import Any
 
 import numpy as np
 
-from .data import PlotError, load_catalog, read_final_run, run_files_of
+from .data import PlotError, load_catalog, need_run_files, read_final_run, run_files_of
 from .mesh3d import AMBIENT, CUTS, Faces, drawn_faces, facing_camera, limits_of, shaded_rgba, view_angles, view_vectors
 from .options import Options
 from .style import OTHER_SIDES_COLOR, SIDE_COLORS, SYMBOLS, check_output, fmt, new_figure, save
@@ -332,6 +332,7 @@ def plot_shape(path: Path, out: Path, options: dict) -> Path:
     given = Options("shape", options, SHAPE_KEYS)
     opts = {"run": given.text("run"), **_colour_options(given), **view_options(given)}
     check_output(out)
+    need_run_files(path, "shape")
     run_path = resolve_run(path, opts["run"])
     run = read_final_run(run_path)
     heights = cell_heights_of(run, run_path, "shape") if opts["color"] == "height" else None
@@ -386,6 +387,7 @@ def plot_gallery(path: Path, out: Path, options: dict) -> Path:
             "include_nonphysical": given.bool("include_nonphysical", False),
             **_colour_options(given), **view_options(given)}
     check_output(out)
+    need_run_files(path, "gallery")
     rows, total = _gallery_rows(Path(path), opts)
     runs = [read_final_run(row["path"]) for row in rows]
     heights = None

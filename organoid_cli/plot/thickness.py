@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from ..store import SHAPE_STATUSES
-from .data import PlotError, require
+from .data import PlotError, need_run_files, require
 from .options import Options, moded
 from .plane import HATCH_ABOVE, map_legend, plane_axes, plane_steps, squares
 from .selection import analysis_arrays, catalog_rows, describe, need_physical_check, point_table, select, with_keys
@@ -28,6 +28,8 @@ THICKNESS_MODES = {
 def plot_thickness(path: Path, out: Path, options: dict) -> Path:
     """Thickness-curvature coupling: portrait, delta map, collapse, fits (Fig. 3, Supp. Fig. 10)."""
     opts, mode, what, out = moded("thickness", options, THICKNESS_MODES, "portrait", out)
+    if mode in ("portrait", "collapse"):
+        need_run_files(path, what)  # per-cell h and c
     if mode == "portrait":
         return _portrait(Path(path), opts, out, what)
     df = catalog_rows(path, opts, what, default_nonphysical=(mode == "delta-map"))
