@@ -150,6 +150,11 @@ def status_report(out_dir: str | Path, slowest: int = 5) -> str:
     for status in order + sorted(set(counts.index) - set(order)):
         if status in counts:
             lines.append(f"  {status:<9} {counts[status]:>6}")
+    if "source" in df:
+        imported = int(df["source"].fillna("").astype(str).ne("").sum())
+        if imported:
+            lines.append(f"  {imported} of them done elsewhere: rows of the --done catalogs (imported.csv), "
+                         f"without a run file here")
     if manifest and manifest.get("refinement"):
         lines.append("  " + manifest["refinement"]["text"])
         if "refine_level" in df:

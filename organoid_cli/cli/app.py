@@ -22,7 +22,7 @@ from .errors import EXIT_FAILED, EXIT_OK, OneLineErrors
 from .errors import check_output as _check_output
 from .errors import check_results_target as _check_results_target
 from .errors import fail as _fail
-from .catalogs import catalog_app
+from .catalogs import catalog_app, report_reruns
 from ..store import SHAPE_STATUSES
 
 
@@ -284,7 +284,7 @@ def sweep(
     if report.aborted:
         raise _fail(f"sweep aborted: {report.aborted}; {len(report.not_run)} runs not run; rerun to resume",
                     EXIT_FAILED)
-    differ = _report_reruns(sw.reproduction_checks(report))
+    differ = report_reruns(sw.reproduction_checks(report))
     if report.failures:
         typer.echo(f"organoid: {len(report.failures)} run(s) failed:", err=True)
         for o in report.failures:
@@ -292,18 +292,6 @@ def sweep(
         raise typer.Exit(EXIT_FAILED)
     if differ:
         raise typer.Exit(EXIT_FAILED)
-
-
-def _report_reruns(checks: list) -> bool:
-    """Print whether each rerun (--only) of a run of a --done catalog reproduces its row; True if one differs."""
-    for rid, where, bad, shared in checks:
-        if bad:
-            col, here, there = bad[0]
-            typer.echo(f"organoid: run {rid} does not reproduce its row of {where}: {len(bad)} of {shared} result "
-                       f"columns differ, first {col} ({here} here, {there} there)", err=True)
-        else:
-            typer.echo(f"run {rid} reproduces its row of {where}: {shared} result columns agree")
-    return any(bad for _, _, bad, _ in checks)
 
 
 @catalog_app.command("build")

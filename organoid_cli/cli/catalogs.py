@@ -4,7 +4,8 @@
 command of app.py, registered here as ``build``); ``organoid catalog merge A.csv B.csv
 ... -o ALL.csv`` merges catalogs (campaign/combine.py).  ``organoid catalog results/NAME``
 -- the form from before ``merge`` -- still works: anything that is not a subcommand
-name (or --help) is taken as the arguments of ``build``.
+name (or --help) is taken as the arguments of ``build``.  :func:`report_reruns` prints
+what ``organoid sweep --only`` found about the rows it reran.
 """
 from __future__ import annotations
 
@@ -43,7 +44,7 @@ catalog_app = typer.Typer(
 
 @catalog_app.command("merge")
 def merge(
-    inputs: Annotated[list[Path], typer.Argument(metavar="CATALOG.csv...", help="Catalog CSVs to merge.",
+    inputs: Annotated[list[Path], typer.Argument(metavar="CATALOG.csv", help="Catalog CSVs to merge (one or more).",
                                                  show_default=False)],
     output: Annotated[Path, typer.Option("--output", "-o", metavar="ALL.csv", help="Merged catalog to write.",
                                          show_default=False)],
@@ -73,3 +74,16 @@ def merge(
     except SpecError as err:
         raise _fail(str(err)) from None
     typer.echo(f"merged {len(inputs)} catalog(s), {n_read} rows, into {n_rows} runs: wrote {path}")
+
+
+def report_reruns(checks: list) -> bool:
+    """``organoid sweep --only``: print whether each rerun of a run that a --done catalog
+    holds reproduces its row (campaign.sweep.reproduction_checks); True if one differs."""
+    for rid, where, bad, shared in checks:
+        if bad:
+            col, here, there = bad[0]
+            typer.echo(f"organoid: run {rid} does not reproduce its row of {where}: {len(bad)} of {shared} result "
+                       f"columns differ, first {col} ({here} here, {there} there)", err=True)
+        else:
+            typer.echo(f"run {rid} reproduces its row of {where}: {shared} result columns agree")
+    return any(bad for _, _, bad, _ in checks)

@@ -194,3 +194,27 @@ def test_dry_run_and_cli_name_the_refinement(tmp_path):
                           str(tmp_path / "r2")], capture_output=True, text=True, timeout=120)
     assert res.returncode == 2 and res.stderr.count("\n") == 1 and "refine.resolution" in res.stderr
     assert not (tmp_path / "r2").exists()
+
+
+def test_a_refined_sweep_continues_from_the_labels_of_a_done_catalog(tmp_path, fake_labels):
+    """Campaigns that span machines: a catalog holding a refined sweep's runs with their
+    labels (--done) gives the same levels in a fresh directory, with nothing to run;
+    one holding level 0 only leaves exactly the later levels' runs to do."""
+    path = _write(tmp_path, _sweep())
+    spec, where = load_sweep(path)
+    first = sw.run_sweep(sw.plan_sweep(spec, where, tmp_path / "first"), jobs=1)
+    assert first.plan.refinement.complete and len(first.plan.refinement.points_per_level) == 3
+    cat = pd.read_csv(tmp_path / "first" / "catalog.csv")
+    cat["label"] = [line_label({"model.alpha": a, "model.beta": b}) for a, b in zip(cat["alpha"], cat["beta"])]
+    done = tmp_path / "first.csv"
+    cat.to_csv(done, index=False)
+    again = sw.plan_sweep(spec, where, tmp_path / "second", done=(done,))
+    assert again.refinement.complete and not again.todo
+    assert [r.run_id for r in again.runs] == [r.run_id for r in first.plan.runs]
+    assert {p.source for p in again.planned} == {str(done)} and not (tmp_path / "second").exists()
+    level0 = tmp_path / "level0.csv"
+    cat[cat["refine_level"] == 0].to_csv(level0, index=False)
+    part = sw.plan_sweep(spec, where, tmp_path / "third", done=(level0,))
+    level = first.plan.refinement.level
+    assert sorted(p.run.run_id for p in part.todo) == sorted(rid for rid, lev in level.items() if lev == 1)
+    assert all(p.source == str(level0) for p in part.done)

@@ -1,0 +1,89 @@
+"""organoid plot KIND CATALOG.csv: figures drawn from a catalog alone (hand-made here;
+tests/campaign/test_span_machines.py draws them from a real merged catalog)."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from organoid_cli.campaign.catalog import parse_profile, profile_text
+from organoid_cli.plot import PlotError, kinds
+from organoid_cli.plot.correlations import _profiles
+from organoid_cli.plot.data import load_catalog
+
+HEADER = ("run_id,status,index,n_cells,alpha,beta,k_t1,profile,energy,shape_reduced_volume,midplane_volume,"
+          "fit_n,fit_k,delta,label,self_overlap,nonphysical,g5,g7")
+
+
+def catalog(tmp_path, rows, name="cat.csv"):
+    path = tmp_path / name
+    path.write_text("\n".join([HEADER, *rows]) + "\n")
+    return path
+
+
+@pytest.fixture
+def cat(tmp_path):
+    g5 = profile_text([0, 0, 1.5, 2.25, 0.5])
+    g7 = profile_text([0, 0.5, 1, 0, 0])
+    rows = [f"r{i},finished,{i},300,{a},{b},200,linear,{600 + 10 * i},{0.9 - 0.05 * i},{1500 + i},"
+            f"{1.3 + 0.01 * i},{-0.2 + 0.01 * i},{0.1 * i},{lab},False,False,{g5},{g7}"
+            for i, (a, b, lab) in enumerate([(0.5, 0.5, "branched"), (0.5, 0.7, "hybrid"), (0.7, 0.5, "budded"),
+                                             (0.7, 0.7, "branched")])]
+    rows.append("r4,unstable,4,300,0.9,0.5,200,linear,700,,,,,,,,,,")
+    rows.append("r5,finished,5,300,0.9,0.7,200,linear,650,0.7,1490,1.3,-0.1,0.2,non-physical,True,True,,")
+    rows.append("r6,pending,6,300,0.9,0.9,200,linear,,,,,,,,,,,")
+    return catalog(tmp_path, rows)
+
+
+def test_profile_cells_round_trip_and_pad():
+    text = profile_text([0.0, 1.0 / 3.0, 2.5, 0.0])
+    assert text == "0;0.333333;2.5;0" and np.allclose(parse_profile(text), [0, 1 / 3, 2.5, 0], atol=1e-6)
+    assert parse_profile("") is None and parse_profile(float("nan")) is None
+    arr = _profiles(["0;1;2", "0;3"], "defect-correlations")
+    assert arr.tolist() == [[0.0, 1.0, 2.0], [0.0, 3.0, 0.0]]
+    with pytest.raises(PlotError, match="needs g5 and g7"):
+        _profiles(["0;1", "0;x"], "defect-correlations")
+
+
+def test_load_catalog_of_a_csv_keeps_finished_physical_rows_without_run_files(cat):
+    df = load_catalog(cat)
+    assert list(df["run_id"]) == ["r0", "r1", "r2", "r3"] and df["path"].isna().all()
+    assert list(load_catalog(cat, include_nonphysical=True)["run_id"]) == ["r0", "r1", "r2", "r3", "r5"]
+    assert list(load_catalog(cat, statuses=("finished", "unstable"))["run_id"]) == ["r0", "r1", "r2", "r3", "r4"]
+
+
+@pytest.mark.parametrize("kind, opts", [
+    ("phase-diagram", {}),
+    ("defect-correlations", {}),
+    ("reduced-volume", {}),
+    ("reduced-volume", {"mode": "mean"}),
+    ("thickness", {"mode": "fits"}),
+    ("thickness", {"mode": "delta-map"}),
+    ("energy-activity", {"alpha": "0.5", "beta": "0.5"}),
+    ("vesicle-plane", {}),
+])
+def test_kinds_that_draw_no_shapes_draw_from_a_csv(cat, tmp_path, kind, opts):
+    out = kinds()[kind](cat, tmp_path / "fig.png", opts)
+    assert out.is_file() and out.stat().st_size > 1000
+
+
+@pytest.mark.parametrize("kind, opts", [
+    ("shape", {}), ("gallery", {}), ("movie", {}), ("growth", {}), ("thickness", {"mode": "portrait"}),
+    ("thickness", {"mode": "collapse"}), ("phase-diagram", {"thumbnails": "0.5,0.5"}),
+])
+def test_kinds_that_draw_shapes_say_so_in_one_line(cat, tmp_path, kind, opts):
+    out = tmp_path / ("fig.gif" if kind == "movie" else "fig.png")
+    with pytest.raises(PlotError, match="draws from the run files .* not from the catalog") as err:
+        kinds()[kind](cat, out, opts)
+    assert "\n" not in str(err.value) and not out.exists()
+
+
+def test_a_catalog_without_the_columns_or_a_bad_csv_is_one_plot_error(tmp_path):
+    old = tmp_path / "old.csv"
+    old.write_text("run_id,status,n_cells,alpha,beta,k_t1,label,self_overlap,nonphysical\n"
+                   "r0,finished,300,0.5,0.5,200,budded,False,False\n")
+    with pytest.raises(PlotError, match="needs 'g5' of the analysed runs: run `organoid analyze`"):
+        kinds()["defect-correlations"](old, tmp_path / "fig.png", {})
+    bad = tmp_path / "bad.csv"
+    bad.write_text("alpha,beta\n1,2\n")
+    with pytest.raises(PlotError, match="not a catalog CSV"):
+        kinds()["phase-diagram"](bad, tmp_path / "fig.png", {})
