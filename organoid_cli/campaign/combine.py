@@ -104,12 +104,14 @@ def disagreements(a: dict[str, str], b: dict[str, str]) -> list[tuple[str, str, 
     return out
 
 
-def _combine(a: dict[str, str], b: dict[str, str], where_a: str, where_b: str) -> dict[str, str]:
+def _combine(a: dict[str, str], b: dict[str, str], where_a: str, where_b: str) -> tuple[dict[str, str], str]:
+    """The row kept of two rows of one run id, and the input it came from."""
     final_a, final_b = a["status"] in DONE, b["status"] in DONE
     if final_a != final_b:
-        return a if final_a else b
+        return (a, where_a) if final_a else (b, where_b)
     if not final_a:
-        return a if NOT_FINAL_ORDER.index(a["status"]) <= NOT_FINAL_ORDER.index(b["status"]) else b
+        keep_a = NOT_FINAL_ORDER.index(a["status"]) <= NOT_FINAL_ORDER.index(b["status"])
+        return (a, where_a) if keep_a else (b, where_b)
     bad = disagreements(a, b)
     if bad:
         col, va, vb = bad[0]
@@ -119,7 +121,7 @@ def _combine(a: dict[str, str], b: dict[str, str], where_a: str, where_b: str) -
     for col, vb in b.items():
         if merged.get(col, "") == "" and vb != "":
             merged[col] = vb
-    return merged
+    return merged, where_a
 
 
 def merge_tables(tables: Iterable[tuple[str, list[str], list[dict[str, str]]]],
@@ -142,7 +144,7 @@ def merge_tables(tables: Iterable[tuple[str, list[str], list[dict[str, str]]]],
             rid = row["run_id"]
             if rid in by_id:
                 old, old_where = by_id[rid]
-                by_id[rid] = (_combine(old, row, old_where, where), old_where)
+                by_id[rid] = _combine(old, row, old_where, where)
             else:
                 by_id[rid] = (row, where)
 

@@ -145,3 +145,11 @@ def test_catalog_keeps_its_old_form(tmp_path):
     assert build.exit_code == 2
     help_text = invoke("catalog", "--help").output
     assert "merge" in help_text and "build" in help_text and "organoid catalog results/NAME" in help_text
+
+
+def test_a_disagreement_names_the_input_each_value_came_from(tmp_path, shards):
+    a, b = shards
+    c = write(tmp_path, "c.csv", "r1,finished,,1,0,0.7,1.2,389.6849071,0.9931,budded,1.6,x,runs/r1.h5")
+    with pytest.raises(CatalogError) as err:  # r1: pending in a, final in b, final in c
+        merge_tables([(str(p), *read_catalog_text(p)) for p in (a, b, c)])
+    assert str(err.value) == f"run r1: column label is spherical in {b} but budded in {c}; refusing to merge"
