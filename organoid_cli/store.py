@@ -2,7 +2,8 @@
 
 One file per run (docs/DESIGN.md "HDF5 run file")::
 
-    /                 attrs: format, spec (resolved spec JSON), run_id, seed, version,
+    /                 attrs: format, spec (resolved spec JSON), run_id, seed, version (with the git
+                             commit of a development install: 0.2.0+g<hash>[.dirty]),
                              status, message, wall_s, steps, rules (JSON), created (ISO 8601)
     /final/apical     (V, 3) float64      /final/basal      (V, 3) float64
     /final/cell_ptr   (Nc + 1,) int64     /final/cell_verts (sum of sides,) int64
@@ -28,7 +29,7 @@ from typing import Any
 import h5py
 import numpy as np
 
-from ._version import __version__
+from ._version import full_version
 from .model import protocol as _protocol
 
 #: Value of the root attribute ``format``; read_run refuses files without it.
@@ -100,7 +101,7 @@ def _write_attrs(f: h5py.File, spec, result) -> None:
     attrs["spec"] = spec.to_json()
     attrs["run_id"] = run_id(spec)
     attrs["seed"] = int(spec.seed)
-    attrs["version"] = __version__
+    attrs["version"] = full_version()  # "0.2.0+g<commit>[.dirty]" in a git checkout
     attrs["status"] = str(result.status)
     attrs["message"] = str(result.message or "")
     attrs["wall_s"] = float(result.wall_s)

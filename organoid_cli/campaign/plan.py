@@ -12,7 +12,7 @@ import statistics
 from dataclasses import dataclass
 from pathlib import Path
 
-from .._version import __version__
+from .._version import full_version
 from ..store import SHAPE_STATUSES
 from .results_dir import MANIFEST, MANIFEST_FORMAT, RUNS_DIR, read_run_file, run_path, run_state, write_text_atomically
 from .sweepspec import SweepRun, SweepSpec, axis_fields, expand_points, expand_sweep
@@ -307,7 +307,7 @@ def write_manifest(plan: "Plan", source: str | None = None) -> Path:
     """Write results/NAME/sweep.json atomically: the sweep as given and its expansion."""
     doc = {
         "format": MANIFEST_FORMAT,
-        "version": __version__,
+        "version": full_version(),
         "name": plan.sweep.name,
         "source": source,
         "sweep": plan.sweep.model_dump(mode="json"),

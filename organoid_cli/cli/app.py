@@ -17,7 +17,7 @@ from typing import Annotated, Any, Optional
 
 import typer
 
-from .._version import __version__
+from .._version import full_version
 from .errors import EXIT_FAILED, EXIT_OK, OneLineErrors
 from .errors import check_output as _check_output
 from .errors import check_results_target as _check_results_target
@@ -37,7 +37,7 @@ app = typer.Typer(
 
 def _version_callback(value: bool) -> None:
     if value:
-        typer.echo(f"organoid {__version__}")
+        typer.echo(f"organoid {full_version()}")
         raise typer.Exit(EXIT_OK)
 
 

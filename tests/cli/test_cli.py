@@ -178,6 +178,7 @@ def test_sigterm_during_a_run_is_one_line_and_exit_143(tmp_path, outdir):
 def test_version():
     res = invoke("--version")
     assert res.exit_code == 0
+    assert res.stdout.strip() == f"organoid {organoid_cli._version.full_version()}"
     assert organoid_cli.__version__ in res.stdout
 
 

@@ -66,7 +66,8 @@ def test_round_trip(tmp_path, spec):
     assert run["steps"] == 100_000 and isinstance(run["steps"], int)
     assert run["wall_s"] == pytest.approx(3.25)
     assert run["seed"] == 7
-    assert run["version"] == organoid_cli.__version__
+    assert run["version"] == organoid_cli._version.full_version()
+    assert run["version"].startswith(organoid_cli.__version__)
     assert run["run_id"] == run_id(spec)
     assert run["rules"] == res.rules
     assert run["created"][:2] == "20"
