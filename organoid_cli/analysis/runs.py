@@ -195,7 +195,7 @@ def load_thresholds(path: str | Path | None = None, overrides: list[str] | None 
     try:
         return Thresholds.model_validate(data)
     except ValidationError as err:
-        raise SpecError("thresholds: " + first_error_line(err)) from None
+        raise SpecError("thresholds: " + first_error_line(err, Thresholds)) from None
 
 
 def physical_only(df, include_nonphysical: bool = False):

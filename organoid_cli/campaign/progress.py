@@ -136,8 +136,9 @@ class SweepProgress:
             typer.echo(f"organoid: {refinement.describe()}", err=True)
 
 
-def status_report(out_dir: str | Path, slowest: int = 5) -> str:
-    """Text of ``organoid status``: counts by status, time spent, slowest runs, failures."""
+def status_report(out_dir: str | Path, slowest: int = 5, brief: bool = False) -> str:
+    """Text of ``organoid status``: counts by status, time spent, slowest runs, failures;
+    ``brief``: one line, the run count and the counts by status (``status --quiet``)."""
     from ..store import TEMP_MARK
 
     out_dir = Path(out_dir)
@@ -150,6 +151,8 @@ def status_report(out_dir: str | Path, slowest: int = 5) -> str:
     for status in order + sorted(set(counts.index) - set(order)):
         if status in counts:
             lines.append(f"  {status:<9} {counts[status]:>6}")
+    if brief:
+        return lines[0] + ": " + ", ".join(" ".join(line.split()[::-1]) for line in lines[1:])
     if manifest and manifest.get("refinement"):
         lines.append("  " + manifest["refinement"]["text"])
         if "refine_level" in df:

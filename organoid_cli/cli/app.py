@@ -12,16 +12,20 @@ from __future__ import annotations
 
 import importlib
 import json
+import typing
+from enum import Enum
 from pathlib import Path
 from typing import Annotated, Any, Optional
 
 import typer
 
 from .._version import full_version
-from .errors import EXIT_FAILED, EXIT_OK, OneLineErrors
+from .errors import EXIT_FAILED, EXIT_OK, KindsCommand, OneLineErrors
 from .errors import check_output as _check_output
 from .errors import check_results_target as _check_results_target
 from .errors import fail as _fail
+from ..campaign.execute import BACKENDS
+from ..model.spec import ModelParams, ProtocolParams
 from ..store import SHAPE_STATUSES
 
 
@@ -30,9 +34,22 @@ app = typer.Typer(
     cls=OneLineErrors,
     help="3D surface-tension vertex model of small organoids (Rozman, Krajnc & Ziherl).",
     no_args_is_help=True,
-    add_completion=False,
+    add_completion=True,
     pretty_exceptions_enable=False,
+    rich_markup_mode=None,  # Click's plain help: flags print as flags, choices as {a|b}
+    context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100},
 )
+
+
+def _choices(name: str, values) -> type[Enum]:
+    """An Enum of the allowed values (their source: the spec's Literal, the backends), so
+    that --help lists them and Click refuses any other."""
+    return Enum(name, {str(v): str(v) for v in values}, type=str)
+
+
+Backend = _choices("Backend", BACKENDS)
+Integrator = _choices("Integrator", typing.get_args(ProtocolParams.model_fields["integrator"].annotation))
+FaceCentre = _choices("FaceCentre", typing.get_args(ModelParams.model_fields["face_centre"].annotation))
 
 
 def _version_callback(value: bool) -> None:
@@ -65,13 +82,14 @@ def _interruption(err: KeyboardInterrupt) -> tuple[str, int]:
 
 @app.command()
 def run(
-    spec: Annotated[Path, typer.Argument(help="Run spec (YAML file).", show_default=False)],
+    spec: Annotated[Path, typer.Argument(metavar="SPEC.yaml", help="Run spec (YAML file).", show_default=False)],
     output: Annotated[Path, typer.Option("--output", "-o", metavar="OUT.h5",
-                                         help="Run file to write (HDF5, must end in .h5).",
+                                         help="Run file to write (HDF5, must end in .h5; its folder is created).",
                                          show_default=False)],
     overrides: Annotated[Optional[list[str]], typer.Option(
         "--set", metavar="KEY=VALUE",
         help="Override a spec field, e.g. --set model.alpha=0.9 (repeatable).")] = None,
+    force: Annotated[bool, typer.Option("--force", "-f", help="Overwrite OUT.h5 if it exists.")] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress display.")] = False,
 ) -> None:
     """Run one simulation and write its final shape, traces and snapshots to OUT.h5."""
@@ -79,7 +97,7 @@ def run(
     from ..model.spec import SpecError, load_spec, run_id
     from ..campaign.execute import terminate_on_sigterm
 
-    _check_output(output)
+    _check_output(output, force)
     try:
         run_spec = load_spec(spec, list(overrides or []))
     except SpecError as err:
@@ -105,6 +123,7 @@ def run(
         raise _fail(f"{how}; nothing written", code) from None
 
     try:
+        output.parent.mkdir(parents=True, exist_ok=True)
         path = write_run(output, run_spec, result)
     except StoreError as err:
         raise _fail(str(err), EXIT_FAILED) from None
@@ -122,13 +141,13 @@ def run(
 def bench(
     nc: Annotated[Optional[list[int]], typer.Option(
         "--nc", metavar="N", help="Cell numbers to time (repeatable; default 100, 300 and 1000).")] = None,
-    steps: Annotated[int, typer.Option("--steps", min=1, help="Time steps per timed call.")] = 2000,
-    repeats: Annotated[int, typer.Option("--repeats", min=1, help="Timed calls per Nc (median reported).")] = 7,
+    steps: Annotated[int, typer.Option("--steps", min=1, metavar="N", help="Time steps per timed call.")] = 2000,
+    repeats: Annotated[int, typer.Option("--repeats", min=1, metavar="N", help="Timed calls per Nc (median reported).")] = 7,
     k_t1: Annotated[float, typer.Option(
-        "--k-t1", min=0.0, help="Also time with T1s on: passive T1s and a constant active rate k_T1.")] = 0.0,
-    integrator: Annotated[str, typer.Option(
-        "--integrator", help="Time-step scheme: euler or lumen_implicit (protocol.integrator).")] = "euler",
-    dt: Annotated[float, typer.Option("--dt", min=1e-7, max=1e-2, help="Time step (tau_0).")] = 1e-4,
+        "--k-t1", min=0.0, metavar="RATE", help="Also time with T1s on: passive T1s and a constant active rate k_T1.")] = 0.0,
+    integrator: Annotated[Integrator, typer.Option(
+        "--integrator", help="Time-step scheme (protocol.integrator).")] = Integrator.euler,
+    dt: Annotated[float, typer.Option("--dt", min=1e-7, max=1e-2, metavar="DT", help="Time step (tau_0).")] = 1e-4,
     growth: Annotated[float, typer.Option(
         "--growth", min=0.0, metavar="TAU_D", help="Also time with growth on (growth.tau_d = TAU_D, tau_g = 1; "
                                                    "divisions included).")] = 0.0,
@@ -136,10 +155,10 @@ def bench(
         "--ou", min=0.0, metavar="SIGMA", help="Also time the OU line-tension scheme at constant sigma = SIGMA "
                                                "(passive T1s at dl = 0.01; column 'OU sigma' = sigma/ou_dt).")] = 0.0,
     ou_dt: Annotated[float, typer.Option(
-        "--ou-dt", min=1e-7, max=1.0, help="Time between exact OU updates with --ou (activity.ou_dt).")] = 1e-3,
-    face_centre: Annotated[str, typer.Option(
-        "--face-centre", help="Fan centre of the faces: vertex_mean or perimeter (model.face_centre; the scheme "
-                              "column then reads e.g. euler+perimeter).")] = "vertex_mean",
+        "--ou-dt", min=1e-7, max=1.0, metavar="DT", help="Time between exact OU updates with --ou (activity.ou_dt).")] = 1e-3,
+    face_centre: Annotated[FaceCentre, typer.Option(
+        "--face-centre", help="Fan centre of the faces (model.face_centre; the scheme "
+                              "column then reads e.g. euler+perimeter).")] = FaceCentre.vertex_mean,
     profile: Annotated[bool, typer.Option(
         "--profile", help="Instead: where the time of one step goes (Euler, no T1s): each pass timed on its own "
                           "(gather, geometry, gradient pass, row sums, update, the rest), us/step and share.")] = False,
@@ -153,6 +172,7 @@ def bench(
     from ..model.protocol import check_active_rate, n_junctions
     from ..model.spec import Limits
 
+    integrator, face_centre = integrator.value, face_centre.value
     cells = list(nc or [100, 300, 1000])
     bad = [n for n in cells if n < 22]
     if bad:
@@ -165,10 +185,6 @@ def bench(
             check_active_rate(k_t1, dt, n_junctions(n), "--k-t1")
     except ValueError as err:
         raise _fail(str(err)) from None
-    if integrator not in ("euler", "lumen_implicit"):
-        raise _fail(f"--integrator {integrator}: euler or lumen_implicit")
-    if face_centre not in ("vertex_mean", "perimeter"):
-        raise _fail(f"--face-centre {face_centre}: vertex_mean or perimeter")
     bench_mod = importlib.import_module("organoid_cli.bench")
     if profile:
         others = [flag for flag, on in (("--k-t1", k_t1 > 0), ("--integrator", integrator != "euler"),
@@ -213,12 +229,17 @@ def bench(
 def sweep(
     sweep_file: Annotated[Path, typer.Argument(metavar="SWEEP.yaml", help="Sweep spec (YAML file).",
                                                show_default=False)],
-    output: Annotated[Path, typer.Option("--output", "-o", metavar="results/NAME",
+    output: Annotated[Path, typer.Option("--output", "-o", metavar="RESULTS",
                                          help="Results directory (created; reused to resume).",
                                          show_default=False)],
-    jobs: Annotated[Optional[int], typer.Option("--jobs", "-j", min=1,
+    overrides: Annotated[Optional[list[str]], typer.Option(
+        "--set", metavar="KEY=VALUE",
+        help="Override a field of the sweep's base run spec, e.g. --set protocol.t_max=10 (repeatable; "
+             "the runs and their ids change with it).")] = None,
+    jobs: Annotated[Optional[int], typer.Option("--jobs", "-j", min=1, metavar="N",
                                                 help="Worker processes (default: the cores of this machine).")] = None,
-    backend: Annotated[str, typer.Option("--backend", help="loky (joblib pool, default) or dask.")] = "loky",
+    backend: Annotated[Backend, typer.Option("--backend", help="Worker pool: loky (joblib, this machine) or "
+                                                               "dask (a cluster).")] = Backend.loky,
     scheduler: Annotated[Optional[str], typer.Option(
         "--scheduler", metavar="ADDR", help="dask scheduler address (default: a LocalCluster of --jobs workers).")] = None,
     shard_text: Annotated[Optional[str], typer.Option(
@@ -235,10 +256,11 @@ def sweep(
     from ..campaign.plan import dry_run_table, format_duration
     from ..campaign.sweepspec import load_sweep, parse_shard
 
+    backend = backend.value
     try:
         shard_of = parse_shard(shard_text) if shard_text is not None else None
         check_backend(backend, scheduler)
-        spec, where = load_sweep(sweep_file)
+        spec, where = load_sweep(sweep_file, list(overrides or []))
         _check_results_target(output)
         plan = sw.plan_sweep(spec, where, output, shard_of, retry_failed)
     except SpecError as err:
@@ -286,10 +308,10 @@ def sweep(
 
 @app.command()
 def catalog(
-    results: Annotated[Path, typer.Argument(metavar="results/NAME", help="Results directory.", show_default=False)],
+    results: Annotated[Path, typer.Argument(metavar="RESULTS", help="Results directory.", show_default=False)],
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Only write the catalog; print its path.")] = False,
 ) -> None:
-    """Rebuild results/NAME/catalog.csv from the run files and print it."""
+    """Rebuild RESULTS/catalog.csv from the run files and print it."""
     from ..campaign.catalog import catalog_preview, write_catalog
     from ..campaign.results_dir import check_results_dir
     from ..model.spec import SpecError
@@ -308,8 +330,9 @@ def catalog(
 
 @app.command()
 def status(
-    results: Annotated[Path, typer.Argument(metavar="results/NAME", help="Results directory.", show_default=False)],
-    slowest: Annotated[int, typer.Option("--slowest", min=0, help="How many of the slowest runs to list.")] = 5,
+    results: Annotated[Path, typer.Argument(metavar="RESULTS", help="Results directory.", show_default=False)],
+    slowest: Annotated[int, typer.Option("--slowest", min=0, metavar="N", help="How many of the slowest runs to list.")] = 5,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="One line: the counts by status.")] = False,
 ) -> None:
     """Counts by status, time spent, the slowest runs and the failures of a results directory."""
     from ..campaign.progress import status_report
@@ -320,7 +343,7 @@ def status(
         check_results_dir(results)
     except SpecError as err:
         raise _fail(str(err)) from None
-    typer.echo(status_report(results, slowest))
+    typer.echo(status_report(results, slowest, brief=quiet))
 
 
 # -------------------------------------------------------------------- analyze, classify
@@ -383,7 +406,7 @@ def _finish(failures: list) -> None:
 def analyze(
     path: Annotated[Path, typer.Argument(metavar="PATH", help="A run file or a results directory.",
                                          show_default=False)],
-    jobs: Annotated[Optional[int], typer.Option("--jobs", "-j", min=1, help="Worker processes.")] = None,
+    jobs: Annotated[Optional[int], typer.Option("--jobs", "-j", min=1, metavar="N", help="Worker processes.")] = None,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Only the summary line.")] = False,
 ) -> None:
     """Observables and the self-overlap check of every finished run, into /analysis."""
@@ -411,7 +434,7 @@ def classify(
         "--set", metavar="NAME=VALUE", help="Override one threshold, e.g. --set spherical_min_v=0.97.")] = None,
     include_nonphysical: Annotated[bool, typer.Option(
         "--include-nonphysical", help="Count self-overlapping and non-physical shapes in the summary.")] = False,
-    jobs: Annotated[Optional[int], typer.Option("--jobs", "-j", min=1, help="Worker processes.")] = None,
+    jobs: Annotated[Optional[int], typer.Option("--jobs", "-j", min=1, metavar="N", help="Worker processes.")] = None,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Only the summary.")] = False,
 ) -> None:
     """Label every analysed run (spherical, stomatocyte, budded, branched, hybrid, non-physical), with its features."""
@@ -455,10 +478,10 @@ def _options(items: list[str]) -> dict[str, Any]:
     return out
 
 
-@app.command()
+@app.command(cls=KindsCommand)
 def plot(
-    kind: Annotated[str, typer.Argument(metavar="KIND", help="Figure kind (organoid plot list shows them).",
-                                        show_default=False)],
+    kind: Annotated[str, typer.Argument(metavar="KIND", help="Figure kind, one of the kinds below ('list' prints "
+                                                             "them).", show_default=False)],
     path: Annotated[Optional[Path], typer.Argument(metavar="PATH", help="A results directory or a run file.",
                                                    show_default=False)] = None,
     output: Annotated[Optional[Path], typer.Option("--output", "-o", metavar="FILE",
@@ -469,7 +492,9 @@ def plot(
     include_nonphysical: Annotated[bool, typer.Option(
         "--include-nonphysical", help="Keep self-overlapping and non-physical shapes in the data.")] = False,
 ) -> None:
-    """Draw one figure of the paper from a results directory or a run file."""
+    """Draw one figure of the paper from a results directory or a run file.
+
+    Example: organoid plot phase-diagram results/smoke -o phase.png"""
     from ..plot import PlotError, kinds
 
     available = kinds()
@@ -481,7 +506,7 @@ def plot(
     if kind not in available:
         raise _fail(f"KIND {kind!r}: choose one of {', '.join(available)} (organoid plot list)")
     if path is None or output is None:
-        raise _fail("plot needs PATH and -o FILE")
+        raise _fail(f"plot {kind} needs PATH and -o FILE, e.g. organoid plot {kind} results/NAME -o {kind}.png")
     opts = _options(list(options or []))
     if include_nonphysical:
         opts["include_nonphysical"] = True
@@ -495,11 +520,13 @@ def plot(
 @app.command()
 def export(
     run_file: Annotated[Path, typer.Argument(metavar="RUN.h5", help="Run file.", show_default=False)],
-    vtk_out: Annotated[Path, typer.Option("--vtk", metavar="OUT.vtu",
-                                          help="Mesh file for ParaView (.vtu polyhedra, or .vtk legacy polygons).",
-                                          show_default=False)],
+    output: Annotated[Optional[Path], typer.Option("--output", "-o", metavar="OUT.vtu",
+                                                   help="Mesh file for ParaView (.vtu polyhedra, or .vtk legacy "
+                                                        "polygons).", show_default=False)] = None,
+    vtk_out: Annotated[Optional[Path], typer.Option("--vtk", metavar="OUT.vtu", hidden=True,
+                                                    help="Old name of -o.", show_default=False)] = None,
     snapshot: Annotated[Optional[int], typer.Option(
-        "--snapshot", help="Export snapshot N (0 the first, -1 the last) instead of the final shape.")] = None,
+        "--snapshot", metavar="N", help="Export snapshot N (0 the first, -1 the last) instead of the final shape.")] = None,
     triangulate: Annotated[bool, typer.Option(
         "--triangulate", help="Write every face as the simulator's triangle fan around its vertex mean "
                               "(exact volumes and areas in ParaView; polygons otherwise).")] = False,
@@ -508,6 +535,11 @@ def export(
     from ..export import export_vtk
     from ..plot import PlotError
 
+    if output is not None and vtk_out is not None and output != vtk_out:
+        raise _fail("give the mesh file once: -o OUT.vtu (--vtk is its old name)")
+    vtk_out = output or vtk_out
+    if vtk_out is None:
+        raise _fail("export needs -o OUT.vtu")
     try:
         written = export_vtk(run_file, vtk_out, snapshot=snapshot, triangulate=triangulate)
     except PlotError as err:
@@ -525,12 +557,14 @@ def report(
                                                    help="Report directory (default RESULTS/report).",
                                                    show_default=False)] = None,
     open_browser: Annotated[bool, typer.Option("--open", help="Open the index page in a web browser.")] = False,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress lines; the summary only.")] = False,
 ) -> None:
     """Write the campaign report: a static site (index, one page per run) that opens from file://."""
     from ..report import ReportError, build_report
 
     try:
-        result = build_report(results, output, log=lambda text: typer.echo(text, err=True))
+        result = build_report(results, output, log=(lambda text: None) if quiet else
+                              (lambda text: typer.echo(text, err=True)))
     except ReportError as err:
         raise _fail(str(err)) from None
     typer.echo(result.summary())

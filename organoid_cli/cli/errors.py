@@ -8,7 +8,7 @@ import os
 from pathlib import Path
 
 import typer
-from typer.core import TyperGroup
+from typer.core import TyperCommand, TyperGroup
 
 try:  # typer >= 0.20 carries its own copy of click
     from typer._click import exceptions as click_errors
@@ -63,15 +63,36 @@ class OneLineErrors(TyperGroup):
         sys.exit(code)
 
 
-def check_output(out: Path) -> None:
-    """Refuse an output path before any work is done (exit 2, nothing written)."""
+class KindsCommand(TyperCommand):
+    """A command whose help ends with every figure kind, one line each, from
+    :func:`organoid_cli.plot.kinds` (imported only when the help is asked for: the figure
+    modules import matplotlib, seconds that no other command should pay)."""
+
+    def format_help(self, ctx, formatter) -> None:
+        super().format_help(ctx, formatter)
+        from ..plot import kinds
+
+        rows = [(name, (fn.__doc__ or "").strip().splitlines()[0] if fn.__doc__ else "")
+                for name, fn in kinds().items()]
+        with formatter.section("Kinds"):
+            formatter.write_dl(rows)
+
+
+def check_output(out: Path, force: bool = False) -> None:
+    """Refuse an output path before any work is done (exit 2, nothing written): not .h5, a
+    directory, an existing file without ``force``, or a folder that cannot be created or
+    written.  A missing folder is fine: ``organoid run`` creates it once the run is done."""
     if out.suffix.lower() != ".h5":
         raise fail(f"{out}: output file must end in .h5")
     if out.is_dir():
         raise fail(f"{out}: is a directory")
+    if out.exists() and not force:
+        raise fail(f"{out}: exists; --force overwrites it")
     parent = out.parent if str(out.parent) else Path(".")
+    while not parent.exists() and parent != parent.parent:
+        parent = parent.parent
     if not parent.is_dir():
-        raise fail(f"{out}: directory {parent} does not exist")
+        raise fail(f"{out}: {parent} is not a directory")
     if not os.access(parent, os.W_OK | os.X_OK):
         raise fail(f"{out}: directory {parent} is not writable")
 

@@ -88,6 +88,11 @@ def load_yaml(text: str) -> Any:
             return loader.construct_document(node)
         finally:
             loader.dispose()
+    except yaml.MarkedYAMLError as err:
+        mark = err.problem_mark or err.context_mark
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+        what = err.problem or err.context or _first_line(err)
+        raise YamlError(f"unreadable YAML{where}: {what}") from None
     except yaml.YAMLError as err:
         raise YamlError(f"unreadable YAML ({_first_line(err)})") from None
     except (RecursionError, MemoryError) as err:  # a limit above should have caught it first

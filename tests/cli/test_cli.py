@@ -64,7 +64,7 @@ def outdir(tmp_path):
 # ------------------------------------------------------------------ bad input: exit 2
 
 
-def _assert_bad_input(res, outdir, *needles):
+def _assert_bad_input(res, outdir, *needles, keep=()):
     assert res.exit_code == 2, (res.exit_code, res.stdout, res.stderr)
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1, res.stderr
@@ -72,7 +72,7 @@ def _assert_bad_input(res, outdir, *needles):
     for needle in needles:
         assert needle in lines[0], lines[0]
     assert res.stdout == ""
-    assert list(outdir.iterdir()) == []
+    assert sorted(p.name for p in outdir.iterdir()) == sorted(keep)
 
 
 @pytest.mark.parametrize("text, needle", [
@@ -116,8 +116,29 @@ def test_output_not_h5(tiny, outdir):
     _assert_bad_input(invoke("run", tiny, "-o", outdir / "r.hdf"), outdir, ".h5")
 
 
-def test_output_directory_missing(tiny, outdir):
-    _assert_bad_input(invoke("run", tiny, "-o", outdir / "sub" / "r.h5"), outdir, "does not exist")
+def test_output_directory_missing_is_created(tiny, outdir, fake_simulate):
+    out = outdir / "sub" / "deeper" / "r.h5"
+    res = invoke("run", tiny, "-o", out, "--quiet")
+    assert res.exit_code == 0, res.stderr
+    assert read_run(out)["status"] == "finished"
+
+
+def test_output_below_a_file_is_refused(tiny, outdir):
+    (outdir / "afile").write_text("x")
+    _assert_bad_input(invoke("run", tiny, "-o", outdir / "afile" / "r.h5"), outdir, "is not a directory",
+                      keep=["afile"])
+
+
+def test_existing_run_file_needs_force(tiny, outdir, fake_simulate):
+    out = outdir / "r.h5"
+    assert invoke("run", tiny, "-o", out, "-q").exit_code == 0
+    before = out.read_bytes()
+    res = invoke("run", tiny, "-o", out, "-q", "--set", "model.alpha=0.7")
+    assert res.exit_code == 2 and res.stderr.strip() == f"organoid: error: {out}: exists; --force overwrites it"
+    assert out.read_bytes() == before and len(fake_simulate.calls) == 1
+    res = invoke("run", tiny, "-o", out, "-q", "--set", "model.alpha=0.7", "--force")
+    assert res.exit_code == 0, res.stderr
+    assert read_run(out)["spec"]["model"]["alpha"] == 0.7
 
 
 def test_output_is_directory(tiny, outdir):
@@ -149,7 +170,7 @@ def test_bad_input_real_process(tmp_path, outdir):
         capture_output=True, text=True, timeout=120,
     )
     assert proc.returncode == 2
-    assert proc.stderr.strip().splitlines() == ["organoid: error: model.alfa: unknown key"]
+    assert proc.stderr.strip().splitlines() == ["organoid: error: model.alfa: unknown key (did you mean model.alpha?)"]
     assert list(outdir.iterdir()) == []
 
 
@@ -301,7 +322,8 @@ def test_bench_fake_integrator(fake_bench):
     assert row[3] == "lumen_implicit" and float(row[4]) == 5e-4
     assert float(row[8]) == pytest.approx(1e6 / 100 * 5e-4, abs=0.01)  # tau_0 per second = steps/s x dt
     bad = invoke("bench", "--integrator", "rk4")
-    assert bad.exit_code == 2 and bad.stderr.strip() == "organoid: error: --integrator rk4: euler or lumen_implicit"
+    assert bad.exit_code == 2 and len(bad.stderr.strip().splitlines()) == 1
+    assert bad.stderr.startswith("organoid: error: ") and "'rk4' is not one of 'euler', 'lumen_implicit'" in bad.stderr
 
 
 def test_bench_fake_growth(fake_bench):
@@ -331,7 +353,8 @@ def test_bench_fake_face_centre(fake_bench):
     assert fake_bench == [([100], 2000, 7, "euler", 1e-4, "perimeter")]
     assert res.stdout.strip().splitlines()[2].split()[3] == "euler+perimeter"
     bad = invoke("bench", "--face-centre", "barycentre")
-    assert bad.exit_code == 2 and bad.stderr.strip() == "organoid: error: --face-centre barycentre: vertex_mean or perimeter"
+    assert bad.exit_code == 2 and len(bad.stderr.strip().splitlines()) == 1
+    assert "'barycentre' is not one of 'vertex_mean', 'perimeter'" in bad.stderr
 
 
 def test_bench_bad_nc():
