@@ -15,8 +15,8 @@ from typing import Any, Optional
 
 from pydantic import Field, ValidationError, field_validator, model_validator
 
-from ..model.spec import (MAX_SEED, RunSpec, SpecError, StrictModel, deep_merge, first_error_line, read_yaml, run_id,
-                   set_dotted, spec_from_dict)
+from ..model.spec import (MAX_SEED, RunSpec, SpecError, StrictModel, deep_merge, first_error_line, moved_preset,
+                          parse_value, read_yaml, run_id, set_dotted, spec_from_dict)
 
 
 class Range(StrictModel):
@@ -98,7 +98,7 @@ class SweepSpec(StrictModel):
                 try:
                     vals = Range.model_validate(vals)
                 except ValidationError as err:
-                    raise ValueError(f"axes.{key}.{first_error_line(err)}") from None
+                    raise ValueError(f"axes.{key}.{first_error_line(err, Range)}") from None
             elif not isinstance(vals, (list, tuple, Range)):
                 raise ValueError(f"axes.{key}: expected a list of values or {{start, stop, step}}, "
                                  f"got {type(vals).__name__}")
@@ -179,16 +179,44 @@ def replica_seed(sweep_seed: int, replica: int) -> int:
     return int.from_bytes(digest[:8], "big") >> 1
 
 
-def load_sweep(path: str | Path) -> tuple[SweepSpec, Path]:
-    """Read a YAML sweep spec; returns (spec, directory it lives in).  SpecError on bad input."""
-    path = Path(path)
+def load_sweep(path: str | Path, overrides: list[str] | None = None) -> tuple[SweepSpec, Path]:
+    """Read a YAML sweep spec; returns (spec, directory it lives in).  SpecError on bad input,
+    and for a run spec given as a sweep (naming ``organoid run``).
+
+    ``overrides`` (``dotted.key=value``, the values parsed as ``--set`` values) are added to
+    the sweep's ``set:``, the overrides of its base run spec, so every run and its run id
+    change with them; a key that is an axis of the sweep is refused (the axis would win)."""
+    path = moved_preset(path)  # base: paths are relative to where the file really is
     data = read_yaml(path, "sweep")
     if not isinstance(data, dict):
         raise SpecError(f"{path}: expected a mapping at the top level")
+    run_only = [k for k in data if k in RunSpec.model_fields and k not in SweepSpec.model_fields]
+    if run_only and "base" not in data:
+        raise SpecError(f"{path}: this is a run spec (it has '{run_only[0]}:'), not a sweep spec; "
+                        f"run it with: organoid run {path} -o OUT.h5")
     try:
-        return SweepSpec.model_validate(data), path.parent
+        sweep = SweepSpec.model_validate(data)
     except ValidationError as err:
-        raise SpecError(first_error_line(err)) from None
+        raise SpecError(first_error_line(err, SweepSpec)) from None
+    if overrides:
+        sweep = sweep.model_copy(update={"set": {**sweep.set, **parse_overrides(sweep, overrides)}})
+    return sweep, path.parent
+
+
+def parse_overrides(sweep: SweepSpec, overrides: list[str]) -> dict[str, Any]:
+    """``--set dotted.key=value`` items of a sweep as a dict for its ``set:``; SpecError for an
+    item without ``=``, an empty key, or a key one of the sweep's axes varies."""
+    axis_fields = {f.strip() for key in sweep.axes for f in key.split(",")}
+    out: dict[str, Any] = {}
+    for item in overrides:
+        key, eq, value = item.partition("=")
+        key = key.strip()
+        if not eq or not all(key.split(".")):
+            raise SpecError(f"--set {item!r}: expected dotted.key=value")
+        if key in axis_fields:
+            raise SpecError(f"--set {key}: is an axis of this sweep; change the axis in the sweep file")
+        out[key] = parse_value(value, f"--set {key}")
+    return out
 
 
 def _axis(key: str, vals: list[Any] | Range) -> tuple[tuple[str, ...], list[tuple]]:

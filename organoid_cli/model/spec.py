@@ -366,13 +366,43 @@ class RunSpec(StrictModel):
         return json.dumps(self.resolved(), sort_keys=True)
 
 
-def first_error_line(err: ValidationError) -> str:
-    """The first error of a pydantic validation as one line naming the dotted field."""
+def _section_model(model: type[BaseModel], loc: tuple) -> type[BaseModel] | None:
+    """The spec model of the section at ``loc`` below ``model`` (None if it is not one)."""
+    for part in loc:
+        field = model.model_fields.get(str(part)) if isinstance(model, type) else None
+        if field is None:
+            return None
+        candidates = [field.annotation, *typing.get_args(field.annotation)]
+        model = next((c for c in candidates if isinstance(c, type) and issubclass(c, BaseModel)), None)
+        if model is None:
+            return None
+    return model
+
+
+def nearest_key(model: type[BaseModel], dotted: str) -> str | None:
+    """The field of ``model`` nearest to the unknown dotted key ``dotted`` (difflib), as a
+    dotted name, or None when nothing is close: ``model.alpah`` -> ``model.alpha``."""
+    import difflib
+
+    *parents, leaf = dotted.split(".")
+    section = _section_model(model, tuple(parents))
+    if section is None:
+        return None
+    close = difflib.get_close_matches(leaf, list(section.model_fields), n=1, cutoff=0.6)
+    return ".".join([*parents, close[0]]) if close else None
+
+
+def first_error_line(err: ValidationError, model: type[BaseModel] | None = None) -> str:
+    """The first error of a pydantic validation as one line naming the dotted field; an
+    unknown key of ``model`` (default :class:`RunSpec`) names the nearest field."""
     e = err.errors()[0]
     loc = ".".join(str(p) for p in e["loc"]) or "spec"
     msg = e["msg"]
     if e["type"] == "extra_forbidden":
         msg = "unknown key"
+        near = nearest_key(model or RunSpec, loc)
+        if near:
+            msg += f" (did you mean {near}?)"
     if e["type"] == "value_error":
         # our validators name the full dotted field themselves
         text = str(e.get("ctx", {}).get("error", msg))
@@ -454,6 +484,29 @@ def spec_from_dict(data: Any, overrides: list[str] | None = None) -> RunSpec:
     return spec
 
 
+#: The folders of ``configs/`` by purpose (paper presets, internal studies, examples); a
+#: file of the flat ``configs/`` of 0.1 is found in one of them (:func:`moved_preset`).
+CONFIG_FOLDERS = ("paper", "studies", "examples")
+
+
+def moved_preset(path: str | Path) -> Path:
+    """``path``, or, for a missing ``configs/NAME.yaml`` of the flat layout of 0.1, the file's
+    new place ``configs/{paper,studies,examples}/NAME.yaml``, with a one-line note on
+    stderr naming it (the old names keep working for one release)."""
+    path = Path(path)
+    if path.exists() or path.parent.name != "configs":
+        return path
+    for folder in CONFIG_FOLDERS:
+        moved = path.parent / folder / path.name
+        if moved.is_file():
+            import sys
+
+            print(f"organoid: note: {path} has moved to {moved}; the old name goes in the next release",
+                  file=sys.stderr)
+            return moved
+    return path
+
+
 def read_yaml(path: str | Path, what: str = "spec") -> Any:
     """Parsed YAML of ``path``; SpecError (one line) if it is missing or unreadable."""
     path = Path(path)
@@ -471,9 +524,22 @@ def read_yaml(path: str | Path, what: str = "spec") -> Any:
         raise SpecError(f"{path}: cannot read ({err.strerror or err})") from None
 
 
+#: Top-level keys of a sweep spec that a run spec does not have (campaign/sweepspec.py):
+#: a run spec file holding one of them is a sweep spec given to the wrong command.
+SWEEP_ONLY_KEYS = ("base", "axes", "replicas", "sweep_seed", "constraints", "overrides", "refine", "set")
+
+
 def load_spec(path: str | Path, overrides: list[str] | None = None) -> RunSpec:
-    """Read a YAML run spec; raise SpecError (one line) if missing, unreadable or invalid."""
-    return spec_from_dict(read_yaml(path), overrides)
+    """Read a YAML run spec; raise SpecError (one line) if missing, unreadable or invalid,
+    or if the file is a sweep spec (naming ``organoid sweep``)."""
+    path = moved_preset(path)
+    data = read_yaml(path)
+    if isinstance(data, dict):
+        key = next((k for k in SWEEP_ONLY_KEYS if k in data), None)
+        if key is not None:
+            raise SpecError(f"{path}: this is a sweep spec (it has '{key}:'), not a run spec; "
+                            f"run it with: organoid sweep {path} -o results/NAME")
+    return spec_from_dict(data, overrides)
 
 
 #: Spec fields added after the first results were stored, each with the value that does

@@ -26,7 +26,7 @@ ORGANOID = [sys.executable, "-m", "organoid_cli.cli"]
 
 TINY = {
     "name": "tiny",
-    "base": str(ROOT / "configs" / "demo.yaml"),
+    "base": str(ROOT / "configs" / "examples" / "demo.yaml"),
     "set": {"protocol.t_pre": 0.2, "protocol.t_max": 0.6, "output.snapshot_dt": None, "output.trace_dt": 0.2,
             "activity.profile": "linear", "activity.k_t1": 100.0},
     "axes": {"model.alpha": [0.7, 1.2], "model.beta": [0.5, 1.2]},
@@ -375,7 +375,7 @@ def test_cost_model_calibrates_on_finished_runs(tmp_path):
     (["BAD_YAML"], "unreadable YAML"),
     (["GOOD", "--shard", "3/2"], "--shard '3/2': need 1 <= I <= N"),
     (["GOOD", "--scheduler", "tcp://127.0.0.1:1"], "--scheduler: only with --backend dask"),
-    (["GOOD", "--backend", "spark"], "--backend 'spark': choose one of loky, dask"),
+    (["GOOD", "--backend", "spark"], "'spark' is not one of 'loky', 'dask'"),
     (["GOOD", "--out-is-file"], "exists and is not a directory"),
 ])
 def test_bad_sweep_input_is_one_line_exit_2_and_creates_nothing(tmp_path, args, message):
@@ -431,7 +431,7 @@ def test_dask_backend_on_a_local_cluster_with_two_workers(tmp_path):
 @pytest.mark.slow
 def test_smoke_preset_end_to_end_on_two_workers(tmp_path):
     out = tmp_path / "smoke"
-    res = cli("sweep", ROOT / "configs" / "smoke.yaml", "-o", out, "--jobs", "2")
+    res = cli("sweep", ROOT / "configs" / "examples" / "smoke.yaml", "-o", out, "--jobs", "2")
     assert res.returncode == 0, res.stderr
     cat = pd.read_csv(out / "catalog.csv")
     assert len(cat) == 4 and set(cat["status"]) == {"finished"}
