@@ -1,10 +1,10 @@
 # organoid: developer entry points.  `make demo` and `make test` are all a newcomer needs.
 #
 #   make demo    create .venv (if missing), install the package, run the demo campaign
-#                configs/demo_sweep.yaml into results/demo (a few minutes on 2 cores; rerun resumes),
+#                configs/examples/demo_sweep.yaml into results/demo (a few minutes on 2 cores; rerun resumes),
 #                analyse and classify it, print the catalog, draw the phase diagram and the shapes,
 #                write the campaign report results/demo/report/ and print its path
-#   make smoke   the 2x2 smoke sweep configs/smoke.yaml into results/smoke (under a minute)
+#   make smoke   the 2x2 smoke sweep configs/examples/smoke.yaml into results/smoke (under a minute)
 #   make test    install the test extra into .venv, run the whole test suite (what CI runs)
 #                on TEST_WORKERS processes (pytest-xdist; default 2)
 #   make test-fast  the same without the tests marked slow (the quick loop while editing)
@@ -65,7 +65,7 @@ $(TESTSTAMP): pyproject.toml | $(VPY)
 	@touch $@ $(STAMP)
 
 demo: $(STAMP)
-	$(ORGANOID) sweep configs/demo_sweep.yaml -o $(DEMO_OUT)
+	$(ORGANOID) sweep configs/examples/demo_sweep.yaml -o $(DEMO_OUT)
 	$(ORGANOID) analyze $(DEMO_OUT) --quiet
 	$(ORGANOID) classify $(DEMO_OUT)
 	$(ORGANOID) catalog $(DEMO_OUT)
@@ -78,7 +78,7 @@ demo: $(STAMP)
 	@echo "report:        $(abspath $(DEMO_OUT))/report/index.html"
 
 smoke: $(STAMP)
-	$(ORGANOID) sweep configs/smoke.yaml -o $(SMOKE_OUT) --jobs 2
+	$(ORGANOID) sweep configs/examples/smoke.yaml -o $(SMOKE_OUT) --jobs 2
 	$(ORGANOID) status $(SMOKE_OUT)
 
 # pytest exits 5 when it collects no tests: reported, and kept as a failure.

@@ -1,6 +1,6 @@
 """Is a larger time step indistinguishable from the paper's?  The table of issue 11, lever 2.
 
-    organoid sweep configs/dt_study_nc100.yaml -o results/dt_study_nc100
+    organoid sweep configs/studies/dt_study_nc100.yaml -o results/dt_study_nc100
     organoid analyze results/dt_study_nc100 && organoid classify results/dt_study_nc100
     (the same for nc300), then
     python bench/dt_study.py results/dt_study_nc100 results/dt_study_nc300 [-o table.csv]

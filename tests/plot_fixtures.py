@@ -18,7 +18,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 SWEEP = {
     "name": "plots",
-    "base": str(ROOT / "configs" / "demo.yaml"),
+    "base": str(ROOT / "configs" / "examples" / "demo.yaml"),
     "set": {"name": "plots", "protocol.t_pre": 0.2, "protocol.t_max": 1.0, "output.trace_dt": 0.1,
             "output.snapshot_dt": 0.5, "activity.profile": "linear"},
     "axes": {"model.alpha": [0.7, 1.2], "model.beta": [0.5, 1.2], "activity.k_t1": [0.0, 100.0]},
@@ -30,7 +30,7 @@ SWEEP = {
 
 GROWING = {
     "name": "growing",
-    "base": str(ROOT / "configs" / "demo.yaml"),
+    "base": str(ROOT / "configs" / "examples" / "demo.yaml"),
     "set": {"name": "growing", "model.n_cells": 50, "model.lumen_rescaling": True, "model.v_lumen": None,
             "protocol.t_pre": 0.1, "protocol.t_max": 1.5, "protocol.dt": 1e-4,
             "activity.profile": "none", "activity.k_t1": 0.0, "activity.rescale_with_n_cells": False,

@@ -12,7 +12,7 @@ in a subprocess; its exit code is this script's (0 all finished, 1 some run fail
 interrupted.  Finished runs are files in OUT/runs/ (written atomically), so running
 the script again resumes the sweep.
 
-    python workflows/dask_cluster.py configs/fig1f.yaml -o results/fig1f \\
+    python workflows/dask_cluster.py configs/paper/fig1f.yaml -o results/fig1f \\
         --workers 64 --cores 16 --memory 16GB --walltime 12:00:00 --queue compute
 
 Run it where it may live as long as the sweep: a login node (if your site allows
@@ -48,7 +48,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         description="Run `organoid sweep --backend dask` on SLURM worker jobs started by dask-jobqueue.",
         epilog="Exit code: that of organoid sweep (0 all finished, 1 some run failed, 2 bad input); "
                "2 also when dask-jobqueue is missing.  See workflows/README.md.")
-    p.add_argument("sweep", help="sweep spec (YAML), e.g. configs/fig1f.yaml")
+    p.add_argument("sweep", help="sweep spec (YAML), e.g. configs/paper/fig1f.yaml")
     p.add_argument("-o", "--output", required=True, metavar="OUT",
                    help="results directory on a filesystem shared by all nodes (created; reused to resume)")
     p.add_argument("--workers", type=int, default=16,

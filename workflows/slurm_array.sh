@@ -5,7 +5,7 @@
 # run exactly once, and they may all write into the same results directory at once.
 #
 #   sbatch --array=1-16 workflows/slurm_array.sh                      # SWEEP, OUT below
-#   sbatch --array=1-16 --export=ALL,SWEEP=configs/fig1f.yaml,OUT=results/fig1f \
+#   sbatch --array=1-16 --export=ALL,SWEEP=configs/paper/fig1f.yaml,OUT=results/fig1f \
 #          workflows/slurm_array.sh
 #
 # Choosing N (the array size) - see workflows/README.md:
@@ -17,9 +17,9 @@
 #      ceil(ceil(R / N) / C) rounds of t.  Pick the smallest N with
 #          ceil(ceil(R / N) / C) x t  <=  ~0.8 x the --time limit
 #      (leave headroom: a run cut by the time limit is lost and redone).
-#   Example: configs/suppfig5.yaml, R = 1200, t = 17.6 min, C = 8, --time=04:00:00:
+#   Example: configs/paper/suppfig5.yaml, R = 1200, t = 17.6 min, C = 8, --time=04:00:00:
 #   at most floor(0.8 x 240 / 17.6) = 10 rounds = 80 runs per task -> N = 15.
-#   Example: configs/fig1e.yaml, R = 325, t = 35 min, C = 8, 4 h: 5 rounds = 40 runs
+#   Example: configs/paper/fig1e.yaml, R = 325, t = 35 min, C = 8, 4 h: 5 rounds = 40 runs
 #   per task -> N = 9.
 #   Any N gives the same results: it only decides how the runs are split.
 #
@@ -61,7 +61,7 @@
 set -euo pipefail
 
 # ---------------------------------------------------------------- what to run
-SWEEP="${SWEEP:-configs/fig1e.yaml}"     # sweep preset (relative to the submit directory)
+SWEEP="${SWEEP:-configs/paper/fig1e.yaml}"     # sweep preset (relative to the submit directory)
 OUT="${OUT:-results/fig1e}"              # results directory, on a filesystem all nodes share
 VENV="${VENV:-.venv}"                    # virtualenv with organoid installed ('' to skip activation)
 EXTRA_ARGS="${EXTRA_ARGS:-}"             # e.g. --retry-failed

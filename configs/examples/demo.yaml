@@ -1,7 +1,8 @@
 # Demo run: a small organoid that visibly changes shape in well under a minute.
 # 100 cells, rescaled lumen (v_lumen(100) = 8.534), a stomatocyte-side tension pair.
-# Run it with `make demo` or `organoid run configs/demo.yaml -o results/demo.h5`.
+# Run it with `make demo` or `organoid run configs/examples/demo.yaml -o results/demo.h5`.
 # Units (MODEL.md): lengths V_cell^(1/3), energies Gamma_l V_cell^(2/3), time tau_0 = 1/(Gamma_l mu).
+# Cost (the cost model of organoid sweep --dry-run): 13 s (0.00374 core-hours).
 
 name: demo                # free label, stored in the run file
 seed: 0                   # seed of every random draw of the run

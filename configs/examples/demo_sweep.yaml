@@ -1,10 +1,10 @@
 # Demo campaign (`make demo`): a coarse (alpha, beta) phase diagram of small organoids
 # with active T1s, sized to finish in a few minutes on a 2-core machine.
-#   make demo   (= organoid sweep configs/demo_sweep.yaml -o results/demo; rerun resumes)
+#   organoid sweep configs/examples/demo_sweep.yaml -o results/demo   (what make demo runs first; rerun resumes)
 #
 # What the paper does (Fig. 1f): N_c = 300, v_lumen = 100, k_T1^(0) = 200 decreasing
-# linearly to 0 at t_max = 1000, on a fine (alpha, beta) grid (configs/fig1f.yaml,
-# ~95 core-hours). What the demo does instead: the same protocol shape on a 3 x 2 grid
+# linearly to 0 at t_max = 1000, on a fine (alpha, beta) grid (configs/paper/fig1f.yaml,
+# 325 runs at N_c = 300). What the demo does instead: the same protocol shape on a 3 x 2 grid
 # alpha in {0.5, 0.9, 1.3}, beta in {0.5, 0.9} at N_c = 100 with the Methods lumen
 # rescaling (v_lumen(100) = 8.534, chosen so the spherical threshold in alpha + beta is
 # the same as at N_c = 300) and the main phase shortened to t_max = 300. Our choice, not
@@ -29,10 +29,8 @@
 # compensates in part for the shorter active phase.
 #
 # Runs: 6 (3 alpha x 2 beta, 1 replica each), (5 + 300)/5e-4 = 6.1e5 steps each.
-# Cost: 76 s per run alone on the 2-core AMD EPYC (Zen 1) machine of 2026-12-21
-# (8,000 steps/s with T1s), 3 rounds on 2 workers -> about 4 min of simulation plus the
-# first compile; about 0.13 core-hours. Snapshots every 50 (8 shapes per run: t = -5,
-# 0, 50, ..., 300) for a movie later.
+# Cost (organoid sweep --dry-run, default cost model): 0.0243 core-hours for 6 runs.
+# Snapshots every 50 (8 shapes per run: t = -5, 0, 50, ..., 300) for a movie later.
 
 name: demo_sweep                  # free label of the sweep (the manifest records it)
 base: demo.yaml                   # run spec the grid starts from (path relative to this file)

@@ -1,7 +1,7 @@
 # Smoke sweep: the smallest campaign that exercises the whole pipeline end to end
 # (expansion, parallel runs, T1s, run files, manifest, catalog). Not a paper figure.
 # The test suite runs it; by hand:
-#   organoid sweep configs/smoke.yaml -o results/smoke --jobs 2
+#   organoid sweep configs/examples/smoke.yaml -o results/smoke --jobs 2
 #
 # What: a 2 x 2 grid in (alpha, beta) of small organoids, N_c = 100 with the Methods
 # lumen rescaling (v_lumen(100) = 8.534), short runs with active T1s switched on
@@ -9,14 +9,7 @@
 # resolution all happen within a few seconds.
 #
 # Runs: 4 (2 alpha x 2 beta, 1 replica each).
-# Cost (measured on the 2-core development machine): N_c = 100 steps at about
-# 30 us/step (31 us with T1s; the 0.35 us/cell/step rule of thumb used by the other
-# presets gives 35), (t_pre + t_max)/dt = (1 + 10)/1e-4 = 110,000 steps -> about
-# 3.5-5 s per run alone, 4 runs on 2 cores -> about 10 s of simulation, plus the
-# one-off kernel compilation (about 10 s on a fresh install, cached afterwards) and
-# the Thomson shell (under a second at N_c = 100). Measured: the 4 runs, two at a
-# time, in 24 s wall on a machine busy with a third simulation. Well under a
-# minute on an idle machine; about 0.004 core-hours.
+# Cost (organoid sweep --dry-run, default cost model): 0.00566 core-hours for 4 runs.
 #
 # Everything the smoke depends on is set here explicitly (not inherited silently from
 # demo.yaml), so editing the demo run does not change what the smoke tests.

@@ -3,6 +3,7 @@
 # active runs, stomatocytes at alpha ~ beta need the time).
 # alpha > 1 and beta < 0.6: buds of cells with small apical, large basal sides.
 # Units (MODEL.md): lengths V_cell^(1/3), energies Gamma_l V_cell^(2/3), time tau_0 = 1/(Gamma_l mu).
+# Cost (the cost model of organoid sweep --dry-run): 19.1 min (0.318 core-hours).
 
 name: fig1c_budded        # free label, stored in the run file
 seed: 0                   # seed of every random draw of the run

@@ -3,6 +3,7 @@
 # active runs, stomatocytes at alpha ~ beta need the time).
 # alpha + beta = 2.4 > 1.9: the sphere is stable (phase diagram, Fig. 1e).
 # Units (MODEL.md): lengths V_cell^(1/3), energies Gamma_l V_cell^(2/3), time tau_0 = 1/(Gamma_l mu).
+# Cost (the cost model of organoid sweep --dry-run): 19.1 min (0.318 core-hours).
 
 name: fig1c_spherical     # free label, stored in the run file
 seed: 0                   # seed of every random draw of the run

@@ -8,6 +8,7 @@
 # (0.5, 1.1): alpha < beta gives the negative spontaneous curvature of a cup,
 # whereas (0.7, 0.5) is the Fig. 1d branched pair (and our demo).
 # Units (MODEL.md): lengths V_cell^(1/3), energies Gamma_l V_cell^(2/3), time tau_0 = 1/(Gamma_l mu).
+# Cost (the cost model of organoid sweep --dry-run): 19.1 min (0.318 core-hours).
 
 name: fig1c_stomatocyte   # free label, stored in the run file
 seed: 0                   # seed of every random draw of the run

@@ -1,6 +1,7 @@
 # Fig. 1d of Rozman, Krajnc & Ziherl: spherical shape with active T1 transitions,
 # k_T1^(0) = 200 decreasing linearly to 0 at t_max = 1000, N_c = 300, v_lumen = 100.
 # Units (MODEL.md): lengths V_cell^(1/3), energies Gamma_l V_cell^(2/3), time tau_0 = 1/(Gamma_l mu).
+# Cost (the cost model of organoid sweep --dry-run): 9.6 min (0.16 core-hours).
 
 name: fig1d_spherical      # free label, stored in the run file
 seed: 0                   # seed of every random draw of the run

@@ -1,7 +1,7 @@
 # Fig. 1e of Rozman, Krajnc & Ziherl (raw data: Supplementary Fig. 1a): phase diagram
 # of organoid shapes in the (alpha, beta) plane without active T1 transitions,
 # k_T1^(0) = 0, N_c = 300, v_lumen = 100.
-#   organoid sweep configs/fig1e.yaml -o results/fig1e --jobs N   (or workflows/)
+#   organoid sweep configs/paper/fig1e.yaml -o results/fig1e --jobs N   (or workflows/)
 #
 # What the paper says:
 # - N_c = 300, v_lumen = 100, k_T1^(0) = 0 (only passive T1s), run until t = 2000
@@ -31,12 +31,7 @@
 # - Snapshots every 500 (t = -5, 0, 500, ..., 2000) to check that shapes settled.
 #
 # Runs: 325.
-# (Costs below: the kernel of 2026-12-13. Since 2026-12-15 a step is 1.7-1.8x faster,
-#  about 0.19 us per cell-step: README "Performance".)
-# Cost (measured on this machine: ~0.35 us per cell per step, N_c = 300: 105 us/step
-# with two runs sharing the 2 cores; without active T1s a little less, 88-95 us):
-# (5 + 2000)/1e-4 = 2.005e7 steps -> about 35 min = 0.585 core-hours per run;
-# 325 runs -> about 190 core-hours (95 h on 2 cores; ~2 h on 100 cores).
+# Cost (organoid sweep --dry-run, default cost model): 103 core-hours for 325 runs.
 
 name: fig1e                       # free label of the sweep (the manifest records it)
 base: fig1c_spherical.yaml        # N_c = 300, v_lumen = 100, k_T1 = 0, t_max = 2000

@@ -2,20 +2,16 @@
 # Euler at the paper's dt = 1e-4) on the coarsest grid that fits one session of a 2-core
 # workstation: alpha, beta = 0.1, 0.5, ..., 2.5 (step 0.4, alpha + beta <= 2.6: 28 points),
 # refined once, to 0.2, where neighbouring labels differ.
-#   organoid sweep configs/fig1e_coarse.yaml -o results/fig1e_coarse --jobs 2
+#   organoid sweep configs/paper/fig1e_coarse.yaml -o results/fig1e_coarse --jobs 2
 #
-# Same runs as configs/fig1e_refined.yaml (the paper's protocol, the early stop); only the
+# Same runs as configs/paper/fig1e_refined.yaml (the paper's protocol, the early stop); only the
 # start grid and the resolution differ. Its level 0 is a subset of the 0.2 grid of
-# configs/fig1e_fast.yaml, so the two time-stepping schemes can be compared point by point
+# configs/paper/fig1e_fast.yaml, so the two time-stepping schemes can be compared point by point
 # (docs/validation/fig1e_coarse.md).
 #
 # Runs: 28 at level 0, plus the points the refinement adds (53 with the labels of
 # 2026-12-22).
-# Cost (the 2-vCPU Zen 3 EPYC, 2026-12-22): level 0 about 3 core-hours on the idle machine
-# (five times fig1e_fast's steps at about 75 us per step); measured with the cores shared:
-# 6.37 core-hours for the 28 points, 1.61 for the first 12 of level 1, whose 41 others
-# are mostly runs to t = 2000 (about 40 min each with both cores busy)
-# (docs/validation/fig1e_coarse.md).
+# Cost (organoid sweep --dry-run, default cost model): 8.91 core-hours for 28 runs at level 0 (refinement adds runs as labels come in).
 
 name: fig1e_coarse
 base: fig1c_spherical.yaml

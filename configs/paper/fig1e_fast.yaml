@@ -1,6 +1,6 @@
 # Fig. 1e (k_T1^(0) = 0, N_c = 300, v_lumen = 100) on a 2-core workstation: the refined
-# sweep of configs/fig1e_refined.yaml with the faster, non-default time stepping.
-#   organoid sweep configs/fig1e_fast.yaml -o results/fig1e_fast --jobs 2
+# sweep of configs/paper/fig1e_refined.yaml with the faster, non-default time stepping.
+#   organoid sweep configs/paper/fig1e_fast.yaml -o results/fig1e_fast --jobs 2
 #
 # Same runs as fig1e_refined.yaml (the paper's protocol, the early stop), except
 # - protocol.integrator: lumen_implicit at dt = 5e-4 (README "Performance", lever 2):
@@ -12,8 +12,7 @@
 # - refinement down to 0.1 (one level below the 0.2 start), not 0.05.
 #
 # Runs: 91 at level 0 (0.2 grid), plus the points the refinement adds.
-# Cost (this machine, 2026-12-17): a run that converges at t ~ 400 about 1.5 min, one
-# that runs to t = 2000 about 6 min; level 0 about 3 core-hours (1.5 h on 2 cores).
+# Cost (organoid sweep --dry-run, default cost model): 5.85 core-hours for 91 runs at level 0 (refinement adds runs as labels come in).
 
 name: fig1e_fast
 base: fig1c_spherical.yaml

@@ -1,8 +1,8 @@
 # Fig. 1e (k_T1^(0) = 0, N_c = 300, v_lumen = 100) the cheap way: a coarse grid refined
 # where the labels change, and runs that stop once nothing is left to happen.
-#   organoid sweep configs/fig1e_refined.yaml -o results/fig1e_refined --jobs N
+#   organoid sweep configs/paper/fig1e_refined.yaml -o results/fig1e_refined --jobs N
 #
-# Same runs as configs/fig1e.yaml (every point is a fig1e run, the same protocol), but
+# Same runs as configs/paper/fig1e.yaml (every point is a fig1e run, the same protocol), but
 # - the grid starts at alpha, beta = 0.1, 0.3, ..., 2.5 (step 0.2, alpha + beta <= 2.6:
 #   91 points) and is refined twice (README "Sweeps", refine:) down to 0.05 wherever
 #   neighbouring labels differ;
@@ -13,12 +13,7 @@
 #   never pass the test and run to t = 2000).
 #
 # Runs: 91 (level 0; the levels added by the refinement depend on the labels).
-# Cost: with the paper's stated domains as labels (python bench/refine_cost.py) the
-# refinement adds 102 + 232 points, 425 runs in all against 1225 for the full 0.05
-# grid. Per run (this machine, one core, 18,700 steps/s): a run that converges at
-# t ~ 400 about 3.6 min, one that runs to t = 2000 (stomatocytes) about 18 min; with
-# about a third of the points in the stomatocyte domain, about 60 core-hours for the
-# 425 runs (0.05 resolution) and about 13 core-hours for level 0 alone (91 runs).
+# Cost (organoid sweep --dry-run, default cost model): 29 core-hours for 91 runs at level 0 (refinement adds runs as labels come in).
 
 name: fig1e_refined
 base: fig1c_spherical.yaml

@@ -2,7 +2,7 @@
 # phase diagram of organoid shapes in the (alpha, beta) plane with active T1
 # transitions, k_T1^(0) = 200 decreasing linearly to 0 at t_max = 1000,
 # N_c = 300, v_lumen = 100.
-#   organoid sweep configs/fig1f.yaml -o results/fig1f --jobs N   (or workflows/)
+#   organoid sweep configs/paper/fig1f.yaml -o results/fig1f --jobs N   (or workflows/)
 #
 # What the paper says:
 # - N_c = 300, v_lumen = 100, k_T1(t) = k_T1^(0) (t_max - t)/t_max with
@@ -18,17 +18,11 @@
 # for the rounding of the sum): 325 points, fewer than the paper's 664 shapes per
 # diagram; the paper's grid is not stated. One run per point (seed from sweep_seed).
 # With activity the shape is stochastic: Supp. Fig. 5a, b give mean and s.d. of the
-# reduced volume over 35 runs; set `replicas: 35` for that (35 x the cost, ~3300
-# core-hours); replica 0 keeps its seed, so the existing runs are reused.
+# reduced volume over 35 runs; set `replicas: 35` for that (35 x the cost); replica 0 keeps its seed, so the existing runs are reused.
 # Snapshots every 100 (t = -5, 0, 100, ..., 1000): branches form early (Supp. Fig. 7).
 #
 # Runs: 325.
-# (Costs below: the kernel of 2026-12-13. Since 2026-12-15 a step is 1.7-1.8x faster,
-#  about 0.19 us per cell-step: README "Performance".)
-# Cost (measured on this machine: ~0.35 us per cell per step, N_c = 300: 105 us/step
-# with two runs sharing the 2 cores, T1s on): (5 + 1000)/1e-4 = 1.005e7 steps ->
-# about 17.6 min = 0.293 core-hours per run; 325 runs -> about 95 core-hours
-# (48 h on 2 cores; ~1 h on 100 cores).
+# Cost (organoid sweep --dry-run, default cost model): 52 core-hours for 325 runs.
 
 name: fig1f                       # free label of the sweep (the manifest records it)
 base: fig1d_spherical.yaml        # N_c = 300, v_lumen = 100, k_T1^(0) = 200 linear, t_max = 1000

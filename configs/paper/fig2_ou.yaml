@@ -2,8 +2,9 @@
 # at the branched pair (0.7, 0.5) over the activity sigma^(0), with both temporal profiles,
 # to find where branching sets in for either (the paper shows 0.15 / 0.35 linear and
 # 0.15 / 0.25 step; configs/fig2i, fig2j, fig2l, fig2m.yaml are those four single runs).
-#   organoid sweep configs/fig2_ou.yaml -o results/fig2_ou --jobs N
-#   organoid classify results/fig2_ou && organoid plot energy-activity results/fig2_ou
+#   organoid sweep configs/paper/fig2_ou.yaml -o results/fig2_ou --jobs N
+#   organoid analyze results/fig2_ou && organoid classify results/fig2_ou
+#   organoid plot energy-activity results/fig2_ou -o results/fig2_ou/energy_activity.png
 #
 # What the paper says: branched morphologies form in both variants "provided that the
 # activity parameter sigma^(0) is large enough" (Figs. 2j and m); not at 0.15.
@@ -12,8 +13,7 @@
 # exact OU updates every 1e-3), one run each; the seed derives from sweep_seed.
 #
 # Runs: 2 profiles x 4 sigma = 8.
-# Cost (estimated as in fig2j.yaml): about 0.28 core-hours per run -> about 2.3
-# core-hours (about 70 min on 2 cores).
+# Cost (organoid sweep --dry-run, default cost model): 1.28 core-hours for 8 runs.
 
 name: fig2_ou                     # free label of the sweep (the manifest records it)
 base: fig2j.yaml                  # OU scheme, N_c = 300, (0.7, 0.5), t_max = 1000, dl = 0.01

@@ -1,6 +1,6 @@
 # Fig. 2a, b of Rozman, Krajnc & Ziherl: the (alpha, beta) = (0.7, 0.5) organoid
 # (branched at k_T1^(0) = 200) at increasing initial active T1 rates.
-#   organoid sweep configs/fig2a.yaml -o results/fig2a --jobs N   (or workflows/)
+#   organoid sweep configs/paper/fig2a.yaml -o results/fig2a --jobs N   (or workflows/)
 #
 # What the paper says:
 # - Fig. 2a: N_c = 300, v_lumen = 100, alpha = 0.7, beta = 0.5, shapes at
@@ -16,16 +16,11 @@
 #   with profile none and t_max = 2000 (override below), as in Fig. 1c/e.
 # - Fig. 2c (pentagon / heptagon distances at k_T1^(0) = 200) averages over 300
 #   instances: the first 100 are these; the same point with 300 replicas is the
-#   branched pair of configs/suppfig5.yaml (Supp. Figs. 5d-g and 8 use 300 too).
+#   branched pair of configs/paper/suppfig5.yaml (Supp. Figs. 5d-g and 8 use 300 too).
 # - Snapshots every 100 (t = -5, 0, 100, ..., t_max).
 #
 # Runs: 5 rates x 100 replicas + 1 (k_T1^(0) = 0) = 501.
-# (Costs below: the kernel of 2026-12-13. Since 2026-12-15 a step is 1.7-1.8x faster,
-#  about 0.19 us per cell-step: README "Performance".)
-# Cost (measured on this machine: ~0.35 us per cell per step, N_c = 300: 105 us/step
-# with two runs sharing the 2 cores, T1s on): active runs (5 + 1000)/1e-4 = 1.005e7
-# steps -> 17.6 min = 0.293 core-hours each; the k = 0 run 2.005e7 steps -> 35 min.
-# 500 x 0.293 + 0.585 -> about 147 core-hours (74 h on 2 cores; ~1.5 h on 100 cores).
+# Cost (organoid sweep --dry-run, default cost model): 80.3 core-hours for 501 runs.
 
 name: fig2a                       # free label of the sweep (the manifest records it)
 base: fig1d_branched.yaml         # N_c = 300, v_lumen = 100, (0.7, 0.5), k0 = 200 linear, t_max = 1000

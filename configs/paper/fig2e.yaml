@@ -1,6 +1,6 @@
 # Fig. 2e-g of Rozman, Krajnc & Ziherl: the (alpha, beta) = (0.7, 0.5) organoid with
 # a step-like profile of the active T1 rate instead of the linear decrease.
-#   organoid sweep configs/fig2e.yaml -o results/fig2e --jobs N
+#   organoid sweep configs/paper/fig2e.yaml -o results/fig2e --jobs N
 #
 # What the paper says (Results, "Active cell rearrangements"; Fig. 2e-g, Supp. Fig. 7):
 # - "an initial period with a constant T1 rate k_T1 = k_T1^(0) > 0 of duration
@@ -15,12 +15,7 @@
 # sequence (t = 250, 500, ...) can be drawn from the k0 = 200 run.
 #
 # Runs: 5.
-# (Costs below: the kernel of 2026-12-13. Since 2026-12-15 a step is 1.7-1.8x faster,
-#  about 0.19 us per cell-step: README "Performance".)
-# Cost (measured on this machine: ~0.35 us per cell per step, N_c = 300: 105 us/step
-# with two runs sharing the 2 cores, T1s on): (5 + 1000)/1e-4 = 1.005e7 steps ->
-# 17.6 min = 0.293 core-hours per run; 5 runs -> about 1.5 core-hours (about
-# 53 min on 2 cores: 3 rounds of 17.6 min).
+# Cost (organoid sweep --dry-run, default cost model): 0.8 core-hours for 5 runs.
 
 name: fig2e                       # free label of the sweep (the manifest records it)
 base: fig1d_branched.yaml         # N_c = 300, v_lumen = 100, (0.7, 0.5), t_max = 1000

@@ -2,7 +2,7 @@
 # fluctuating line-tension scheme of junctional activity instead of the active T1 rate:
 # Ornstein-Uhlenbeck tensions on every junction, sigma(t) linear from sigma^(0) = 0.15.
 # The paper: not branched at this small sigma^(0).
-#   organoid run configs/fig2i.yaml -o results/fig2i.h5
+#   organoid run configs/paper/fig2i.yaml -o results/fig2i.h5
 # Units (MODEL.md): lengths V_cell^(1/3), energies Gamma_l V_cell^(2/3), time tau_0 = 1/(Gamma_l mu),
 # line tensions Gamma_l V_cell^(1/3).
 #
@@ -17,9 +17,7 @@
 # tensions drawn from the stationary law N(0, sigma(0)^2) at t = 0 and for each junction
 # a T1 creates (at sigma(t)); the passive rule as in the rate scheme ("l decreased over
 # the last step") with dl = 0.01; no active T1s.
-# Cost (estimated: README "Performance"; the OU term and updates add about 20-30 % to
-# the plain step at N_c = 300, organoid bench --ou): (5 + 1000)/1e-4 = 1.005e7 steps at
-# about 100 us/step with two runs sharing the 2 cores -> about 17 min = 0.28 core-hours.
+# Cost (the cost model of organoid sweep --dry-run): 9.6 min (0.16 core-hours).
 
 name: fig2i              # free label, stored in the run file
 seed: 0                   # seed of every random draw of the run (the line tensions)

@@ -1,7 +1,7 @@
 # Fig. 4g of Rozman, Krajnc & Ziherl (Supp. Movie 5): the branched point (0.7, 0.5) grown from
 # 100 cells with active T1s, k_T1^(0) = 200 decreasing linearly to 0 at t = 1000, the rate
 # rescaled with the current junction count; the paper: it branches (division alone does not,
-# fig4e_growth_only.yaml). `organoid run configs/fig4_branched_growth.yaml` (issue 14).
+# fig4e_growth_only.yaml). `organoid run configs/paper/fig4_branched_growth.yaml -o results/fig4_branched_growth.h5` (issue 14).
 # Units (MODEL.md): lengths V_cell^(1/3), energies Gamma_l V_cell^(2/3), time tau_0 = 1/(Gamma_l mu).
 #
 # What the paper says: growth as in fig4b-e (tau_d = 2000, tau_g = 1, 100 -> 300 cells,
@@ -12,11 +12,7 @@
 # growing without activity and the target stop ends it at 300 cells (expected at
 # t ~ 2200); protocol.t_max = 3000 only bounds it, as in fig4b-e.
 # seed 0; snapshots every 50.
-# Cost (estimated, not timed as a whole: README "Performance", organoid bench, one core:
-# 27.6 us/step at N_c = 100 and 61 at 300 with k_T1 = 200, linear in between; growth on
-# costs the same per step): t in [0, 1000] at mean N_c 130, about 32.6 us/step (1e7
-# steps, 5.5 min), then t in [1000, 2200] at mean N_c 230 without activity (about 41
-# us/step, 1.2e7 steps, 8 min): about 14 min = 0.23 core-hours per run.
+# Cost (the cost model of organoid sweep --dry-run): 9.6 min (0.159 core-hours).
 
 name: fig4_branched_growth       # free label, stored in the run file
 seed: 0                   # seed of every random draw of the run (growth onsets, divisions, active T1s)

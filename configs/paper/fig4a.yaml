@@ -1,8 +1,8 @@
 # Fig. 4a of Rozman, Krajnc & Ziherl: reduced volume against cell number of organoids growing
 # from 100 to 300 cells without active T1s, at the four Fig. 1d (alpha, beta) pairs, several
 # instances per pair (mean and spread over instances at each N_c).
-#   organoid sweep configs/fig4a.yaml -o results/fig4a --jobs N
-#   organoid plot growth results/fig4a
+#   organoid sweep configs/paper/fig4a.yaml -o results/fig4a --jobs N
+#   organoid plot growth results/fig4a -o results/fig4a/growth.png
 #
 # What the paper says (Methods, "growing organoids"): N_c from 100 to 300, tau_d = 2000,
 # tau_g = 1, v_lumen rescaled with the total preferred volume, k_T1^(0) = 0; 25 instances
@@ -11,9 +11,8 @@
 # - 10 replicas per pair, not 25: without activity the instances differ only by the growth
 #   onsets and division planes (the seed; the start shell is the same), and 10 give the mean
 #   curve to s.d./sqrt(10) ~ 0.3 s.d. and the s.d. itself to about 25 %, which shows
-#   whether the curves separate; at 0.2 core-hours a run, 25 replicas would cost 20
-#   core-hours (10 h on the 2 busy cores) against 8. `--set replicas=25` (or edit
-#   replicas below) gives the paper's count at 2.5x the cost.
+#   whether the curves separate. `replicas: 25` (edit it below) gives the paper's count
+#   at 2.5x the cost.
 # - t_max = 3000: long enough to reach 300 cells (N_c(t) ~ 100 e^(t/2000) reaches 300 at
 #   t ~ 2200, s.d. ~ 160 over instances); the target stop (growth.target_n_cells = 300)
 #   ends each run, so the unused time costs nothing.
@@ -22,13 +21,7 @@
 # - Replica seeds derive from sweep_seed (replica r has the same seed at all four pairs).
 #
 # Runs: 4 pairs x 10 replicas = 40.
-# Cost (estimated, not timed as a whole: README "Performance", organoid bench, one core:
-# 20.8 us/step at N_c = 100, 51.5 at 300 without active T1s, linear in between; growth on
-# costs the same per step, `organoid bench --growth 2000`): the mean N_c over the ~2200
-# time units to 300 is 182 -> about 33 us/step; 2.2e7 steps -> about 12 min = 0.2
-# core-hours per run (0.25 with two runs sharing the 2 cores); 40 runs -> about 8-10
-# core-hours (4-5 h on 2 cores). `--dry-run` says 9.6 min per run and 6.4 core-hours: its
-# cost model takes the initial N_c = 100 over all of t_max = 3000 and knows nothing of growth.
+# Cost (organoid sweep --dry-run, default cost model): 6.38 core-hours for 40 runs.
 
 name: fig4a                       # free label of the sweep (the manifest records it)
 base: fig4e_growth_only.yaml      # N_c 100 -> 300, tau_d = 2000, tau_g = 1, lumen rescaled, k_T1 = 0

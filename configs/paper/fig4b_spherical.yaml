@@ -13,12 +13,7 @@
 # below 300 cells at t_max, status finished); v_lumen rescaled at each division, not
 # each step (MODEL.md "Growth and division"); seed 0, the shell of fig1d; snapshots
 # every 50.
-# Cost (estimated, not timed as a whole: README "Performance", organoid bench on this machine,
-# one core: 20.8 us/step at N_c = 100 and 51.5 at 300 without active T1s, linear in between;
-# growth on costs the same per step, 21.6 vs 21.5 us at N_c = 100, `organoid bench --growth
-# 2000`). N_c(t) = 100 e^(t/2000) reaches 300 at t = 2000 ln 3 = 2197, with a mean N_c of
-# 182 over that time -> about 33 us/step; (5 + 2197)/1e-4 = 2.2e7 steps -> about 12 min =
-# 0.2 core-hours per run on an idle core (about 0.25 with two runs sharing the 2 cores).
+# Cost (the cost model of organoid sweep --dry-run): 9.6 min (0.159 core-hours).
 
 name: fig4b_spherical       # free label, stored in the run file
 seed: 0                   # seed of every random draw of the run (growth onsets, divisions)

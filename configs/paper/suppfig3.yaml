@@ -1,6 +1,6 @@
 # Supplementary Fig. 3 of Rozman, Krajnc & Ziherl: the four Fig. 1d organoids at
 # different cell numbers, with lumen volume and active T1 rate rescaled with N_c.
-#   organoid sweep configs/suppfig3.yaml -o results/suppfig3 --jobs N
+#   organoid sweep configs/paper/suppfig3.yaml -o results/suppfig3 --jobs N
 #
 # What the paper says (Supp. Fig. 3 caption, Methods "Volume and active T1 rate
 # rescaling"):
@@ -19,14 +19,7 @@
 # The four pairs form one zipped axis (they vary together, not as a 4 x 4 grid).
 #
 # Runs: 5 N_c x 4 pairs = 20.
-# (Costs below: the kernel of 2026-12-13. Since 2026-12-15 a step is 1.7-1.8x faster,
-#  about 0.19 us per cell-step: README "Performance".)
-# Cost (measured on this machine: ~0.35 us per cell per step, N_c = 300: 105 us/step
-# with two runs sharing the 2 cores, T1s on; README: ~0.31-0.32 us/cell at N_c = 1000,
-# so the per-cell rule holds up to 632): (5 + 1000)/1e-4 = 1.005e7 steps -> per run
-# 5.9, 11.7, 17.6, 23.5 and 37.1 min at N_c = 100, 200, 300, 400, 632 (3.52 s per
-# cell); sum over the five N_c 1632 cells x 3.52 s = 1.59 core-hours per pair;
-# 4 pairs -> about 6.4 core-hours (about 3.2 h on 2 cores).
+# Cost (organoid sweep --dry-run, default cost model): 3.48 core-hours for 20 runs.
 
 name: suppfig3                    # free label of the sweep (the manifest records it)
 base: fig1d_branched.yaml         # k_T1^(0) = 200 linear, t_max = 1000

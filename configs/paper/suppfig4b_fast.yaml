@@ -1,11 +1,11 @@
-# Supplementary Fig. 4b on the fast path: configs/suppfig4b.yaml (dl = 0.05 ... 0.25 at
+# Supplementary Fig. 4b on the fast path: configs/paper/suppfig4b.yaml (dl = 0.05 ... 0.25 at
 # (alpha, beta) = (0.7, 0.5), k_T1^(0) = 200 linear, 3 replicas) with the linearly implicit
 # lumen step at dt = 5e-4 instead of the paper's Euler at 1e-4 (README "Performance",
 # lever 2; validated in docs/validation/dt_study.md). Result: docs/validation/suppfig4b.md.
-#   organoid sweep configs/suppfig4b_fast.yaml -o results/suppfig4b_fast --jobs N
+#   organoid sweep configs/paper/suppfig4b_fast.yaml -o results/suppfig4b_fast --jobs N
 #
-# Runs: 15. Cost: 2.01e6 steps per run, about 8.5 min on one core of the 2-core AMD EPYC
-# machine (about 3 min on the Sapphire Rapids one): about 2.1 core-hours here.
+# Runs: 15, 2.01e6 steps per run.
+# Cost (organoid sweep --dry-run, default cost model): 0.49 core-hours for 15 runs.
 
 name: suppfig4b_fast
 base: fig1d_branched.yaml

@@ -1,7 +1,7 @@
 # Supplementary Fig. 5d-g of Rozman, Krajnc & Ziherl: shape variability - the
 # distribution of reduced volumes over 300 instances at each of the four Fig. 1d
 # (alpha, beta) pairs, k_T1^(0) = 200.
-#   organoid sweep configs/suppfig5.yaml -o results/suppfig5 --jobs N   (use workflows/)
+#   organoid sweep configs/paper/suppfig5.yaml -o results/suppfig5 --jobs N   (use workflows/)
 #
 # What the paper says (Results, Supp. Fig. 5 caption):
 # - "we simulate 300 instances at the four pairs of alpha and beta from Fig. 1d":
@@ -18,12 +18,7 @@
 # The four pairs form one zipped axis (they vary together, not as a 4 x 4 grid).
 #
 # Runs: 4 pairs x 300 replicas = 1200.
-# (Costs below: the kernel of 2026-12-13. Since 2026-12-15 a step is 1.7-1.8x faster,
-#  about 0.19 us per cell-step: README "Performance".)
-# Cost (measured on this machine: ~0.35 us per cell per step, N_c = 300: 105 us/step
-# with two runs sharing the 2 cores, T1s on): (5 + 1000)/1e-4 = 1.005e7 steps ->
-# 17.6 min = 0.293 core-hours per run; 1200 runs -> about 352 core-hours
-# (about 7 days on 2 cores: use a cluster, ~3.5 h on 100 cores).
+# Cost (organoid sweep --dry-run, default cost model): 192 core-hours for 1200 runs.
 
 name: suppfig5                    # free label of the sweep (the manifest records it)
 base: fig1d_branched.yaml         # N_c = 300, v_lumen = 100, k_T1^(0) = 200 linear, t_max = 1000

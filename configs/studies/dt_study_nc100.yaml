@@ -6,11 +6,10 @@
 # (bench/dt_study.py). The seed is the slowest axis, so an interrupted campaign holds
 # complete replicas of every point; rerun resumes.
 # Runs: 40 (4 points x 2 schemes x 5 seeds).
-# Cost: Euler 1.005e7 steps at ~36,000 steps/s = ~4.7 min per run, implicit 2.01e6
-# steps = ~1 min per run: 20 x 4.7 + 20 x 1 = ~1.9 core-hours.
+# Cost (organoid sweep --dry-run, default cost model): 1.31 core-hours for 40 runs.
 
 name: dt_study_nc100
-base: fig1d_branched.yaml
+base: ../paper/fig1d_branched.yaml
 
 set:
   name: dt_study_nc100

@@ -6,11 +6,10 @@
 # (bench/dt_study.py). The seed is the slowest axis, so an interrupted campaign holds
 # complete replicas of every point; rerun resumes.
 # Runs: 40 (4 points x 2 schemes x 5 seeds).
-# Cost: Euler 1.005e7 steps at ~16,000 steps/s = ~10 min per run, implicit 2.01e6
-# steps = ~2.1 min per run: 20 x 10 + 20 x 2.1 = ~4 core-hours.
+# Cost (organoid sweep --dry-run, default cost model): 3.85 core-hours for 40 runs.
 
 name: dt_study_nc300
-base: fig1d_branched.yaml
+base: ../paper/fig1d_branched.yaml
 
 set:
   name: dt_study_nc300

@@ -1,7 +1,7 @@
 # Coarse (alpha, beta) grid without activity (k_T1^(0) = 0) at N_c = 100 with the
 # rescaled lumen: a cheap survey of the k_T1 = 0 phase diagram of a small organoid.
-# It is NOT the paper's Fig. 1e (N_c = 300, v_lumen = 100; configs/fig1e.yaml, and the
-# domain check configs/grid_k0_nc300.yaml): the Methods rescaling keeps the initial shell
+# It is NOT the paper's Fig. 1e (N_c = 300, v_lumen = 100; configs/paper/fig1e.yaml, and the
+# domain check configs/studies/grid_k0_nc300.yaml): the Methods rescaling keeps the initial shell
 # thickness, not the boundaries.  Measured (2026-12-13, all 22 points): 13 spherical
 # (v = 0.974-0.984) down to alpha + beta = 1.5, although the reduced-volume line of
 # Eq. (2) (with this grid's V_mid = 43 it is v = 0.49 (alpha + beta), as at N_c = 300)
@@ -14,11 +14,10 @@
 # N_c^(1/3), so the overdamped relaxation time (~ R^2) is about (300/100)^(2/3) = 2.1
 # times shorter at N_c = 100.
 # Grid: alpha, beta in {0.3, 0.6, 0.9, 1.2, 1.5} with alpha + beta <= 2.6.
-# Runs: 22,
-# 1.0e7 steps each, about 5 min per run on one core (29 us/step measured at N_c = 100),
-# about 1.9 core-hours in all.
+# Runs: 22, 1.0e7 steps each.
+# Cost (organoid sweep --dry-run, default cost model): 1.19 core-hours for 22 runs.
 name: grid_k0_nc100
-base: demo.yaml
+base: ../examples/demo.yaml
 
 set:
   name: grid_k0_nc100             # run label stored in every run file

@@ -16,10 +16,10 @@
 # (0.9, 1.3) spherical, v = 0.993; (1.1, 0.5) spherical, v = 0.957, faceted like
 # (1.3, 0.4); (1.2, 0.2) one broad dent between the bumps, labelled stomatocyte,
 # v = 0.816.
-# Runs: 6, each 2.005e7 steps (t_pre 5 plus t_max 2000), about 35 min on one core (measured for the
-# Fig. 1c runs), 3.5 core-hours in all.
+# Runs: 6, each 2.005e7 steps (t_pre 5 plus t_max 2000).
+# Cost (organoid sweep --dry-run, default cost model): 1.91 core-hours for 6 runs.
 name: grid_k0_nc300
-base: fig1c_spherical.yaml
+base: ../paper/fig1c_spherical.yaml
 
 set:
   name: grid_k0_nc300             # run label stored in every run file

@@ -1,6 +1,6 @@
 # The T1-rule experiments of issue 12 (phase-diagram fidelity): every candidate rule
 # at the points where the paper states a morphology.
-#   organoid sweep configs/t1_rules.yaml -o results/t1_rules --jobs N
+#   organoid sweep configs/studies/t1_rules.yaml -o results/t1_rules --jobs N
 #
 # Points (N_c = 300, v_lumen = 100):
 # - k_T1^(0) = 0 (t_max = 2000, Fig. 1c, e and the Results' domain rules):
@@ -16,13 +16,10 @@
 # deterministic); the paper's explicit Euler at dt = 1e-4 (the defaults); early stop on.
 #
 # Runs: 14 points x 4 variants = 56.
-# Cost: k = 0 runs 2.005e7 steps at most (about 18 min at 19,000 steps/s; the spherical
-# ones converge by t = 250-400), k = 200 runs 1.005e7 steps (about 10.5 min): at most
-# 36 x 18 + 20 x 10.5 min = 14 core-hours (7 h on 2 cores); with
-# protocol.integrator lumen_implicit and dt 5e-4 set below, about a fifth of that.
+# Cost (organoid sweep --dry-run, default cost model): 14.7 core-hours for 56 runs.
 
 name: t1_rules
-base: fig1d_branched.yaml
+base: ../paper/fig1d_branched.yaml
 
 set:
   name: t1_rules

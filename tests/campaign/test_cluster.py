@@ -34,7 +34,7 @@ from organoid_cli.campaign.sweepspec import expand_sweep, load_sweep, shard
 pytestmark = pytest.mark.cluster
 
 ROOT = Path(__file__).resolve().parents[2]
-SMOKE = ROOT / "configs" / "smoke.yaml"
+SMOKE = ROOT / "configs" / "examples" / "smoke.yaml"
 ARRAY_SCRIPT = ROOT / "workflows" / "slurm_array.sh"
 DASK_CLUSTER = ROOT / "workflows" / "dask_cluster.py"
 VENV_BIN = Path(sys.executable).parent

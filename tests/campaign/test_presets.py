@@ -18,6 +18,14 @@ from organoid_cli.model.spec import load_spec
 from organoid_cli.campaign.sweepspec import expand_sweep, load_sweep, replica_seed
 
 CONFIGS = Path(__file__).resolve().parents[2] / "configs"
+#: configs/ by purpose: the folder every preset lives in
+FOLDERS = ("paper", "studies", "examples")
+
+
+def preset(name: str) -> Path:
+    """The file of preset ``name`` in its folder of configs/."""
+    (path,) = CONFIGS.glob(f"*/{name}.yaml")
+    return path
 
 # preset -> number of runs it must expand to
 RUN_COUNTS = {
@@ -55,7 +63,7 @@ FIG1D_PAIRS = [(0.7, 0.5), (1.1, 0.5), (0.5, 1.1), (1.2, 1.2)]
 
 @functools.lru_cache(maxsize=None)
 def expand(name: str):
-    sweep, where = load_sweep(CONFIGS / f"{name}.yaml")
+    sweep, where = load_sweep(preset(name))
     return sweep, tuple(expand_sweep(sweep, where))
 
 
@@ -75,7 +83,7 @@ def test_fig1e_grid_count_is_325():
 def test_configs_split_into_run_specs_and_the_presets_tested_here():
     """Every YAML in configs/ is either a run spec or a sweep preset covered by this file."""
     sweeps, specs = set(), set()
-    for path in CONFIGS.glob("*.yaml"):
+    for path in CONFIGS.glob("*/*.yaml"):
         data = yaml.safe_load(path.read_text())
         (sweeps if "axes" in data or "base" in data else specs).add(path.stem)
     assert sweeps == set(RUN_COUNTS)
@@ -83,7 +91,7 @@ def test_configs_split_into_run_specs_and_the_presets_tested_here():
             "fig1d_stomatocyte", "fig1d_budded", "fig1d_branched", *FIG4_RUNS} <= specs
 
 
-@pytest.mark.parametrize("path", sorted(p for p in CONFIGS.glob("*.yaml")
+@pytest.mark.parametrize("path", sorted(p for p in CONFIGS.glob("*/*.yaml")
                                         if not {"axes", "base"} & set(yaml.safe_load(p.read_text()))),
                          ids=lambda p: p.stem)
 def test_every_run_spec_in_configs_still_loads(path):
@@ -95,12 +103,12 @@ def test_every_run_spec_in_configs_still_loads(path):
 def test_preset_run_count_matches_and_is_stated_in_its_comments(name):
     sweep, runs = expand(name)
     assert len(runs) == RUN_COUNTS[name]
-    stated = re.search(r"^# Runs: (.*)$", (CONFIGS / f"{name}.yaml").read_text(), re.M)
+    stated = re.search(r"^# Runs: (.*)$", preset(name).read_text(), re.M)
     assert stated, f"{name}.yaml: no '# Runs: ...' line"
     text = stated.group(1)
     number = int(re.findall(r"\d+", text.rsplit("=", 1)[1])[0]) if "=" in text else int(re.match(r"\d+", text)[0])
     assert number == len(runs)
-    assert "core-hours" in (CONFIGS / f"{name}.yaml").read_text()
+    assert "core-hours" in preset(name).read_text()
 
 
 @pytest.mark.parametrize("name", sorted(RUN_COUNTS))
@@ -379,7 +387,7 @@ def test_fig4_run_specs_grow_from_100_to_300_cells(name):
     run has t_max = 3000 (the target stop ends it, expected at t ~ 2200); the active one's
     linear ramp has its own duration, 1000 (k_T1 = 0 from then on, as the paper's reaches
     0 at about 160 cells)."""
-    path = CONFIGS / f"{name}.yaml"
+    path = preset(name)
     s = load_spec(path)
     (ab, (profile, k), t_max) = FIG4_RUNS[name]
     assert (s.model.alpha, s.model.beta) == ab
@@ -409,7 +417,7 @@ def test_fig4a_four_pairs_of_growing_replicas():
         seed_sets.append([r.seed for r in sorted(group, key=lambda r: r.replica)])
         assert len(set(seed_sets[-1])) == 10
     assert all(s == seed_sets[0] for s in seed_sets)  # common seeds across pairs
-    base = load_spec(CONFIGS / "fig4e_growth_only.yaml").model_dump()
+    base = load_spec(preset("fig4e_growth_only")).model_dump()
     for r in runs:
         s = r.spec
         assert_fig4_growth(s)
@@ -433,7 +441,7 @@ FIG2_OU_RUNS = {"fig2i": ("linear", 0.15), "fig2j": ("linear", 0.35), "fig2l": (
 def test_fig2_ou_run_specs(name):
     """Fig. 2i, j, l, m: the OU scheme at (0.7, 0.5), N_c = 300, v_lumen = 100, t_max = 1000,
     the paper's T1 threshold 0.01 and tau = 1, no active rate; sigma(t) of the panel."""
-    path = CONFIGS / f"{name}.yaml"
+    path = preset(name)
     s = load_spec(path)
     assert (s.model.alpha, s.model.beta, s.model.n_cells, s.model.v_lumen) == (0.7, 0.5, 300, 100.0)
     assert (s.protocol.dt, s.protocol.t_max, s.t1.dl, s.t1.resolution) == (1e-4, 1000.0, 0.01, "split")
@@ -452,3 +460,20 @@ def test_fig2_ou_sweep_covers_both_profiles_and_the_paper_sigmas():
     assert got == {(p, s) for p in ("linear", "step") for s in (0.05, 0.15, 0.25, 0.35)}
     assert {(p, s) for p, s in FIG2_OU_RUNS.values()} <= got
     assert all(r.spec.activity.scheme == "ou" and r.spec.t1.dl == 0.01 for r in runs)
+
+
+def test_configs_are_filed_by_purpose():
+    assert sorted(p.name for p in CONFIGS.iterdir()) == sorted(FOLDERS)
+    assert {p.stem for p in (CONFIGS / "examples").glob("*.yaml")} == {"demo", "demo_sweep", "smoke"}
+    assert all(p.stem.startswith(("fig", "suppfig")) for p in (CONFIGS / "paper").glob("*.yaml"))
+
+
+def test_old_flat_names_load_from_the_new_place_with_a_note(capsys):
+    sweep, where = load_sweep(CONFIGS / "smoke.yaml")
+    assert where == CONFIGS / "examples" and sweep.name == "smoke"
+    assert len(expand_sweep(sweep, where)) == RUN_COUNTS["smoke"]  # base: resolved beside the new file
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"organoid: note: {CONFIGS / 'smoke.yaml'} has moved to {CONFIGS / 'examples' / 'smoke.yaml'}; "
+                   f"the old name goes in the next release"]
+    assert load_spec(CONFIGS / "fig1d_branched.yaml").name == "fig1d_branched"
+    assert "configs/paper/fig1d_branched.yaml" in capsys.readouterr().err

@@ -71,7 +71,7 @@ def test_levels_for_refuses_a_resolution_that_is_not_a_halving():
         rf.levels_for(0.4, 0.15, "model.alpha")
 
 
-BASE = {"base": str(ROOT / "configs" / "demo.yaml"),
+BASE = {"base": str(ROOT / "configs" / "examples" / "demo.yaml"),
         "set": {"protocol.t_pre": 0.0, "protocol.t_max": 0.02, "output.snapshot_dt": None, "output.trace_dt": 0.01,
                 "activity.profile": "none", "activity.k_t1": 0.0}}
 
