@@ -12,6 +12,8 @@
 #                a one-node SLURM (slurm-wlm and munge installed when missing: needs root)
 #                and dask scheduler/worker processes, all in a private network namespace
 #                (tests/slurm_sandbox.sh), all stopped at the end; 6 min on the AMD machine (CI runs it)
+#   make docs    build the documentation site into docs/_build/html (Sphinx, warnings are errors;
+#                installs the docs extra into .venv first)
 #   make bench   time the compiled time loop (steps/s per cell number)
 #   make clean   remove caches, build files and the demo output; distclean also removes .venv
 #
@@ -30,6 +32,7 @@ VPY       := $(VENV)/bin/python
 ORGANOID  := $(VENV)/bin/organoid
 STAMP     := $(VENV)/.stamp-install
 TESTSTAMP := $(VENV)/.stamp-install-test
+DOCSTAMP  := $(VENV)/.stamp-install-docs
 DEMO_OUT  := results/demo
 SMOKE_OUT := results/smoke
 # pytest-xdist workers of make test; tests of one module (and the two plot modules, which
@@ -38,7 +41,7 @@ SMOKE_OUT := results/smoke
 TEST_WORKERS ?= 2
 PYTEST    := $(VPY) -m pytest -q -n $(TEST_WORKERS) --dist loadgroup --durations=15
 
-.PHONY: demo smoke test test-fast cluster-test bench clean distclean
+.PHONY: demo smoke test test-fast cluster-test docs bench clean distclean
 
 $(VPY):
 	$(PYTHON) -m venv $(VENV)
@@ -62,6 +65,10 @@ $(STAMP): pyproject.toml | $(VPY)
 
 $(TESTSTAMP): pyproject.toml | $(VPY)
 	@set -x; $(call install,-e '.[test]')
+	@touch $@ $(STAMP)
+
+$(DOCSTAMP): pyproject.toml | $(VPY)
+	@set -x; $(call install,-e '.[docs]')
 	@touch $@ $(STAMP)
 
 demo: $(STAMP)
@@ -100,11 +107,16 @@ cluster-test: $(TESTSTAMP)
 	if [ $$rc -eq 5 ]; then echo "make cluster-test: pytest collected no tests" >&2; fi; \
 	exit $$rc
 
+# -W --keep-going: every warning fails the build, all of them listed
+docs: $(DOCSTAMP)
+	$(VPY) -m sphinx -W --keep-going -q -b html docs docs/_build/html
+	@echo "docs: $(abspath docs/_build/html/index.html)"
+
 bench: $(STAMP)
 	$(ORGANOID) bench
 
 clean:
-	rm -rf build dist *.egg-info .pytest_cache $(DEMO_OUT) $(SMOKE_OUT)
+	rm -rf build dist *.egg-info .pytest_cache $(DEMO_OUT) $(SMOKE_OUT) docs/_build docs/reference docs/validation.md
 	find . -path ./$(VENV) -prune -o \( -name __pycache__ -o -name '*.nbi' -o -name '*.nbc' \) -print \
 	    | xargs rm -rf
 

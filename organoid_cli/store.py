@@ -45,12 +45,40 @@ SHAPE_STATUSES = ("finished", "converged")
 #: Values of the trace column ``phase`` (model.protocol): pre-relaxation and the main phase.
 PHASE_PRE, PHASE_MAIN = _protocol.PHASE_PRE, _protocol.PHASE_MAIN
 
+#: The layout of a run file, one source of truth: the writer's attribute names, the shape
+#: datasets and their dtypes come from here, and the documentation's file-format page is
+#: generated from it (docs/_ext).  Rows: (path, kind, type, description).
+SCHEMA: tuple[tuple[str, str, str, str], ...] = (
+    ("/format", "attr", "str", f'"{FORMAT}"; read_run refuses files without it'),
+    ("/format_version", "attr", "int", f"layout version, {FORMAT_VERSION}"),
+    ("/spec", "attr", "str (JSON)", "the resolved run spec: every field, defaults filled in"),
+    ("/run_id", "attr", "str", "16 hex digits of SHA-256 of the resolved spec (model.spec.run_id)"),
+    ("/seed", "attr", "int", "seed of every random draw of the run"),
+    ("/version", "attr", "str", "version of the code that wrote it; a development install adds the git "
+                                "commit: 0.2.0+g<hash>[.dirty]"),
+    ("/status", "attr", "str", "finished | converged | unstable | error"),
+    ("/message", "attr", "str", "why it stopped, if not finished"),
+    ("/wall_s", "attr", "float", "wall time of the run [s]"),
+    ("/steps", "attr", "int", "time steps taken (all attempts of protocol.unstable_retries)"),
+    ("/rules", "attr", "str (JSON)", "the model conventions in force (dynamics, T1 rules, ...)"),
+    ("/created", "attr", "str", "when it was written, ISO 8601 with the UTC offset"),
+    ("/final/apical", "dataset", "float64 (V, 3)", "inner (lumen-side) vertex positions"),
+    ("/final/basal", "dataset", "float64 (V, 3)", "outer vertex positions, the same indices"),
+    ("/final/cell_ptr", "dataset", "int64 (N_c + 1,)", "cell c is the ring cell_verts[cell_ptr[c]:cell_ptr[c+1]]"),
+    ("/final/cell_verts", "dataset", "int64 (sum of sides,)", "vertex rings, counter-clockwise seen from outside"),
+    ("/trace/<name>", "dataset", "(T,)", "one column per quantity every output.trace_dt, t first "
+                                         "(energies, T1 counts, reduced volume, ...; creation order kept)"),
+    ("/snapshots/NNNN", "group", "attr t", "the four datasets of /final at time t (every output.snapshot_dt)"),
+    ("/analysis/...", "group", "", "written later by organoid analyze and classify"),
+)
+
 #: The four topology/position arrays of /final and of every snapshot.
-SHAPE_KEYS = ("apical", "basal", "cell_ptr", "cell_verts")
+SHAPE_KEYS = tuple(p.split("/")[-1] for p, kind, _, _ in SCHEMA if p.startswith("/final/"))
+#: dtype of each shape array (from SCHEMA's type column)
+SHAPE_DTYPES = {p.split("/")[-1]: np.dtype(t.split()[0]) for p, _, t, _ in SCHEMA if p.startswith("/final/")}
 
 #: Root attributes every complete run file carries.
-REQUIRED_ATTRS = ("format", "spec", "run_id", "seed", "version", "status", "message",
-                  "wall_s", "steps", "rules", "created")
+REQUIRED_ATTRS = tuple(p[1:] for p, kind, _, _ in SCHEMA if kind == "attr" and p != "/format_version")
 
 # Compress only arrays big enough for it to matter; small ones stay contiguous.
 _COMPRESS_MIN = 4096
@@ -72,7 +100,7 @@ def _shape_arrays(obj: Any, where: str) -> dict[str, np.ndarray]:
         value = get(key)
         if value is None:
             raise StoreError(f"{where}: missing {key}")
-        dtype = np.float64 if key in ("apical", "basal") else np.int64
+        dtype = SHAPE_DTYPES[key]
         out[key] = np.ascontiguousarray(value, dtype=dtype)
     a, b, ptr, verts = (out[k] for k in SHAPE_KEYS)
     if a.ndim != 2 or a.shape[1] != 3 or b.shape != a.shape:
