@@ -19,7 +19,7 @@ ROOT = Path(__file__).resolve().parents[1]
 SWEEP = {
     "name": "plots",
     "base": str(ROOT / "configs" / "examples" / "demo.yaml"),
-    "set": {"name": "plots", "protocol.t_pre": 0.2, "protocol.t_max": 1.0, "output.trace_dt": 0.1,
+    "set": {"name": "plots", "protocol.integrator": "euler", "protocol.dt": 1e-4, "protocol.t_pre": 0.2, "protocol.t_max": 1.0, "output.trace_dt": 0.1,
             "output.snapshot_dt": 0.5, "activity.profile": "linear"},
     "axes": {"model.alpha": [0.7, 1.2], "model.beta": [0.5, 1.2], "activity.k_t1": [0.0, 100.0]},
     "replicas": 2,
@@ -32,7 +32,7 @@ GROWING = {
     "name": "growing",
     "base": str(ROOT / "configs" / "examples" / "demo.yaml"),
     "set": {"name": "growing", "model.n_cells": 50, "model.lumen_rescaling": True, "model.v_lumen": None,
-            "protocol.t_pre": 0.1, "protocol.t_max": 1.5, "protocol.dt": 1e-4,
+            "protocol.t_pre": 0.1, "protocol.t_max": 1.5, "protocol.dt": 1e-4, "protocol.integrator": "euler",
             "activity.profile": "none", "activity.k_t1": 0.0, "activity.rescale_with_n_cells": False,
             "growth.enabled": True, "growth.tau_d": 10.0, "growth.tau_g": 0.2, "growth.target_n_cells": 80,
             "output.trace_dt": 0.05, "output.snapshot_dt": 0.5},

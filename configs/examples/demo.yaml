@@ -1,15 +1,19 @@
 # Demo run: a small organoid that visibly changes shape in well under a minute.
-# 100 cells, rescaled lumen (v_lumen(100) = 8.534), a stomatocyte-side tension pair.
-# Run it with `make demo` or `organoid run configs/examples/demo.yaml -o results/demo.h5`.
+# 100 cells, rescaled lumen (v_lumen(100) = 8.534), the budded point (alpha, beta) = (1.3, 0.5)
+# of the demo sweep, with active T1s (k_T1^(0) = 200, linear to 0 at t_max = 300) and the
+# implicit lumen step at dt = 5e-4. What it gives (seed 0): budded, one bud and one branch,
+# reduced volume v = 0.893 from the spherical start (v = 1); 6.1e5 steps (measured: 144 s
+# on a 2-core machine busy with three other simulations; the cost model's figure is below).
+# Run it with `organoid run configs/examples/demo.yaml -o results/demo.h5`.
 # Units (MODEL.md): lengths V_cell^(1/3), energies Gamma_l V_cell^(2/3), time tau_0 = 1/(Gamma_l mu).
-# Cost (the cost model of organoid sweep --dry-run): 13 s (0.00374 core-hours).
+# Cost (the cost model of organoid sweep --dry-run): 15 s (0.00405 core-hours).
 
 name: demo                # free label, stored in the run file
 seed: 0                   # seed of every random draw of the run
 
 model:                    # mechanical parameters (MODEL.md "Energy")
   n_cells: 100            # number of cells N_c (>= 12; >= 21 with lumen_rescaling)
-  alpha: 0.7              # apical tension Gamma_a / Gamma_l
+  alpha: 1.3              # apical tension Gamma_a / Gamma_l
   beta: 0.5               # basal tension Gamma_b / Gamma_l
   v_lumen: null           # preferred lumen volume in cell volumes; null: derived from n_cells
   lumen_rescaling: true   # v_lumen from the Methods rescaling (v(300) = 100), here 8.534
@@ -18,9 +22,10 @@ model:                    # mechanical parameters (MODEL.md "Energy")
   v0_cell: 1.0            # preferred cell volume V0 (the volume unit)
 
 protocol:                 # time integration (MODEL.md "Dynamics")
-  dt: 1.0e-4              # explicit-Euler time step
+  integrator: lumen_implicit  # the lumen term linearly implicit: stable at 5x the paper's step (MODEL.md "Time-step stability")
+  dt: 5.0e-4              # time step (the paper's explicit Euler: 1e-4)
   t_pre: 5.0              # pre-relaxation at k_T1 = 0 before the main phase
-  t_max: 50.0             # length of the main phase (550k steps in all)
+  t_max: 300.0            # length of the main phase (6.1e5 steps in all)
   max_step: 0.5           # a vertex moving farther than this in one step marks the run unstable
   rise_window: 100        # unstable when the energy rose in over a quarter of this many recent steps
   stop_when_converged: true  # end early once nothing is left to happen (README "Model conventions"; never before activity ends)
@@ -37,10 +42,10 @@ t1:                       # threshold T1 scheme (MODEL.md "T1 transitions")
   split_length: 5.0e-4    # then splits it into a fresh junction of this length
 
 activity:                 # active T1 rate k_T1(t) of the main phase
-  profile: none          # none | constant | linear (k0 (t_max - t)/t_max) | step (k0, then 0 at t_max/2)
-  k_t1: 0.0             # k_T1^(0) [1/tau_0]
+  profile: linear         # none | constant | linear (k0 (t_max - t)/t_max) | step (k0, then 0 at t_max/2)
+  k_t1: 200.0             # k_T1^(0) [1/tau_0], the paper's
   rescale_with_n_cells: false  # k_T1 -> k_T1 E(N_c)/E(300) (Methods; no-op at N_c = 300)
 
 output:                   # what is recorded
   trace_dt: 0.5           # time between rows of /trace (energy, volumes, ...)
-  snapshot_dt: 10.0       # time between stored shapes in /snapshots (null: none)
+  snapshot_dt: 50.0       # time between stored shapes in /snapshots (null: none)

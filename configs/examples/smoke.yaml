@@ -22,7 +22,8 @@ set:                              # dotted overrides applied to the base before 
   model.n_cells: 100              # N_c
   model.v_lumen: null             # derived from N_c ...
   model.lumen_rescaling: true     # ... by the Methods rescaling: v_lumen(100) = 8.534
-  protocol.dt: 1.0e-4             # the paper's time step
+  protocol.integrator: euler      # the paper's explicit Euler ...
+  protocol.dt: 1.0e-4             # ... at the paper's time step
   protocol.t_pre: 1.0             # short pre-relaxation at k_T1 = 0
   protocol.t_max: 10.0            # short main phase: 110k steps in all
   activity.profile: linear        # k_T1(t) = k0 (t_max - t)/t_max

@@ -24,7 +24,8 @@ set:
   model.n_cells: 100
   model.v_lumen: null             # derived from N_c by the Methods rescaling: 8.534
   model.lumen_rescaling: true
-  protocol.dt: 1.0e-4             # the paper's time step
+  protocol.integrator: euler      # the paper's explicit Euler ...
+  protocol.dt: 1.0e-4             # ... at the paper's time step
   protocol.t_pre: 5.0
   protocol.t_max: 1000.0
   activity.profile: none          # k_T1^(0) = 0: passive T1s only

@@ -23,7 +23,7 @@ ORGANOID = [sys.executable, "-m", "organoid_cli.cli"]
 SWEEP = {
     "name": "an",
     "base": str(ROOT / "configs" / "examples" / "demo.yaml"),
-    "set": {"protocol.t_pre": 0.2, "protocol.t_max": 0.6, "output.snapshot_dt": None, "output.trace_dt": 0.2},
+    "set": {"protocol.integrator": "euler", "activity.profile": "none", "activity.k_t1": 0.0, "protocol.t_pre": 0.2, "protocol.t_max": 0.6, "output.snapshot_dt": None, "output.trace_dt": 0.2},
     "axes": {"model.alpha": [0.7, 1.2], "protocol.dt": [1e-4, 0.02]},  # dt = 0.02: unstable at once
 }
 

@@ -72,7 +72,7 @@ def test_levels_for_refuses_a_resolution_that_is_not_a_halving():
 
 
 BASE = {"base": str(ROOT / "configs" / "examples" / "demo.yaml"),
-        "set": {"protocol.t_pre": 0.0, "protocol.t_max": 0.02, "output.snapshot_dt": None, "output.trace_dt": 0.01,
+        "set": {"protocol.integrator": "euler", "protocol.dt": 1e-4, "protocol.t_pre": 0.0, "protocol.t_max": 0.02, "output.snapshot_dt": None, "output.trace_dt": 0.01,
                 "activity.profile": "none", "activity.k_t1": 0.0}}
 
 
