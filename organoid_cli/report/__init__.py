@@ -6,7 +6,7 @@ Layout of REPORT (RESULTS/report/ by default)::
     runs/<run_id>.html  one page per run with a file: 3D shape, traces, evidence, spec
     figures/*.png       the static figures of `organoid plot` (figures.py)
     vtk/<run_id>.vtu    the final shape of each run for ParaView (organoid_cli/export.py)
-    assets/             plotly.min.js (copied once from the plotly package) and report.css
+    assets/             plotly.js gzip-compressed, its loader (report/assets.py) and report.css
     report.json         what the pages were drawn from (manifest.py)
 
 Modules: html (page frame, tables, links), assets, shape3d (the 3D view), runpage,

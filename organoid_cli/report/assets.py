@@ -1,13 +1,60 @@
-"""The files every report page shares, in REPORT/assets/: plotly.js (copied once from the
-installed plotly package, so the pages need no network) and the stylesheet."""
+"""The files every report page shares, in REPORT/assets/: plotly.js, compressed, with the
+loader that unpacks it in the browser, and the stylesheet.
+
+plotly.js is taken from the installed plotly package, so the pages need no network.  Its
+4.8 MB are most of a report, and every trace type is in it: the partial bundles that
+carry only the types a report draws (scatter, mesh3d) are not on PyPI, and building one
+needs plotly.js's own toolchain.  So the report keeps the full bundle, gzip-compressed
+(level 9, about a third of the size) and base64-encoded into a script
+(``plotly.min.js.gz.js``, which sets ``window.ORGANOID_PLOTLY_GZ``); ``plotly-loader.js``
+decodes it with the browser's ``DecompressionStream`` (every current browser), runs it,
+and then runs the pages' figure scripts, which :func:`organoid_cli.report.html.figure_div`
+writes as ``<script type="text/x-plotly-figure">`` so that they wait for plotly.  A
+``fetch`` of the compressed file would be simpler but is refused on ``file://`` pages.
+"""
 from __future__ import annotations
 
-import shutil
+import base64
+import gzip
 from pathlib import Path
 
 ASSETS_DIR = "assets"
 PLOTLY_NAME = "plotly.min.js"
+#: the compressed plotly.js (a script defining window.ORGANOID_PLOTLY_GZ) and its loader
+PLOTLY_GZ_NAME = "plotly.min.js.gz.js"
+LOADER_NAME = "plotly-loader.js"
+#: the type of the pages' figure scripts, run by the loader once plotly is there
+FIGURE_SCRIPT_TYPE = "text/x-plotly-figure"
 CSS_NAME = "report.css"
+
+LOADER = """\
+// organoid report: unpack plotly.js (gzip, base64 in plotly.min.js.gz.js), then draw the figures.
+(function () {
+  "use strict";
+  function drawFigures() {
+    document.querySelectorAll('script[type="%(type)s"]').forEach(function (old) {
+      var s = document.createElement("script");
+      s.textContent = old.textContent;
+      old.replaceWith(s);
+    });
+  }
+  function fail(err) {
+    var p = document.createElement("p");
+    p.className = "note";
+    p.textContent = "The interactive figures need a browser with DecompressionStream (" + err + ").";
+    document.body.insertBefore(p, document.body.firstChild);
+  }
+  try {
+    var bin = atob(window.ORGANOID_PLOTLY_GZ), bytes = new Uint8Array(bin.length);
+    for (var i = 0; i < bin.length; i++) bytes[i] = bin.charCodeAt(i);
+    var stream = new Blob([bytes]).stream().pipeThrough(new DecompressionStream("gzip"));
+    new Response(stream).text().then(function (code) {
+      (0, eval)(code);
+      drawFigures();
+    }).catch(fail);
+  } catch (err) { fail(err); }
+})();
+""" % {"type": FIGURE_SCRIPT_TYPE}
 
 CSS = """\
 body { font-family: system-ui, -apple-system, "Segoe UI", sans-serif; margin: 1.2em auto; max-width: 72em;
@@ -46,18 +93,33 @@ def plotly_source() -> Path:
     return path
 
 
+def compressed_plotly(source: Path) -> str:
+    """The script that carries plotly.js ``source`` gzip-compressed and base64-encoded.
+
+    Compressed with ``mtime=0``, so the same plotly.js gives the same file."""
+    packed = base64.b64encode(gzip.compress(source.read_bytes(), compresslevel=9, mtime=0)).decode("ascii")
+    return (f"// plotly.js ({source.name}, {source.stat().st_size} bytes), gzip + base64; "
+            f"unpacked by {LOADER_NAME}\nwindow.ORGANOID_PLOTLY_GZ = \"{packed}\";\n")
+
+
 def write_assets(report_dir: Path) -> Path:
-    """Write REPORT/assets/ (plotly.js only when missing or of another size); return it."""
+    """Write REPORT/assets/ (the compressed plotly.js only when missing or made from
+    another plotly.js, which its first line names); return it."""
     from ..campaign.results_dir import write_text_atomically
 
     assets = report_dir / ASSETS_DIR
     assets.mkdir(parents=True, exist_ok=True)
     src = plotly_source()
-    dst = assets / PLOTLY_NAME
-    if not dst.is_file() or dst.stat().st_size != src.stat().st_size:
-        tmp = dst.with_name(f".{PLOTLY_NAME}.tmp")
-        shutil.copyfile(src, tmp)
-        tmp.replace(dst)
+    dst = assets / PLOTLY_GZ_NAME
+    stamp = f"// plotly.js ({src.name}, {src.stat().st_size} bytes)"
+    if not dst.is_file() or not dst.open().readline().startswith(stamp):
+        write_text_atomically(dst, compressed_plotly(src))
+    old = assets / PLOTLY_NAME  # the uncompressed copy of earlier versions
+    if old.is_file():
+        old.unlink()
+    loader = assets / LOADER_NAME
+    if not loader.is_file() or loader.read_text() != LOADER:
+        write_text_atomically(loader, LOADER)
     css = assets / CSS_NAME
     if not css.is_file() or css.read_text() != CSS:
         write_text_atomically(css, CSS)

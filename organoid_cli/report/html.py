@@ -9,10 +9,11 @@ from __future__ import annotations
 import html
 import json
 import os
+import re
 from pathlib import Path
 from typing import Any, Iterable
 
-from .assets import CSS_NAME, PLOTLY_NAME
+from .assets import CSS_NAME, FIGURE_SCRIPT_TYPE, LOADER_NAME, PLOTLY_GZ_NAME
 
 #: plotly's modebar without the plotly logo and the "edit in the cloud" button
 PLOTLY_CONFIG = {"displaylogo": False, "responsive": True}
@@ -72,19 +73,24 @@ def image(src: str, alt: str, width: int | None = None) -> str:
 
 
 def figure_div(fig, div_id: str, post_script: str | None = None, height: int | None = None) -> str:
-    """A plotly figure as a <div> and its script (plotly.js itself is loaded once by the
-    page frame)."""
+    """A plotly figure as a <div> and its script, of type FIGURE_SCRIPT_TYPE: the page
+    frame's loader runs it once it has unpacked plotly.js (report/assets.py)."""
     if height:
         fig.update_layout(height=height)
-    return fig.to_html(full_html=False, include_plotlyjs=False, div_id=div_id, config=PLOTLY_CONFIG,
-                       post_script=post_script)
+    html_text = fig.to_html(full_html=False, include_plotlyjs=False, div_id=div_id, config=PLOTLY_CONFIG,
+                            post_script=post_script)
+    deferred = re.sub(r'<script(?: type="text/javascript")?>', f'<script type="{FIGURE_SCRIPT_TYPE}">', html_text)
+    if f'<script type="{FIGURE_SCRIPT_TYPE}">' not in deferred:  # plotly changed its markup
+        raise RuntimeError("plotly's figure HTML has no <script> to defer")
+    return deferred
 
 
 def page(title: str, body: str, page_path: Path, assets_dir: Path, nav: list[tuple[str, str]] | None = None,
          plotly: bool = True) -> str:
     """A whole HTML page: the title, a navigation line of (href, text), the body."""
     css = rel(assets_dir / CSS_NAME, page_path)
-    script = f'<script src="{esc(rel(assets_dir / PLOTLY_NAME, page_path))}"></script>' if plotly else ""
+    script = "".join(f'<script defer src="{esc(rel(assets_dir / name, page_path))}"></script>'
+                     for name in (PLOTLY_GZ_NAME, LOADER_NAME)) if plotly else ""
     links = " &middot; ".join(link(h, t) for h, t in (nav or []))
     return ("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
             "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">"

@@ -112,7 +112,7 @@ def _figure_html(figs: list[Figure], index_path: Path) -> str:
 def _campaign_html(results: Path, manifest: dict | None, index_path: Path) -> str:
     from ..campaign.results_dir import CATALOG
 
-    pairs = [("results", esc(str(results.resolve())))]
+    pairs = [("results", esc(f"{results.resolve().name} ({rel(results, index_path)}/ from this page)"))]
     if manifest:
         pairs.insert(0, ("sweep", esc(manifest.get("name", ""))))
         if manifest.get("source"):

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 from pathlib import Path
 from typing import Any
 
@@ -58,7 +59,7 @@ def write_report_manifest(report_dir: Path, runs: dict[str, dict], signature: st
     """Record the state the report was drawn from (atomically)."""
     from ..campaign.results_dir import write_text_atomically
 
-    doc = {"format": REPORT_FORMAT, "version": REPORT_VERSION, "results": str(results_dir.resolve()),
+    doc = {"format": REPORT_FORMAT, "version": REPORT_VERSION, "results": os.path.relpath(results_dir.resolve(), report_dir.resolve()),
            "index_signature": signature, "runs": runs}
     return write_text_atomically(report_dir / REPORT_MANIFEST, json.dumps(doc, indent=1, sort_keys=True))
 

@@ -261,7 +261,7 @@ def write_run_page(run: dict, row: dict, report_dir: Path, results_dir: Path, na
                 "for N_c = 300, v_lumen = 100, or the rescaled lumen, and fixed N_c).</p>")
     body.append("<h2>Resolved spec</h2>" + pre_json(run.get("spec", {})))
     prov = [(k, run.get(k)) for k in ("run_id", "seed", "version", "created", "status", "message", "steps", "wall_s")]
-    prov.append(("file", str(h5)))
+    prov.append(("file", rel(h5, out)))  # relative: no absolute path of this machine
     body.append("<h2>Provenance</h2>" + key_values([(k, number(v, ".6g") if isinstance(v, float) else v)
                                                     for k, v in prov]))
     body.append("<details><summary>Rules of the simulation</summary>" + pre_json(run.get("rules", {}))

@@ -24,7 +24,7 @@ from typer.testing import CliRunner  # noqa: E402
 
 from organoid_cli.cli.app import app  # noqa: E402
 from organoid_cli.report import build_report  # noqa: E402
-from organoid_cli.report import paper  # noqa: E402
+from organoid_cli.report import assets, paper  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -91,13 +91,19 @@ def test_report_layout_and_every_link_resolves(campaign):
     assert sorted(result.drawn) == runs and result.pending == 0
     assert sorted(p.stem for p in (report / "runs").glob("*.html")) == runs
     assert sorted(p.stem for p in (report / "vtk").glob("*.vtu")) == runs
-    assert (report / "assets" / "plotly.min.js").stat().st_size > 1_000_000
+    packed = (report / "assets" / "plotly.min.js.gz.js").stat().st_size
+    assert 1_000_000 < packed < 0.5 * assets.plotly_source().stat().st_size  # compressed, whole
+    assert not (report / "assets" / "plotly.min.js").exists()
     assert unresolved(report) == []
-    # every page loads plotly.js from the report's own assets, nothing from a network
+    # every page loads plotly.js from the report's own assets, nothing from a network, and
+    # its figure scripts wait for the loader; no absolute path of this machine anywhere
     for page in report.rglob("*.html"):
         text = page.read_text()
-        assert "assets/plotly.min.js" in text
+        assert "assets/plotly.min.js.gz.js" in text and "assets/plotly-loader.js" in text
         assert not re.search(r'(src|href)="(https?:)?//', text), page
+        assert str(results.resolve()) not in text and str(Path.home()) + "/" not in text, page
+        assert "<script>" not in text
+    assert str(results.resolve()) not in (report / "report.json").read_text()
 
 
 def test_index_shows_the_campaign(campaign):
@@ -364,6 +370,33 @@ def test_report_in_a_browser(campaign, browser, tmp_path):
     WebDriverWait(browser, 20).until(lambda d: "/runs/" in d.current_url)
     assert Path(unquote(urlparse(browser.current_url).path)).is_file()
     assert time.perf_counter() - t0 < 60
+
+
+
+def test_loader_unpacks_plotly_and_then_runs_the_figures(tmp_path):
+    """The browser side of the compressed plotly.js, in node (which has atob, Blob,
+    DecompressionStream and Response like a browser): a stand-in plotly.js is unpacked
+    and run, then the figure scripts in page order, each seeing Plotly."""
+    node = shutil.which("node")
+    if node is None:
+        pytest.skip("no node to run the loader in")
+    fake = tmp_path / "plotly.min.js"
+    fake.write_text("window.Plotly = {drawn: []};" + " " * 5000)
+    script = "\n".join([
+        "globalThis.window = globalThis;",
+        assets.compressed_plotly(fake),
+        "const figures = [0, 1].map(i => ({textContent: `Plotly.drawn.push(${i})`,",
+        "  replaceWith(n) { (0, eval)(n.textContent); }}));",
+        "globalThis.document = {querySelectorAll: sel => sel.includes(%r) ? figures : [],"
+        % assets.FIGURE_SCRIPT_TYPE,
+        "  createElement: () => ({}), body: {insertBefore() { throw new Error('loader failed'); }}};",
+        assets.LOADER,
+        "setTimeout(() => console.log(JSON.stringify(window.Plotly.drawn)), 500);",
+    ])
+    (tmp_path / "t.js").write_text(script)
+    out = subprocess.run([node, str(tmp_path / "t.js")], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "[0,1]"
 
 
 @pytest.mark.slow
