@@ -1,7 +1,7 @@
 # Fig. 2h-m of Rozman, Krajnc & Ziherl as a sweep: the fluctuating line-tension (OU) scheme
 # at the branched pair (0.7, 0.5) over the activity sigma^(0), with both temporal profiles,
 # to find where branching sets in for either (the paper shows 0.15 / 0.35 linear and
-# 0.15 / 0.25 step; configs/fig2i, fig2j, fig2l, fig2m.yaml are those four single runs).
+# 0.15 / 0.25 step; configs/paper/fig2i, fig2j, fig2l, fig2m.yaml are those four single runs).
 #   organoid sweep configs/paper/fig2_ou.yaml -o results/fig2_ou --jobs N
 #   organoid analyze results/fig2_ou && organoid classify results/fig2_ou
 #   organoid plot energy-activity results/fig2_ou -o results/fig2_ou/energy_activity.png

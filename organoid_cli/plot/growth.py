@@ -66,7 +66,7 @@ def plot_growth(path: Path, out: Path, options: dict) -> Path:
     grows = df["growth"].fillna(False).astype(bool) if "growth" in df else None
     if grows is None or not grows.any():
         raise PlotError(f"{what}: no growing runs in {path} (growth.enabled: true; Fig. 4 presets "
-                        f"configs/fig4*.yaml)")
+                        f"configs/paper/fig4*.yaml)")
     df = select_points(select(df[grows.to_numpy()].reset_index(drop=True), opts, what,
                               keys=("alpha", "beta", "k_t1")), opts, what)
     df = with_keys(df)
