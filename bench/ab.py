@@ -10,7 +10,7 @@ finds its kernels already compiled in the worktree's ``__pycache__``).  Then:
 
 1. one untimed ``organoid bench`` process per version, which compiles its kernels (or
    loads them) -- a process that compiled the kernels itself runs them about 1.5x slower
-   (README "Performance"), and versions before the warm-up helper (2026-12-22) compile
+   (docs/performance.md), and versions before the warm-up helper (2026-12-22) compile
    in the benchmarking process;
 2. ``--rounds`` rounds, each running one ``organoid bench --json`` process per version,
    in turn, so that the machine's drift falls on every version alike.

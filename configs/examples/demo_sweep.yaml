@@ -12,7 +12,7 @@
 # particular need the long active phase).
 #
 # Time stepping: the linearly implicit lumen step at dt = 5e-4
-# (protocol.integrator: lumen_implicit; README "Performance", MODEL.md "Time-step
+# (protocol.integrator: lumen_implicit; docs/performance.md, MODEL.md "Time-step
 # stability"), five times fewer steps than the paper's explicit Euler at 1e-4. Not the
 # package default: at N_c = 100 its replica study agrees with Euler at three of the four
 # Fig. 1d points and differs in the label mix at (1.1, 0.5)

@@ -22,7 +22,7 @@ protocol:                 # time integration (MODEL.md "Dynamics")
   t_max: 1000.0           # length of the main phase (with activity: 1000, Methods)
   max_step: 0.5           # a vertex moving farther than this in one step marks the run unstable
   rise_window: 100        # unstable when the energy rose in over a quarter of this many recent steps
-  stop_when_converged: true  # end early once nothing is left to happen (README "Model conventions"; never before activity ends)
+  stop_when_converged: true  # end early once nothing is left to happen (docs/guide.md "Model conventions"; never before activity ends)
 
 initial:                  # initial spherical shell (MODEL.md "Initial shell")
   shell_seed: 0           # seed of the Thomson multi-starts

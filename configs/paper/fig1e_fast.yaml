@@ -3,7 +3,7 @@
 #   organoid sweep configs/paper/fig1e_fast.yaml -o results/fig1e_fast --jobs 2
 #
 # Same runs as fig1e_refined.yaml (the paper's protocol, the early stop), except
-# - protocol.integrator: lumen_implicit at dt = 5e-4 (README "Performance", lever 2):
+# - protocol.integrator: lumen_implicit at dt = 5e-4 (docs/performance.md, lever 2):
 #   the lumen volume term taken implicitly, five times fewer steps. The dt study
 #   (docs/validation/dt_study.md) found the same morphologies as Euler at 1e-4 at
 #   N_c = 300 (two replicas per Fig. 1d point) but one difference at N_c = 100, so Euler

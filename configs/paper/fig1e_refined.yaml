@@ -4,11 +4,11 @@
 #
 # Same runs as configs/paper/fig1e.yaml (every point is a fig1e run, the same protocol), but
 # - the grid starts at alpha, beta = 0.1, 0.3, ..., 2.5 (step 0.2, alpha + beta <= 2.6:
-#   91 points) and is refined twice (README "Sweeps", refine:) down to 0.05 wherever
+#   91 points) and is refined twice (docs/sweeps.md, refine:) down to 0.05 wherever
 #   neighbouring labels differ;
 # - protocol.stop_when_converged: a run ends once, over 50 time units, no T1 happened,
 #   the energy changed by at most 1e-7 relative and no vertex moved more than 1e-3
-#   (README "Model conventions"; measured on fig1c_budded: stops at t = 400 with the
+#   (docs/guide.md "Model conventions"; measured on fig1c_budded: stops at t = 400 with the
 #   energy of the full run to 2e-9 and the same label; the alpha ~ beta stomatocytes
 #   never pass the test and run to t = 2000).
 #

@@ -1,6 +1,6 @@
 # Supplementary Fig. 4b on the fast path: configs/paper/suppfig4b.yaml (dl = 0.05 ... 0.25 at
 # (alpha, beta) = (0.7, 0.5), k_T1^(0) = 200 linear, 3 replicas) with the linearly implicit
-# lumen step at dt = 5e-4 instead of the paper's Euler at 1e-4 (README "Performance",
+# lumen step at dt = 5e-4 instead of the paper's Euler at 1e-4 (docs/performance.md,
 # lever 2; validated in docs/validation/dt_study.md). Result: docs/validation/suppfig4b.md.
 #   organoid sweep configs/paper/suppfig4b_fast.yaml -o results/suppfig4b_fast --jobs N
 #

@@ -1,4 +1,4 @@
-# Time-step study of issue 11 (README "Performance", MODEL.md "Time-step stability"):
+# Time-step study of issue 11 (docs/performance.md, MODEL.md "Time-step stability"):
 # the four Fig. 1d points (N_c = 300, v_lumen = 100, k_T1^(0) = 200 decreasing linearly
 # to 0 at t_max = 1000) with 5 replicas, run with the paper's explicit Euler at
 # dt = 1e-4 and with the linearly implicit lumen step at dt = 5e-4 (1e-3 ends in a T1 storm). Compare the

@@ -8,7 +8,7 @@
 # alpha > beta shell buckles without rearrangements.  The Fig. 1c presets add (1.2, 1.2),
 # (0.5, 1.1) and (1.5, 0.3).
 #
-# Measured (2026-12-13; README "Checked against the paper"): (0.4, 0.4) unstable at
+# Measured (2026-12-13; docs/guide.md "Checked against the paper"): (0.4, 0.4) unstable at
 # t = 110; (0.7, 0.7) hybrid (two invaginations, v = 0.736, still evolving);
 # (1.3, 0.4) spherical, v = 0.964, eight bumps of 0.04-0.12 R_eq at the disclination
 # scars.  Without active T1s the topology stays that of the Thomson shell (3 passive T1s

@@ -4,7 +4,7 @@ Every entry of :data:`STATEMENTS` is one statement of the paper (Rozman, Krajnc 
 Ziherl; the Results text and the Fig. 1 caption) with the sentence it comes from, the
 runs it speaks about (a condition on the catalog row) and what it expects of them.  The
 report puts the expectation beside our result for every run a statement matches and
-counts the agreements (README "Checked against the paper" compares the same points by
+counts the agreements (docs/guide.md "Checked against the paper" compares the same points by
 hand).
 
 Scope.  The paper's statements are made at N_c = 300 with v_lumen = 100.  A run there is
