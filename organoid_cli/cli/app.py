@@ -80,7 +80,7 @@ def _interruption(err: KeyboardInterrupt) -> tuple[str, int]:
     return ("terminated (SIGTERM)", 143) if isinstance(err, Terminated) else ("interrupted", 130)
 
 
-@app.command()
+@app.command(short_help="One simulation into one run file.")
 def run(
     spec: Annotated[Path, typer.Argument(metavar="SPEC.yaml", help="Run spec (YAML file).", show_default=False)],
     output: Annotated[Path, typer.Option("--output", "-o", metavar="OUT.h5",
@@ -137,7 +137,7 @@ def run(
 # ----------------------------------------------------------------------------- bench
 
 
-@app.command()
+@app.command(short_help="Time the compiled step (steps/s per N_c).")
 def bench(
     nc: Annotated[Optional[list[int]], typer.Option(
         "--nc", metavar="N", help="Cell numbers to time (repeatable; default 100, 300 and 1000).")] = None,
@@ -225,7 +225,7 @@ def bench(
 # ----------------------------------------------------------------------------- sweep
 
 
-@app.command()
+@app.command(short_help="Run a campaign; resumes, skips what is done.")
 def sweep(
     sweep_file: Annotated[Path, typer.Argument(metavar="SWEEP.yaml", help="Sweep spec (YAML file).",
                                                show_default=False)],
@@ -306,7 +306,7 @@ def sweep(
         raise typer.Exit(EXIT_FAILED)
 
 
-@app.command()
+@app.command(short_help="Rebuild and print RESULTS/catalog.csv.")
 def catalog(
     results: Annotated[Path, typer.Argument(metavar="RESULTS", help="Results directory.", show_default=False)],
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Only write the catalog; print its path.")] = False,
@@ -328,7 +328,7 @@ def catalog(
     typer.echo(f"wrote {path}")
 
 
-@app.command()
+@app.command(short_help="Counts by status, time spent, failures.")
 def status(
     results: Annotated[Path, typer.Argument(metavar="RESULTS", help="Results directory.", show_default=False)],
     slowest: Annotated[int, typer.Option("--slowest", min=0, metavar="N", help="How many of the slowest runs to list.")] = 5,
@@ -402,7 +402,7 @@ def _finish(failures: list) -> None:
         raise typer.Exit(EXIT_FAILED)
 
 
-@app.command()
+@app.command(short_help="Observables and the self-overlap check.")
 def analyze(
     path: Annotated[Path, typer.Argument(metavar="PATH", help="A run file or a results directory.",
                                          show_default=False)],
@@ -424,7 +424,7 @@ def analyze(
     _finish(failures)
 
 
-@app.command()
+@app.command(short_help="Shape labels of the analysed runs.")
 def classify(
     path: Annotated[Path, typer.Argument(metavar="PATH", help="An analysed run file or results directory.",
                                          show_default=False)],
@@ -478,7 +478,7 @@ def _options(items: list[str]) -> dict[str, Any]:
     return out
 
 
-@app.command(cls=KindsCommand)
+@app.command(cls=KindsCommand, short_help="One figure of the paper (see plot -h).")
 def plot(
     kind: Annotated[str, typer.Argument(metavar="KIND", help="Figure kind, one of the kinds below ('list' prints "
                                                              "them).", show_default=False)],
@@ -517,7 +517,7 @@ def plot(
     typer.echo(f"wrote {written}")
 
 
-@app.command()
+@app.command(short_help="A run's shape as a VTK mesh for ParaView.")
 def export(
     run_file: Annotated[Path, typer.Argument(metavar="RUN.h5", help="Run file.", show_default=False)],
     output: Annotated[Optional[Path], typer.Option("--output", "-o", metavar="OUT.vtu",
@@ -550,7 +550,7 @@ def export(
 # ---------------------------------------------------------------------------- report
 
 
-@app.command()
+@app.command(short_help="The campaign report: a static HTML site.")
 def report(
     results: Annotated[Path, typer.Argument(metavar="RESULTS", help="Results directory.", show_default=False)],
     output: Annotated[Optional[Path], typer.Option("--output", "-o", metavar="DIR",
