@@ -29,6 +29,7 @@ def test_development_install_names_its_commit():
     head = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "HEAD"], capture_output=True,
                           text=True, check=True).stdout.strip()
     dirty = subprocess.run(["git", "-C", str(ROOT), "diff", "--quiet", "HEAD", "--"]).returncode != 0
+    _version.commit.cache_clear()  # computed once per process: HEAD may have moved since
     full = _version.full_version()
     m = re.fullmatch(r"(\d+\.\d+\.\d+)\+g([0-9a-f]{12})(\.dirty)?", full)
     assert m, full
