@@ -1,10 +1,10 @@
 # organoid: developer entry points.  `make demo` and `make test` are all a newcomer needs.
 #
 #   make demo    create .venv (if missing), install the package, run the demo campaign
-#                configs/demo_sweep.yaml into results/demo (a few minutes on 2 cores; rerun resumes),
+#                configs/examples/demo_sweep.yaml into results/demo (a few minutes on 2 cores; rerun resumes),
 #                analyse and classify it, print the catalog, draw the phase diagram and the shapes,
 #                write the campaign report results/demo/report/ and print its path
-#   make smoke   the 2x2 smoke sweep configs/smoke.yaml into results/smoke (under a minute)
+#   make smoke   the 2x2 smoke sweep configs/examples/smoke.yaml into results/smoke (under a minute)
 #   make test    install the test extra into .venv, run the whole test suite (what CI runs)
 #                on TEST_WORKERS processes (pytest-xdist; default 2)
 #   make test-fast  the same without the tests marked slow (the quick loop while editing)
@@ -12,6 +12,8 @@
 #                a one-node SLURM (slurm-wlm and munge installed when missing: needs root)
 #                and dask scheduler/worker processes, all in a private network namespace
 #                (tests/slurm_sandbox.sh), all stopped at the end; 6 min on the AMD machine (CI runs it)
+#   make docs    build the documentation site into docs/_build/html (Sphinx, warnings are errors;
+#                installs the docs extra into .venv first)
 #   make bench   time the compiled time loop (steps/s per cell number)
 #   make clean   remove caches, build files and the demo output; distclean also removes .venv
 #
@@ -30,6 +32,7 @@ VPY       := $(VENV)/bin/python
 ORGANOID  := $(VENV)/bin/organoid
 STAMP     := $(VENV)/.stamp-install
 TESTSTAMP := $(VENV)/.stamp-install-test
+DOCSTAMP  := $(VENV)/.stamp-install-docs
 DEMO_OUT  := results/demo
 SMOKE_OUT := results/smoke
 # pytest-xdist workers of make test; tests of one module (and the two plot modules, which
@@ -38,7 +41,7 @@ SMOKE_OUT := results/smoke
 TEST_WORKERS ?= 2
 PYTEST    := $(VPY) -m pytest -q -n $(TEST_WORKERS) --dist loadgroup --durations=15
 
-.PHONY: demo smoke test test-fast cluster-test bench clean distclean
+.PHONY: demo smoke test test-fast cluster-test docs bench clean distclean
 
 $(VPY):
 	$(PYTHON) -m venv $(VENV)
@@ -64,8 +67,12 @@ $(TESTSTAMP): pyproject.toml | $(VPY)
 	@set -x; $(call install,-e '.[test]')
 	@touch $@ $(STAMP)
 
+$(DOCSTAMP): pyproject.toml | $(VPY)
+	@set -x; $(call install,-e '.[docs]')
+	@touch $@ $(STAMP)
+
 demo: $(STAMP)
-	$(ORGANOID) sweep configs/demo_sweep.yaml -o $(DEMO_OUT)
+	$(ORGANOID) sweep configs/examples/demo_sweep.yaml -o $(DEMO_OUT)
 	$(ORGANOID) analyze $(DEMO_OUT) --quiet
 	$(ORGANOID) classify $(DEMO_OUT)
 	$(ORGANOID) catalog $(DEMO_OUT)
@@ -78,7 +85,7 @@ demo: $(STAMP)
 	@echo "report:        $(abspath $(DEMO_OUT))/report/index.html"
 
 smoke: $(STAMP)
-	$(ORGANOID) sweep configs/smoke.yaml -o $(SMOKE_OUT) --jobs 2
+	$(ORGANOID) sweep configs/examples/smoke.yaml -o $(SMOKE_OUT) --jobs 2
 	$(ORGANOID) status $(SMOKE_OUT)
 
 # pytest exits 5 when it collects no tests: reported, and kept as a failure.
@@ -100,11 +107,16 @@ cluster-test: $(TESTSTAMP)
 	if [ $$rc -eq 5 ]; then echo "make cluster-test: pytest collected no tests" >&2; fi; \
 	exit $$rc
 
+# -W --keep-going: every warning fails the build, all of them listed
+docs: $(DOCSTAMP)
+	$(VPY) -m sphinx -W --keep-going -q -b html docs docs/_build/html
+	@echo "docs: $(abspath docs/_build/html/index.html)"
+
 bench: $(STAMP)
 	$(ORGANOID) bench
 
 clean:
-	rm -rf build dist *.egg-info .pytest_cache $(DEMO_OUT) $(SMOKE_OUT)
+	rm -rf build dist *.egg-info .pytest_cache $(DEMO_OUT) $(SMOKE_OUT) docs/_build docs/reference docs/validation.md
 	find . -path ./$(VENV) -prune -o \( -name __pycache__ -o -name '*.nbi' -o -name '*.nbc' \) -print \
 	    | xargs rm -rf
 
