@@ -294,8 +294,10 @@ def export_vtk(run_path: str | Path, out_path: str | Path, snapshot: int | None 
     shape, t, is_final = _shape_and_time(run, snapshot)
     values = cell_values(run, shape, is_final)
     fields = field_values(run, t, len(values["cell_id"]), is_final)
-    tmp = temp_path_for(out)
-    tmp = tmp.with_name(tmp.name + suffix)
+    try:
+        tmp = temp_path_for(out, suffix)
+    except OSError as err:
+        raise PlotError(f"{out}: cannot write ({err.strerror or err})") from None
     try:
         if suffix == ".vtu":
             polyhedron_mesh(shape, values, triangulate).write(tmp, file_format="vtu")

@@ -19,6 +19,7 @@ Everything is plain HDF5: strings are UTF-8 attributes, JSON where a mapping is 
 from __future__ import annotations
 
 import datetime as _dt
+import io
 import json
 import os
 import secrets
@@ -30,6 +31,7 @@ import numpy as np
 
 from ._version import __version__
 from .model import protocol as _protocol
+from .model import spec as _spec
 
 #: Value of the root attribute ``format``; read_run refuses files without it.
 FORMAT = "organoid-run"
@@ -192,10 +194,45 @@ def local_writer_dead(host: str, pid: Any) -> bool:
     return False
 
 
-def temp_path_for(path: str | Path) -> Path:
-    """The temporary name a file is written under before it is renamed to ``path``."""
+def _write_bytes(path: Path, data: bytes) -> None:
+    with open(path, "wb") as fh:  # the reserved temporary file: written, flushed to the disk
+        fh.write(data)
+        fh.flush()
+        os.fsync(fh.fileno())
+
+
+def write_error(err: OSError) -> str:
+    """The reason of a failed write in a few words: "disk full" for a full file system or
+    a file-size limit (ENOSPC, EDQUOT, EFBIG -- also when HDF5 reports it in its own
+    words), else the system's message."""
+    import errno
+
+    words = ("No space left", "File too large", "Disk quota", "write failed")
+    if getattr(err, "errno", None) in (errno.ENOSPC, errno.EDQUOT, errno.EFBIG) or any(w in str(err) for w in words):
+        return "disk full"
+    return err.strerror or _first_line(err)
+
+
+def temp_path_for(path: str | Path, suffix: str = "") -> Path:
+    """Reserve the temporary name a file is written under before it is renamed to ``path``.
+
+    The name (``.<name>.tmp-<host>-<pid>-<16 random hex digits><suffix>``) is created here,
+    empty, with O_CREAT | O_EXCL | O_NOFOLLOW: a name that already exists -- a planted
+    symbolic link, a file of another writer -- is never opened, so a writer never writes
+    through a link to a file outside its directory.  The caller writes the reserved file
+    (truncating it) and renames it into place, or unlinks it on failure.  OSError when the
+    directory is not writable."""
     path = Path(path)
-    return path.with_name(f".{path.name}{TEMP_MARK}{this_host()}-{os.getpid()}-{secrets.token_hex(3)}")
+    flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_CLOEXEC", 0)
+    for _ in range(32):
+        tmp = path.with_name(f".{path.name}{TEMP_MARK}{this_host()}-{os.getpid()}-{secrets.token_hex(8)}{suffix}")
+        try:
+            fd = os.open(tmp, flags, 0o666)
+        except FileExistsError:
+            continue
+        os.close(fd)
+        return tmp
+    raise FileExistsError(f"{path}: no free temporary name")  # pragma: no cover - 2^64 names
 
 
 def stale_temp_files(directory: str | Path) -> list[Path]:
@@ -242,20 +279,21 @@ def _write_atomically(path: Path, fill) -> Path:
     """Create ``path`` via a temporary file that ``fill(h5py.File)`` writes, then rename."""
     if not path.parent.is_dir():
         raise StoreError(f"{path}: directory {path.parent} does not exist")
-    tmp = temp_path_for(path)
+    tmp = None
     try:
-        with h5py.File(tmp, "w", track_order=True) as f:
+        tmp = temp_path_for(path)
+        # built in memory, written with plain writes: a full disk is an OSError of write(),
+        # where HDF5 would fail inside its cache flush and crash the process at exit
+        image = io.BytesIO()
+        with h5py.File(image, "w", track_order=True) as f:
             fill(f)
-            f.flush()
-        fsync_path(tmp)
+        _write_bytes(tmp, image.getvalue())
         os.replace(tmp, path)
     except BaseException as err:
-        try:
-            tmp.unlink()
-        except FileNotFoundError:
-            pass
+        if tmp is not None:
+            tmp.unlink(missing_ok=True)
         if isinstance(err, OSError):
-            raise StoreError(f"{path}: cannot write ({err.strerror or err})") from err
+            raise StoreError(f"{path}: cannot write ({write_error(err)})") from None
         raise
     fsync_path(path.parent)
     return path
@@ -290,26 +328,25 @@ def write_analysis(path: str | Path, sections: dict[str, dict[str, Any]]) -> Pat
     The file is copied to a temporary name, the sections are deleted and rewritten there
     (other sections stay), and the copy is renamed over the original: an interrupted
     update leaves the old file whole.  Each section is a nested mapping (_write_tree)."""
-    import shutil
-
     path = Path(path)
     read_attrs(path)  # refuses foreign or damaged files with a one-line StoreError
-    tmp = temp_path_for(path)
+    tmp = None
     try:
-        shutil.copyfile(path, tmp)
-        with h5py.File(tmp, "r+") as f:
+        tmp = temp_path_for(path)
+        image = io.BytesIO(path.read_bytes())  # updated in memory, written with plain writes
+        with h5py.File(image, "r+") as f:
             group = f.require_group("analysis")
             for name, tree in sections.items():
                 if name in group:
                     del group[name]
                 _write_tree(group.create_group(name, track_order=True), tree)
-            f.flush()
-        fsync_path(tmp)
+        _write_bytes(tmp, image.getvalue())
         os.replace(tmp, path)
     except BaseException as err:
-        tmp.unlink(missing_ok=True)
+        if tmp is not None:
+            tmp.unlink(missing_ok=True)
         if isinstance(err, OSError):
-            raise StoreError(f"{path}: cannot update ({err.strerror or err})") from err
+            raise StoreError(f"{path}: cannot update ({write_error(err)})") from None
         raise
     fsync_path(path.parent)
     return path
@@ -328,21 +365,30 @@ def _decode(value: Any) -> Any:
     return value
 
 
+class StoreBusy(StoreError):
+    """A run file another process holds open for writing (HDF5 file lock): not damaged."""
+
+
+def _first_line(err: BaseException) -> str:
+    return str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+
+
 def _open(path: Path) -> h5py.File:
     if not path.is_file():
         raise StoreError(f"{path}: no such run file")
     try:
         return h5py.File(path, "r")
     except OSError as err:
-        first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
-        raise StoreError(f"{path}: not a readable HDF5 file ({first})") from None
+        if "unable to lock file" in str(err) or getattr(err, "errno", None) in (11, 35):
+            raise StoreBusy(f"{path}: busy (held open by another process); left as it is") from None
+        raise StoreError(f"{path}: not a readable HDF5 file ({_first_line(err)})") from None
 
 
 def _attrs(f: h5py.File, path: Path) -> dict[str, Any]:
     try:
         raw = {k: _decode(v) for k, v in f.attrs.items()}
-    except (OSError, KeyError, RuntimeError) as err:
-        raise StoreError(f"{path}: damaged run file (attributes unreadable: {err})") from None
+    except (OSError, KeyError, RuntimeError, ValueError, TypeError) as err:
+        raise StoreError(f"{path}: damaged run file (attributes unreadable: {_first_line(err)})") from None
     if raw.get("format") != FORMAT:
         raise StoreError(f"{path}: not an organoid run file (no format={FORMAT!r} attribute)")
     missing = [k for k in REQUIRED_ATTRS if k not in raw]
@@ -351,24 +397,120 @@ def _attrs(f: h5py.File, path: Path) -> dict[str, Any]:
     for key in ("spec", "rules"):
         try:
             raw[key] = json.loads(raw[key])
-        except (TypeError, ValueError):
+        except (TypeError, ValueError, RecursionError):
             raise StoreError(f"{path}: incomplete run file (attribute {key} is not JSON)") from None
+        if not isinstance(raw[key], dict):
+            raise StoreError(f"{path}: damaged run file (attribute {key} is not a JSON mapping)")
+    for key, kind in (("run_id", str), ("status", str), ("message", str), ("steps", int)):
+        if not isinstance(raw[key], kind) or isinstance(raw[key], bool):
+            raise StoreError(f"{path}: damaged run file (attribute {key} is not a {kind.__name__})")
     return raw
 
 
-def read_attrs(path: str | Path) -> dict[str, Any]:
-    """Only the root attributes (cheap; for resume checks and catalogs); spec/rules as dicts."""
-    path = Path(path)
-    with _open(path) as f:
-        return _attrs(f, path)
+# ----------------------------------------------------------------------------- validation
+# check_layout before any data is read: no dataset read from another file (links,
+# external storage, virtual datasets), no array larger than the file's spec allows.
+
+#: Most bytes of data one run file may declare (uncompressed): the default of the spec's
+#: limits.max_file_bytes, which refuses runs whose file would be larger.
+MAX_RUN_BYTES = _spec.MAX_FILE_BYTES
+_MAX_OBJECTS = 200_000  # groups and datasets in one file
+_MAX_DEPTH = 8
+
+
+def _expected_sizes(spec: dict) -> tuple[int, int]:
+    """(most cells, most trace rows) a run of ``spec`` (the file's own) can have."""
+    def num(section, key, default):
+        value = spec.get(section, {}).get(key, default) if isinstance(spec.get(section, {}), dict) else default
+        return float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else float(default)
+
+    cells = num("model", "n_cells", 5000)
+    if spec.get("growth", {}).get("enabled", False) if isinstance(spec.get("growth"), dict) else False:
+        cells = max(cells, num("growth", "target_n_cells", 5000)) + 2
+    span = num("protocol", "t_pre", 0.0) + num("protocol", "t_max", 0.0)
+    trace_dt = num("output", "trace_dt", 1.0)
+    rows = 2 * span / trace_dt + 16 if np.isfinite(span) and trace_dt > 0 else np.inf
+    return int(min(max(cells, 12), 10**7)), int(min(max(rows, 100_000), 10**9))  # rows: 100,000 at least
+
+
+def check_layout(f: h5py.File, path: Path, spec: dict) -> None:
+    """StoreError ("damaged run file (why)") unless every object of ``f`` is a plain group
+    or a dataset stored in this file, the shape arrays have the shapes and types the
+    file's spec allows, the trace is not longer than the spec's span, and all data
+    together stay under MAX_RUN_BYTES.  Reads metadata only."""
+    cells, rows = _expected_sizes(spec)
+    state = {"objects": 0, "bytes": 0}
+
+    def bad(why: str) -> StoreError:
+        return StoreError(f"{path}: damaged run file ({why})")
+
+    def walk(group: h5py.Group, where: str, depth: int) -> None:
+        if depth > _MAX_DEPTH:
+            raise bad(f"{where}: nested deeper than {_MAX_DEPTH} groups")
+        for name in group:
+            state["objects"] += 1
+            if state["objects"] > _MAX_OBJECTS:
+                raise bad(f"more than {_MAX_OBJECTS} objects")
+            link = group.get(name, getlink=True)
+            at = f"{where.rstrip('/')}/{name}"
+            if not isinstance(link, h5py.HardLink):
+                raise bad(f"{at} is a {type(link).__name__} (links to other objects or files are refused)")
+            item = group[name]
+            if isinstance(item, h5py.Group):
+                walk(item, at, depth + 1)
+                continue
+            if item.is_virtual or item.external:
+                raise bad(f"{at} is stored outside the file ({'virtual' if item.is_virtual else 'external'})")
+            if item.dtype.kind not in "biufS":
+                raise bad(f"{at} has dtype {item.dtype}, not numeric")
+            state["bytes"] += int(np.prod(item.shape, dtype=np.float64)) * item.dtype.itemsize
+            if state["bytes"] > MAX_RUN_BYTES:
+                raise bad(f"declares more than {MAX_RUN_BYTES} bytes of data")
+
+    walk(f, "/", 0)
+    for name in ("final", "trace", "snapshots", "analysis"):
+        if name in f and not isinstance(f[name], h5py.Group):
+            raise bad(f"/{name} is not a group")
+    groups = [("/final", f["final"])] if "final" in f else []
+    if "snapshots" in f:
+        groups += [(f"/snapshots/{n}", g) for n, g in f["snapshots"].items()]
+    for where, group in groups:
+        if not isinstance(group, h5py.Group):
+            raise bad(f"{where} is not a group")
+        for key in SHAPE_KEYS:
+            if key not in group or not isinstance(group[key], h5py.Dataset):
+                raise bad(f"missing {where}/{key}")
+        a, b, ptr, verts = (group[k] for k in SHAPE_KEYS)
+        if a.ndim != 2 or a.shape[1:] != (3,) or b.shape != a.shape or a.dtype.kind != "f" or b.dtype.kind != "f":
+            raise bad(f"{where}: apical/basal are not two (V, 3) float arrays")
+        if ptr.ndim != 1 or verts.ndim != 1 or ptr.dtype.kind not in "iu" or verts.dtype.kind not in "iu":
+            raise bad(f"{where}: cell_ptr/cell_verts are not 1D integer arrays")
+        if not 2 <= ptr.shape[0] <= cells + 1 or a.shape[0] > 2 * cells + 8 or verts.shape[0] > 6 * cells + 12:
+            raise bad(f"{where}: {ptr.shape[0] - 1} cells, {a.shape[0]} vertices: not a shape of its spec "
+                      f"(at most {cells} cells)")
+    if "trace" in f:
+        for name, ds in f["trace"].items():
+            if ds.ndim != 1 or ds.shape[0] > rows:
+                raise bad(f"/trace/{name}: shape {ds.shape}, at most {rows} rows for its spec")
+
+
+def check_shape_values(shape: dict[str, np.ndarray], where: str, path: Path) -> None:
+    """StoreError unless a read shape is a whole ring list over finite vertices."""
+    a, b, ptr, verts = (shape[k] for k in SHAPE_KEYS)
+    why = ""
+    if not (np.isfinite(a).all() and np.isfinite(b).all()):
+        why = "coordinates that are not finite"
+    elif ptr[0] != 0 or ptr[-1] != verts.size or (np.diff(ptr) < 3).any():
+        why = "a cell_ptr that is not a ring list of cell_verts"
+    elif verts.size and (verts.min() < 0 or verts.max() >= a.shape[0]):
+        why = "vertex indices out of range"
+    if why:
+        raise StoreError(f"{path}: damaged run file ({where} has {why})")
 
 
 def _read_shape(group: h5py.Group, where: str, path: Path) -> dict[str, np.ndarray]:
-    out = {}
-    for key in SHAPE_KEYS:
-        if key not in group:
-            raise StoreError(f"{path}: incomplete run file (missing {where}/{key})")
-        out[key] = group[key][()]
+    out = {key: group[key][()] for key in SHAPE_KEYS}
+    check_shape_values(out, where, path)
     return out
 
 
@@ -379,62 +521,77 @@ def _read_tree(group: h5py.Group) -> dict[str, Any]:
     return out
 
 
+def _checked(path: Path, read) -> dict[str, Any]:
+    """``read(f, attrs)`` on the open, layout-checked file; any HDF5 or data error as one
+    StoreError line ("damaged run file (why)")."""
+    with _open(path) as f:
+        run = _attrs(f, path)
+        try:
+            check_layout(f, path, run["spec"])
+            read(f, run)
+        except StoreError:
+            raise
+        except (OSError, KeyError, RuntimeError, ValueError, TypeError, IndexError, RecursionError) as err:
+            raise StoreError(f"{path}: damaged run file ({_first_line(err)})") from None
+    run["path"] = str(path)
+    return run
+
+
+def read_attrs(path: str | Path) -> dict[str, Any]:
+    """Only the root attributes (cheap; for resume checks and catalogs); spec/rules as dicts."""
+    path = Path(path)
+    with _open(path) as f:
+        return _attrs(f, path)
+
+
 def read_run(path: str | Path) -> dict[str, Any]:
-    """Read a run file back into plain Python / numpy objects.
+    """Read a run file back into plain Python / numpy objects: the one validating reader.
 
     Returns a dict with every root attribute at the top level (``spec`` and ``rules``
     decoded from JSON to dicts), ``final`` (dict of the four shape arrays; None for a
-    failure record of status ``error``), ``trace`` (dict name -> 1D array, stored order), ``snapshots`` (list of dicts with ``t`` and
-    the four arrays), ``analysis`` (nested dict, empty if not analysed) and ``path``.
-    Raises StoreError (one line) for a missing, non-HDF5, foreign or incomplete file.
+    failure record of status ``error``), ``trace`` (dict name -> 1D array, stored order),
+    ``snapshots`` (list of dicts with ``t`` and the four arrays), ``analysis`` (nested
+    dict, empty if not analysed) and ``path``.  Raises StoreError (one line) for a
+    missing, non-HDF5, foreign, incomplete or damaged file (check_layout before reading,
+    check_shape_values after), StoreBusy for a file another process holds open.
     """
+    def read(f: h5py.File, run: dict) -> None:
+        if "final" in f:
+            run["final"] = _read_shape(f["final"], "/final", path)
+        elif run["status"] == "error":  # a failure record (write_failure)
+            run["final"] = None
+        else:
+            raise StoreError(f"{path}: incomplete run file (no /final group)")
+        run["trace"] = {name: ds[()] for name, ds in f["trace"].items()} if "trace" in f else {}
+        snapshots = []
+        for name in sorted(f["snapshots"]) if "snapshots" in f else []:
+            snap = f["snapshots"][name]
+            t = _decode(snap.attrs.get("t", np.nan))
+            if not isinstance(t, (int, float)) or not np.isfinite(t):
+                raise StoreError(f"{path}: damaged run file (/snapshots/{name} has no finite time t)")
+            snapshots.append({"t": float(t), **_read_shape(snap, f"/snapshots/{name}", path)})
+        run["snapshots"] = snapshots
+        run["analysis"] = _read_tree(f["analysis"]) if "analysis" in f else {}
+
     path = Path(path)
-    with _open(path) as f:
-        try:
-            run = _attrs(f, path)
-            if "final" in f:
-                run["final"] = _read_shape(f["final"], "/final", path)
-            elif run["status"] == "error":  # a failure record (write_failure)
-                run["final"] = None
-            else:
-                raise StoreError(f"{path}: incomplete run file (no /final group)")
-            run["trace"] = {name: ds[()] for name, ds in f["trace"].items()} if "trace" in f else {}
-            snapshots = []
-            if "snapshots" in f:
-                for name in sorted(f["snapshots"]):
-                    snap = f["snapshots"][name]
-                    entry = {"t": float(snap.attrs.get("t", np.nan))}
-                    entry.update(_read_shape(snap, f"/snapshots/{name}", path))
-                    snapshots.append(entry)
-            run["snapshots"] = snapshots
-            run["analysis"] = _read_tree(f["analysis"]) if "analysis" in f else {}
-        except StoreError:
-            raise
-        except (OSError, KeyError, RuntimeError, ValueError) as err:
-            first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
-            raise StoreError(f"{path}: damaged run file ({first})") from None
-    run["path"] = str(path)
-    return run
+    return _checked(path, read)
 
 
 def read_summary(path: str | Path) -> dict[str, Any]:
     """Root attributes plus ``last`` (the final row of /trace as a dict; empty for a
     failure record) and ``analysis`` (the attributes of each /analysis section, e.g.
-    analysis["shape"]["reduced_volume"]).  Reads a few bytes per column; for catalogs
-    and resume checks."""
+    analysis["shape"]["reduced_volume"]).  Reads a few bytes per column, after the same
+    layout check as read_run; for catalogs and resume checks."""
+    def read(f: h5py.File, run: dict) -> None:
+        trace = f["trace"] if "trace" in f else {}
+        run["last"] = {name: _decode(ds[-1]) for name, ds in trace.items() if ds.shape and ds.shape[0]}
+        analysis = f["analysis"] if "analysis" in f else {}
+        run["analysis"] = {name: {k: _decode(v) for k, v in group.attrs.items()}
+                           for name, group in analysis.items() if isinstance(group, h5py.Group)}
+        run["complete"] = "final" in f or run["status"] == "error"
+
     path = Path(path)
-    with _open(path) as f:
-        run = _attrs(f, path)
-        try:
-            trace = f["trace"] if "trace" in f else {}
-            run["last"] = {name: _decode(ds[-1]) for name, ds in trace.items() if ds.shape and ds.shape[0]}
-            analysis = f["analysis"] if "analysis" in f else {}
-            run["analysis"] = {name: {k: _decode(v) for k, v in group.attrs.items()}
-                               for name, group in analysis.items() if isinstance(group, h5py.Group)}
-            run["complete"] = "final" in f or run["status"] == "error"
-        except (OSError, KeyError, RuntimeError, ValueError) as err:
-            first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
-            raise StoreError(f"{path}: damaged run file ({first})") from None
+    run = _checked(path, read)
     if not run["complete"]:
         raise StoreError(f"{path}: incomplete run file (no /final group)")
     run["path"] = str(path)

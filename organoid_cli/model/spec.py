@@ -146,7 +146,8 @@ class InitialParams(StrictModel):
     shell_seed: int = Field(0, ge=0, le=MAX_SEED, description="seed of the Thomson multi-starts")
     thomson_starts: int = Field(8, ge=1, description="number of seeded Thomson starts")
     min_junction: float = Field(
-        0.05, ge=0.0, description="junctions of the initial shell shorter than this are flipped before the run"
+        0.05, ge=0.0, lt=0.5, description="junctions of the initial shell shorter than this are flipped before "
+                                          "the run (below 0.5: longer ones would flip every junction)"
     )
     position_noise: float = Field(
         0.0, ge=0.0, le=0.2, description="standard deviation of an independent Gaussian displacement of every "
@@ -253,6 +254,19 @@ class OutputParams(StrictModel):
     snapshot_dt: Optional[float] = Field(None, gt=0.0, description="time between stored snapshots (null: none)")
 
 
+#: Default of limits.max_file_bytes (512 MiB); store.MAX_RUN_BYTES, the most data a run
+#: file read back may declare, is the same bound.
+MAX_FILE_BYTES = 512 * 2**20
+
+
+def estimated_file_bytes(n_cells: int, span: float, trace_dt: float, snapshot_dt: float | None) -> float:
+    """Bytes of data of a run file (uncompressed): per shape of N cells about 152 N bytes
+    (2N vertices x 3 x 8 bytes, apical and basal; cell_ptr; about 6N ring entries), per
+    trace row 40 columns of 8 bytes, over a run of length ``span`` (t_pre + t_max)."""
+    shapes = 1 + (span / snapshot_dt + 1 if snapshot_dt else 0)
+    return 152.0 * n_cells * shapes + 320.0 * (span / trace_dt + 1)
+
+
 class Limits(StrictModel):
     """What one run may ask for at most: bounds against a typo that would exhaust memory or
     run for ever (N_c = 10^7 needs about 2 GB; t_max = 1e300 never ends).  Raise one in the
@@ -263,6 +277,8 @@ class Limits(StrictModel):
     max_steps: int = Field(10**9, ge=1, description="most time steps of a run, (t_pre + t_max)/dt, and of "
                                                     "any interval given in steps (trace_dt, snapshot_dt, ou_dt)")
     max_thomson_starts: int = Field(256, ge=1, description="most Thomson starts of the initial shell")
+    max_file_bytes: int = Field(MAX_FILE_BYTES, ge=1, description="largest run file (estimated from the "
+                                                                  "cells, trace rows and snapshots)")
 
 
 def _over_limit(field: str, value: float, limit_name: str, limit: float, what: str = "") -> ValueError:
@@ -307,6 +323,12 @@ class RunSpec(StrictModel):
                 raise _over_limit(name, interval / p.finest_dt, "limits.max_steps", lim.max_steps,
                                   f" time steps{what} at dt = {p.finest_dt:g}"
                                   + (" (protocol.dt halved by protocol.unstable_retries)" if p.unstable_retries else ""))
+        size = estimated_file_bytes(max(n for _, n in cells), p.t_pre + p.t_max, self.output.trace_dt,
+                                    self.output.snapshot_dt)
+        if size > lim.max_file_bytes:
+            raise ValueError(f"output: the run file would hold about {size:.3g} bytes ({size / 2**20:.4g} MiB of "
+                             f"trace rows and snapshots), above limits.max_file_bytes = {lim.max_file_bytes}; "
+                             f"take a larger output.snapshot_dt or trace_dt, or raise limits.max_file_bytes")
         if self.activity.scheme == "rate":
             a = self.activity
             check_active_rate(a.k_t1 * a.rate_scale(self.model.n_cells), p.dt, n_junctions(self.model.n_cells))

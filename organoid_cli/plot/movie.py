@@ -86,8 +86,7 @@ def plot_movie(path: Path, out: Path, options: dict) -> Path:
     limits = limits_of([np.asarray(s["basal"]) for s in snaps])
     fig, ax = new_figure(5.0, 5.0, subplot_kw={"projection": "3d"})
     fig.subplots_adjust(left=0.0, right=1.0, bottom=0.06, top=0.9)
-    tmp = temp_path_for(out)
-    tmp = tmp.with_name(tmp.name + out.suffix)
+    tmp = temp_path_for(out, out.suffix)  # keep the format's suffix last
     try:
         if ffmpeg:
             writer = animation.FFMpegWriter(fps=opts["fps"], codec="libx264",

@@ -128,8 +128,7 @@ def save(fig, out: str | Path, dpi: int = 150) -> Path:
     from ..store import temp_path_for
 
     out = check_output(out)
-    tmp = temp_path_for(out)
-    tmp = tmp.with_name(tmp.name + out.suffix)  # keep the format's suffix last
+    tmp = temp_path_for(out, out.suffix)  # keep the format's suffix last
     try:
         fig.savefig(tmp, dpi=dpi, bbox_inches="tight", format=out.suffix[1:].lower())
         os.replace(tmp, out)

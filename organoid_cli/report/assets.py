@@ -2,7 +2,6 @@
 installed plotly package, so the pages need no network) and the stylesheet."""
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
 
 ASSETS_DIR = "assets"
@@ -48,16 +47,14 @@ def plotly_source() -> Path:
 
 def write_assets(report_dir: Path) -> Path:
     """Write REPORT/assets/ (plotly.js only when missing or of another size); return it."""
-    from ..campaign.results_dir import write_text_atomically
+    from ..campaign.results_dir import copy_file_atomically, write_text_atomically
 
     assets = report_dir / ASSETS_DIR
     assets.mkdir(parents=True, exist_ok=True)
     src = plotly_source()
     dst = assets / PLOTLY_NAME
     if not dst.is_file() or dst.stat().st_size != src.stat().st_size:
-        tmp = dst.with_name(f".{PLOTLY_NAME}.tmp")
-        shutil.copyfile(src, tmp)
-        tmp.replace(dst)
+        copy_file_atomically(src, dst)
     css = assets / CSS_NAME
     if not css.is_file() or css.read_text() != CSS:
         write_text_atomically(css, CSS)
