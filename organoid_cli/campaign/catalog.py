@@ -7,11 +7,12 @@ sweep, for the swept fields, replicas and pending runs);
 """
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Any, Iterable
 
 from ..model.energy import ENERGY_COLUMNS
-from .results_dir import CATALOG, RUNS_DIR, read_manifest, read_run_file, write_text_atomically
+from .results_dir import CATALOG, CATALOG_LOCK, RUNS_DIR, read_manifest, read_run_file, write_text_atomically
 
 #: Catalog columns taken from the resolved spec of each run file (column -> dotted field).
 SPEC_COLUMNS = {"name": "name", "n_cells": "model.n_cells", "alpha": "model.alpha", "beta": "model.beta",
@@ -162,10 +163,22 @@ def build_results_catalog(out_dir: str | Path):
 
 
 def write_catalog(out_dir: str | Path) -> Path:
-    """Rebuild results/NAME/catalog.csv from the run files (atomically); return its path."""
+    """Rebuild results/NAME/catalog.csv from the run files (atomically); return its path.
+
+    The files are read and the catalog written under an exclusive lock (flock on
+    ``.catalog.lock``): of two shards ending together, the one that writes last has also
+    read last, so a run file renamed into place before either rebuild is never listed
+    as pending by the catalog that stays."""
+    import fcntl
+
     out_dir = Path(out_dir)
-    df = build_results_catalog(out_dir)
-    return write_text_atomically(out_dir / CATALOG, df.to_csv(index=False, float_format="%.10g"))
+    fd = os.open(out_dir / CATALOG_LOCK, os.O_RDWR | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0), 0o644)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        df = build_results_catalog(out_dir)
+        return write_text_atomically(out_dir / CATALOG, df.to_csv(index=False, float_format="%.10g"))
+    finally:
+        os.close(fd)
 
 
 def catalog_preview(df, max_rows: int = 40) -> str:

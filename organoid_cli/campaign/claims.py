@@ -1,11 +1,12 @@
 """Run claims: two sweeps on one results directory never run the same run twice.
 
 Before a worker starts run X it takes the claim ``runs/.X.claim``: a small JSON file
-(host, pid, start time) created with ``O_CREAT | O_EXCL``, which the file system grants
+(host, pid, the process's start time, the claim's time) created with ``O_CREAT | O_EXCL``, which the file system grants
 to exactly one process even on a shared (NFS v3+) directory.  A worker that cannot take
 the claim leaves the run to its holder.  The claim is released (deleted) when the run
 file is written or the worker gives up on it.  A claim whose holder is a process of this
-host that no longer exists (a killed sweep) is stale: it is taken over, the way stale
+host that no longer exists (a killed sweep), or whose pid now belongs to another process
+(its start time is not the recorded one: the pid was reused; or pid 1) is stale: it is taken over, the way stale
 temporary files are removed (store.stale_temp_files).  A claim of another host is never
 judged from here, with one exception: a claim made for the same sweep invocation (its
 ``owner`` token, :func:`new_owner`) is an earlier attempt at the run that the backend
@@ -68,7 +69,62 @@ def is_stale(holder: dict[str, Any] | None, path: str | Path | None = None, owne
             return path is not None and time.time() - Path(path).stat().st_mtime > UNREADABLE_STALE_S
         except OSError:
             return False
-    return local_writer_dead(str(holder.get("host", "")), holder.get("pid"))
+    host, pid = str(holder.get("host", "")), holder.get("pid")
+    if local_writer_dead(host, pid):
+        return True
+    return host == this_host() and str(pid).isdigit() and not _same_process(int(pid), holder, path)
+
+
+def process_start(pid: int) -> int | None:
+    """Start time of process ``pid`` in clock ticks since boot (field 22 of
+    /proc/<pid>/stat), None where it cannot be read (no /proc, no such process)."""
+    try:
+        text = Path(f"/proc/{pid}/stat").read_text()
+        return int(text.rsplit(")", 1)[1].split()[19])
+    except (OSError, ValueError, IndexError):
+        return None
+
+
+def _boot_time() -> float | None:
+    try:
+        for line in Path("/proc/stat").read_text().splitlines():
+            if line.startswith("btime "):
+                return float(line.split()[1])
+    except (OSError, ValueError):
+        pass
+    return None
+
+
+def _same_process(pid: int, holder: dict[str, Any], path: str | Path | None) -> bool:
+    """Whether the live process ``pid`` of this host is the one that made the claim: its
+    start time is the recorded ``pid_start``; for a claim without one (an older version),
+    the process did not start after the claim file was written.  Pid 1 never holds a
+    claim.  True where /proc cannot tell."""
+    if pid <= 1:
+        return False
+    start = process_start(pid)
+    if start is None:
+        return True
+    if isinstance(holder.get("pid_start"), int):
+        return holder["pid_start"] == start
+    boot = _boot_time()
+    try:
+        written = Path(path).stat().st_mtime if path is not None else None
+    except OSError:
+        written = None
+    if boot is None or written is None:
+        return True
+    return boot + start / os.sysconf("SC_CLK_TCK") <= written + 2.0
+
+
+def claim_age_s(path: str | Path) -> float:
+    """Seconds since a claim file was written (0 if it is gone)."""
+    import time
+
+    try:
+        return max(0.0, time.time() - Path(path).stat().st_mtime)
+    except OSError:
+        return 0.0
 
 
 def _create(path: Path, owner: str | None = None) -> bool:
@@ -78,7 +134,7 @@ def _create(path: Path, owner: str | None = None) -> bool:
     except FileExistsError:
         return False
     started = _dt.datetime.now(_dt.timezone.utc).astimezone().isoformat(timespec="seconds")
-    holder = {"host": this_host(), "pid": os.getpid(), "started": started}
+    holder = {"host": this_host(), "pid": os.getpid(), "pid_start": process_start(os.getpid()), "started": started}
     if owner is not None:
         holder["owner"] = owner
     with os.fdopen(fd, "w") as fh:

@@ -139,8 +139,32 @@ def _one_line(err: BaseException) -> str:
     return text if len(text) <= MAX_MESSAGE else text[:MAX_MESSAGE - 3] + "..."
 
 
+_WATCHED_PARENT: int | None = None
+
+
+def die_with_parent(parent: int, poll_s: float = 0.5) -> None:
+    """In a worker process of the sweep process ``parent``: end this process when the
+    parent is gone (SIGKILL of a sweep, which cannot tell its loky workers): a daemon
+    thread sees this process re-parented and sends itself SIGTERM (the run in flight
+    releases its claim, :func:`terminate_on_sigterm`), then exits after 5 s whatever
+    happens.  Once per process; nothing in the parent itself."""
+    global _WATCHED_PARENT
+    if parent == os.getpid() or _WATCHED_PARENT == parent:
+        return
+    _WATCHED_PARENT = parent
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(poll_s)
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(5.0)
+        os._exit(143)
+
+    threading.Thread(target=watch, name="organoid-die-with-parent", daemon=True).start()
+
+
 def execute_run(spec, path: str, labels: dict | None = None, retry_failed: bool = False,
-                owner: str | None = None) -> dict[str, Any]:
+                owner: str | None = None, parent: int | None = None) -> dict[str, Any]:
     """Worker entry point: claim one run, simulate it and write its run file.
 
     The run is claimed first (claims.take_claim, for the sweep invocation ``owner``); a
@@ -154,7 +178,10 @@ def execute_run(spec, path: str, labels: dict | None = None, retry_failed: bool 
     parallel.  Returns a small summary: run_id, status, message, wall_s, ran, recorded
     (whether a file was written).  SIGTERM while the run is claimed raises Terminated
     (:func:`terminate_on_sigterm`) after the claim is released: nothing is recorded, the
-    run stays to do."""
+    run stays to do.  ``parent``: the pid of the sweep process when this runs in one of
+    its pool's workers, which then ends with it (:func:`die_with_parent`)."""
+    if parent is not None:
+        die_with_parent(parent)
     with terminate_on_sigterm():
         return _claim_and_run(spec, path, labels, retry_failed, owner)
 
@@ -162,7 +189,7 @@ def execute_run(spec, path: str, labels: dict | None = None, retry_failed: bool 
 def _claim_and_run(spec, path: str, labels: dict | None, retry_failed: bool, owner: str | None) -> dict[str, Any]:
     """:func:`execute_run` within its SIGTERM handling."""
     from .claims import claim_path, read_claim, release_claim, take_claim
-    from .results_dir import needs_run, run_state
+    from .results_dir import needs_run, run_state, set_aside_foreign
     from ..model.spec import run_id
 
     t0 = time.perf_counter()
@@ -177,7 +204,11 @@ def _claim_and_run(spec, path: str, labels: dict | None, retry_failed: bool, own
         if not needs_run(state, retry_failed):
             return {"run_id": rid, "status": state, "message": message, "wall_s": 0.0, "ran": False,
                     "recorded": False}
-        return _simulate_and_write(spec, path, rid, labels, t0)
+        aside = set_aside_foreign(Path(path)) if state == "foreign" else None
+        summary = _simulate_and_write(spec, path, rid, labels, t0)
+        if aside is not None:
+            summary["set_aside"] = str(aside)
+        return summary
     finally:
         release_claim(path)
 
@@ -217,7 +248,8 @@ def _loky(tasks: list[PlannedRun], jobs: int, labels: dict | None = None, retry_
     par = Parallel(n_jobs=jobs, backend="loky", return_as="generator_unordered", batch_size=1,
                    pre_dispatch="n_jobs")
     try:
-        yield from par(delayed(execute_run)(t.run.spec, str(t.path), labels, retry_failed, owner) for t in tasks)
+        yield from par(delayed(execute_run)(t.run.spec, str(t.path), labels, retry_failed, owner, os.getpid())
+                       for t in tasks)
     except TerminatedWorkerError as err:
         raise SweepAborted(f"a worker process died ({' '.join(str(err).split())[:200]})") from None
 

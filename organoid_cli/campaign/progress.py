@@ -135,6 +135,9 @@ class SweepProgress:
         if self.enabled:
             typer.echo(f"organoid: {refinement.describe()}", err=True)
 
+    def waiting(self, line: str) -> None:
+        typer.echo(line, err=True)  # also with --quiet: a sweep that waits says why
+
 
 def status_report(out_dir: str | Path, slowest: int = 5) -> str:
     """Text of ``organoid status``: counts by status, time spent, slowest runs, failures."""
@@ -145,7 +148,7 @@ def status_report(out_dir: str | Path, slowest: int = 5) -> str:
     manifest = read_manifest(out_dir)
     lines = [f"{out_dir}: {len(df)} runs" + (f" (sweep {manifest['name']!r}, {len(manifest['runs'])} in its "
                                               f"expansion)" if manifest else "")]
-    order = ["finished", "converged", "unstable", "error", "damaged", "pending"]
+    order = ["finished", "converged", "unstable", "error", "damaged", "busy", "foreign", "pending"]
     counts = df["status"].value_counts()
     for status in order + sorted(set(counts.index) - set(order)):
         if status in counts:

@@ -17,12 +17,14 @@ from pathlib import Path
 
 from .catalog import write_catalog
 from .claims import claim_path, is_stale, new_owner, read_claim, stale_claims
-from .results_dir import FAILED, RUNS_DIR, needs_run, run_path, run_state
+from .results_dir import FAILED, RUNS_DIR, check_own_results_dir, needs_run, run_path, run_state
 from ..store import stale_temp_files, this_host
 from .execute import CLAIMED, SweepAborted, default_jobs, dispatch
 
 #: Seconds between looks at the claims of runs that other live sweeps are running.
 CLAIM_POLL_S = 1.0
+#: Seconds between two lines naming the claims a sweep waits for.
+WAIT_REPORT_S = 300.0
 from .plan import Plan, PlannedRun, Refinement, calibrate, estimate_seconds, refine_sweep, write_manifest
 from .sweepspec import SweepSpec, expand_sweep, shard
 
@@ -34,6 +36,7 @@ def plan_sweep(sweep: SweepSpec, base_dir: str | Path, out_dir: str | Path,
     determine (:func:`refine_sweep`).  Reads only; raises SpecError (one line) for a
     bad sweep."""
     out_dir = Path(out_dir)
+    check_own_results_dir(out_dir)
     refinement = refine_sweep(sweep, base_dir, out_dir) if sweep.refine is not None else None
     runs = refinement.runs if refinement else expand_sweep(sweep, base_dir)
     mine = shard(runs, *shard_of) if shard_of else runs
@@ -90,6 +93,7 @@ class SweepEvents:
     def done(self, outcome: Outcome) -> None: ...
     def stop(self) -> None: ...
     def refined(self, refinement: Refinement) -> None: ...
+    def waiting(self, line: str) -> None: ...
 
 
 def run_sweep(plan: Plan, jobs: int | None = None, backend: str = "loky", scheduler: str | None = None,
@@ -167,7 +171,7 @@ def _run_plan(plan: Plan, jobs: int, backend: str, scheduler: str | None, events
                                   ran=summary.get("ran", True))
                 report.outcomes.append(outcome)
                 events.done(outcome)
-            batch, elsewhere = wait_for_claims(busy)
+            batch, elsewhere = wait_for_claims(busy, say=events.waiting)
             report.elsewhere.extend(elsewhere)
             seen.update(p.run.run_id for p in elsewhere)
     except SweepAborted as err:
@@ -193,13 +197,18 @@ def remove_stale(out_dir: Path) -> None:
         claim.unlink(missing_ok=True)
 
 
-def wait_for_claims(busy: list[PlannedRun], poll_s: float | None = None) -> tuple[list[PlannedRun], list[PlannedRun]]:
+def wait_for_claims(busy: list[PlannedRun], poll_s: float | None = None,
+                    say=None) -> tuple[list[PlannedRun], list[PlannedRun]]:
     """Wait while runs of ``busy`` are claimed by live processes of this host; return
     (runs to dispatch again: their claim is gone or stale -- done by their holder, which
     the worker then sees, or left by a dead one --, runs claimed on other hosts, which
-    are not waited for)."""
+    are not waited for).  ``say(line)`` gets one line naming the waiting claims, their
+    holders and their age when the wait begins and every WAIT_REPORT_S after."""
+    from .claims import claim_age_s
+
     poll_s = CLAIM_POLL_S if poll_s is None else poll_s
     again, elsewhere, waiting = [], [], list(busy)
+    reported = None
     while waiting:
         still = []
         for p in waiting:
@@ -211,6 +220,13 @@ def wait_for_claims(busy: list[PlannedRun], poll_s: float | None = None) -> tupl
             else:
                 still.append(p)
         waiting = still
+        if waiting and say is not None and (reported is None or time.monotonic() - reported >= WAIT_REPORT_S):
+            reported = time.monotonic()
+            ages = [claim_age_s(claim_path(p.path)) for p in waiting]
+            holders = sorted({str((read_claim(claim_path(p.path)) or {}).get("pid", "?")) for p in waiting})
+            say(f"organoid: waiting for {len(waiting)} run(s) claimed by live process(es) {', '.join(holders[:5])} "
+                f"of this host (oldest claim {max(ages):.0f} s old): {claim_path(waiting[0].path).name}"
+                + (f" and {len(waiting) - 1} more" if len(waiting) > 1 else ""))
         if waiting:
             time.sleep(poll_s)
     return again, elsewhere

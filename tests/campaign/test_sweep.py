@@ -141,8 +141,9 @@ def test_failing_runs_are_recorded_while_the_others_finish(tmp_path, monkeypatch
 
 def test_resume_after_a_crash_with_partial_and_stale_files(tmp_path):
     """A truncated file under a final name, a foreign file under another run's name and a
-    temporary file of a dead writer: the first two are rerun, the third removed; a
-    temporary file of a live writer (this process) is left alone."""
+    temporary file of a dead writer: the first two are rerun (the foreign file kept as
+    <name>.foreign-1), the third removed; a temporary file of a live writer (this process)
+    is left alone."""
     path = write_sweep(tmp_path)
     out = tmp_path / "res"
     plan = plan_for(path, out)
@@ -162,10 +163,12 @@ def test_resume_after_a_crash_with_partial_and_stale_files(tmp_path):
 
     again = plan_for(path, out)
     states = [p.state for p in again.planned]
-    assert states == ["damaged", "damaged", "finished", "finished"]
+    assert states == ["damaged", "foreign", "finished", "finished"]
     assert "holds run" in again.planned[1].message
     report = sw.run_sweep(again, jobs=1)
     assert sorted(o.planned.path for o in report.outcomes if o.ran) == sorted([first, second])
+    kept = second.with_name(second.name + ".foreign-1")  # issue 38: the foreign file is kept, not overwritten
+    assert read_summary(kept)["run_id"] == third.stem
     assert not stale.exists() and live.exists()
     for p in again.planned:
         assert read_summary(p.path)["run_id"] == p.run.run_id
