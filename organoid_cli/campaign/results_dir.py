@@ -34,7 +34,7 @@ MANIFEST_FORMAT = "organoid-sweep"
 #: Statuses of a run that count as done (skipped by a rerun).
 DONE = ("finished", "converged", "unstable")
 #: Statuses reported as failures at the end of a sweep.
-FAILED = ("unstable", "error", "damaged")
+FAILED = ("unstable", "error", "damaged", "foreign")
 #: States of a run file that gives no summary: unreadable (``damaged``), held open by
 #: another process (``busy``: left alone, not rerun), or holding another run under this
 #: run's name (``foreign``: kept as runs/<id>.h5.foreign-N when the run is run).

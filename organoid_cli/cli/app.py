@@ -86,7 +86,7 @@ def run(
         raise _fail(str(err)) from None
 
     simulate_mod = importlib.import_module("organoid_cli.simulate")
-    from ..store import StoreError, write_run
+    from ..store import StoreError, write_failure, write_run
 
     rid = run_id(run_spec)
     if not quiet:
@@ -103,9 +103,20 @@ def run(
     except KeyboardInterrupt as err:  # Ctrl-C, or SIGTERM (kill, a batch system's time limit)
         how, code = _interruption(err)
         raise _fail(f"{how}; nothing written", code) from None
+    except Exception as err:  # the run raised (a shell its spec cannot make, ...): recorded, one line
+        message = " ".join(f"{type(err).__name__}: {err}".split())[:500]
+        try:
+            write_failure(output, run_spec, message)
+        except StoreError:
+            pass
+        raise _fail(f"run failed: {message} (recorded in {output})", EXIT_FAILED) from None
 
     try:
-        path = write_run(output, run_spec, result)
+        with terminate_on_sigterm():  # Ctrl-C or SIGTERM while writing: the temporary file goes
+            path = write_run(output, run_spec, result)
+    except KeyboardInterrupt as err:
+        how, code = _interruption(err)
+        raise _fail(f"{how} while writing {output}; nothing written", code) from None
     except StoreError as err:
         raise _fail(str(err), EXIT_FAILED) from None
 
@@ -248,6 +259,10 @@ def sweep(
     if foreign and not quiet:
         typer.echo(f"organoid: note: {len(foreign)} run file(s) in {output / 'runs'} belong to no run of this "
                    f"sweep (another spec, or a version that hashes specs differently); kept, not reused", err=True)
+    for state, what in (("busy", "are held open by another process: left as they are, not rerun"),
+                        ("foreign", "hold another run under this run's name: kept as <name>.foreign-N, run again")):
+        if any(p.state == state for p in plan.planned) and not quiet:
+            typer.echo(f"organoid: note: {sum(p.state == state for p in plan.planned)} run file(s) {what}", err=True)
     if dry_run:
         typer.echo(dry_run_table(plan, n_jobs))
         return

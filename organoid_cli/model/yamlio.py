@@ -6,7 +6,8 @@ lines of anchors and aliases ("billion laughs") stand for a structure of 10^9 no
 that any later copy, JSON dump or validation expands in memory.  :func:`load_yaml`
 refuses, before anything is built, a text longer than :data:`MAX_BYTES`, nesting deeper
 than :data:`MAX_DEPTH` (counted on the parser's event stream, which is iterative), an
-alias that refers to the node it is inside of, and documents that stand for more than
+alias that refers to the node it is inside of, a mapping with the same key twice, a
+value that does not convert to its type (``2026-13-45``, ``!!float abc``), and documents that stand for more than
 :data:`MAX_NODES` nodes once every alias is expanded.  No real spec comes close to any of
 these limits (the largest preset is a few kB, nested four deep).
 """
@@ -60,6 +61,7 @@ def expanded_size(node: yaml.Node, memo: dict[int, int] | None = None, open_: se
     if isinstance(node, yaml.SequenceNode):
         size = 1 + sum(expanded_size(child, memo, open_) for child in node.value)
     elif isinstance(node, yaml.MappingNode):
+        _check_unique_keys(node)
         size = 1 + sum(expanded_size(k, memo, open_) + expanded_size(v, memo, open_) for k, v in node.value)
     else:
         size = 1
@@ -68,6 +70,19 @@ def expanded_size(node: yaml.Node, memo: dict[int, int] | None = None, open_: se
         raise YamlError(f"stands for more than {MAX_NODES:,} values once its aliases are expanded")
     memo[key] = size
     return size
+
+
+def _check_unique_keys(node: yaml.MappingNode) -> None:
+    """YamlError naming the key and its line when a mapping has the same key twice (PyYAML
+    keeps the last one silently)."""
+    seen: dict[tuple[str, str], int] = {}
+    for key, _ in node.value:
+        if not isinstance(key, yaml.ScalarNode) or key.tag == "tag:yaml.org,2002:merge":
+            continue
+        line = key.start_mark.line + 1
+        if (key.tag, key.value) in seen:
+            raise YamlError(f"duplicate key {key.value!r} on line {line} (first on line {seen[key.tag, key.value]})")
+        seen[key.tag, key.value] = line
 
 
 def load_yaml(text: str) -> Any:
@@ -88,7 +103,11 @@ def load_yaml(text: str) -> Any:
             return loader.construct_document(node)
         finally:
             loader.dispose()
+    except YamlError:
+        raise
     except yaml.YAMLError as err:
         raise YamlError(f"unreadable YAML ({_first_line(err)})") from None
+    except (ValueError, TypeError, OverflowError) as err:  # a tagged or typed value that does not convert
+        raise YamlError(f"a value cannot be converted ({type(err).__name__}: {_first_line(err)})") from None
     except (RecursionError, MemoryError) as err:  # a limit above should have caught it first
         raise YamlError(f"too large to read ({type(err).__name__})") from None

@@ -14,7 +14,8 @@ from pathlib import Path
 from typing import Callable
 
 from . import ReportError, require_plotly
-from .manifest import campaign_signature, fingerprint, read_report_manifest, write_report_manifest
+from .manifest import (REPORT_MANIFEST, campaign_signature, fingerprint, has_report_manifest, read_report_manifest,
+                       write_report_manifest)
 
 #: default report directory inside a results directory
 REPORT_DIR = "report"
@@ -66,7 +67,7 @@ def build_report(results: str | Path, out: str | Path | None = None,
     """Write or update the report of ``results`` in ``out`` (default RESULTS/report).
     ReportError (one line) for a path that is not a results directory or a missing extra."""
     from ..campaign.catalog import build_results_catalog
-    from ..campaign.results_dir import MANIFEST, check_results_dir, read_manifest
+    from ..campaign.results_dir import MANIFEST, NO_SUMMARY, check_results_dir, read_manifest
     from ..model.spec import SpecError
     from ..store import StoreError, read_run
     from .assets import write_assets
@@ -83,6 +84,11 @@ def build_report(results: str | Path, out: str | Path | None = None,
     report_dir = report_dir_of(results, Path(out) if out is not None else None)
     if report_dir.exists() and not report_dir.is_dir():
         raise ReportError(f"{report_dir}: exists and is not a directory")
+    theirs = [name for name in (INDEX, REPORT_MANIFEST)
+              if (report_dir / name).exists() or (report_dir / name).is_symlink()]
+    if out is not None and theirs and not has_report_manifest(report_dir):  # -o DIR of someone else's
+        raise ReportError(f"{report_dir}: holds {' and '.join(theirs)} but no report manifest of organoid: not a "
+                          f"report directory of this tool, nothing overwritten (choose another -o)")
     report_dir.mkdir(parents=True, exist_ok=True)
     say = log or (lambda text: None)
 
@@ -96,7 +102,7 @@ def build_report(results: str | Path, out: str | Path | None = None,
     states = []
     for row in df.to_dict("records"):
         rid, status = row["run_id"], row["status"]
-        if status in ("pending", "damaged") or not isinstance(row.get("file"), str):
+        if status in ("pending", *NO_SUMMARY) or not isinstance(row.get("file"), str):
             states.append((rid, status, ""))
             continue
         path = results / row["file"]

@@ -51,7 +51,28 @@ def read_report_manifest(report_dir: Path) -> dict:
         return {}
     if not isinstance(doc, dict) or doc.get("format") != REPORT_FORMAT or doc.get("version") != REPORT_VERSION:
         return {}
+    runs = doc.get("runs")
+    # only run ids (16 hex digits) name pages: a key such as "../../x" or "/etc/x" of an
+    # edited report.json never makes a path outside the report directory
+    doc["runs"] = {rid: entry for rid, entry in runs.items() if is_run_id(rid) and isinstance(entry, dict)} \
+        if isinstance(runs, dict) else {}
+    if not isinstance(doc.get("index_signature"), str):
+        doc["index_signature"] = ""
     return doc
+
+
+def is_run_id(text) -> bool:
+    """True for a run id as model.spec.run_id makes them: 16 lowercase hex digits."""
+    return isinstance(text, str) and len(text) == 16 and all(c in "0123456789abcdef" for c in text)
+
+
+def has_report_manifest(report_dir: Path) -> bool:
+    """Whether ``report_dir`` carries a report manifest of this tool (any version)."""
+    try:
+        doc = json.loads((report_dir / REPORT_MANIFEST).read_text())
+    except (OSError, ValueError):
+        return False
+    return isinstance(doc, dict) and doc.get("format") == REPORT_FORMAT
 
 
 def write_report_manifest(report_dir: Path, runs: dict[str, dict], signature: str, results_dir: Path) -> Path:

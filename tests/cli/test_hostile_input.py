@@ -292,7 +292,8 @@ def test_set_section_merges(tiny):
 
 def test_foreign_run_file_counted_once(tmp_path):
     """Item 13: run A's file under B's name was listed twice (as A) by catalog and status;
-    it is B, damaged, for the sweep, the catalog and status alike."""
+    it is B, foreign (issue 38: kept aside when B is run, not overwritten), for the sweep,
+    the catalog and status alike."""
     from organoid_cli.campaign.results_dir import RUNS_DIR, run_path, run_state
 
     out = tmp_path / "res"
@@ -305,11 +306,11 @@ def test_foreign_run_file_counted_once(tmp_path):
     df = build_results_catalog(out)
     assert sorted(df["run_id"]) == sorted([a, b])
     row = df.set_index("run_id").loc[b]
-    assert row["status"] == "damaged" and "foreign" in row["message"]
-    assert run_state(run_path(out, b), b)[0] == "damaged"
+    assert row["status"] == "foreign" and "foreign" in row["message"]
+    assert run_state(run_path(out, b), b)[0] == "foreign"
     report = status_report(out)
     counts = dict(line.split() for line in report.splitlines()[1:3])
-    assert report.startswith(f"{out}: 2 runs") and counts == {"error": "1", "damaged": "1"}, report
+    assert report.startswith(f"{out}: 2 runs") and counts == {"error": "1", "foreign": "1"}, report
 
 
 # ------------------------------------------------------------------ 14: usage errors

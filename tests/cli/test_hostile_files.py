@@ -1,0 +1,181 @@
+"""Hostile files and hostile neighbours, round two (issue 38), at the command line: no
+file outside what a command owns is written or deleted; a crafted run file among good
+ones is reported as damaged and skipped by every command that reads it, never a
+traceback; a crafted sweep.json is not trusted; spec values that do not convert,
+duplicate keys and impossible initial shells are one line."""
+from __future__ import annotations
+
+import json
+import shutil
+
+import pytest
+from hostile_fixtures import DAMAGES, VICTIM, hostile_results, make_victim
+from test_cli import TINY, _assert_bad_input, invoke, outdir, tiny  # noqa: F401 (fixtures)
+
+#: The damage kinds in batches that fit the 12 runs of the plot fixture (2 kept good).
+BATCHES = [sorted(DAMAGES)[:7], sorted(DAMAGES)[7:]]
+
+
+def _no_traceback(res):
+    text = (res.stdout or "") + (res.stderr or "")
+    assert "Traceback" not in text and res.exception is None or isinstance(res.exception, SystemExit), text[-3000:]
+    assert VICTIM[:20].decode() not in text
+
+
+# ------------------------------------------------------------------ files outside the results
+
+
+def test_report_json_keys_never_reach_outside_the_report(plot_results, tmp_path):
+    """A runs key of ``../../x`` or an absolute path in report.json made `report` delete
+    x.html and x.vtu wherever the user could write."""
+    pytest.importorskip("plotly")
+    results = tmp_path / "res"
+    shutil.copytree(plot_results, results)
+    assert invoke("report", results).exit_code == 0
+    outside = tmp_path / "outside"
+    outside.mkdir()
+    for name in ("x.html", "x.vtu", "y.html", "y.vtu"):
+        (outside / name).write_text("keep me")
+    manifest = results / "report" / "report.json"
+    doc = json.loads(manifest.read_text())
+    doc["runs"]["../../../outside/x"] = {"sha256": "0", "size": 1, "mtime_ns": 1, "file": "runs/x.h5"}
+    doc["runs"][str(outside / "y")] = {"sha256": "0", "size": 1, "mtime_ns": 1, "file": "runs/y.h5"}
+    manifest.write_text(json.dumps(doc))
+    res = invoke("report", results)
+    assert res.exit_code == 0, res.stderr
+    assert sorted(p.name for p in outside.iterdir()) == ["x.html", "x.vtu", "y.html", "y.vtu"]
+    assert all(p.read_text() == "keep me" for p in outside.iterdir())
+
+
+def test_report_into_a_directory_of_someone_else_is_refused(plot_results, tmp_path):
+    pytest.importorskip("plotly")
+    theirs = tmp_path / "site"
+    theirs.mkdir()
+    (theirs / "index.html").write_text("their page")
+    res = invoke("report", plot_results, "-o", theirs)
+    assert res.exit_code == 2 and len(res.stderr.strip().splitlines()) == 1, res.stderr
+    assert "no report manifest" in res.stderr
+    assert (theirs / "index.html").read_text() == "their page" and sorted(p.name for p in theirs.iterdir()) == ["index.html"]
+
+
+@pytest.mark.parametrize("name", ["catalog.csv", "sweep.json"])
+def test_sweep_into_a_directory_of_someone_else_is_refused(tmp_path, name):
+    (tmp_path / "tiny.yaml").write_text(TINY)
+    sweep = tmp_path / "sweep.yaml"
+    sweep.write_text("name: s\nbase: tiny.yaml\naxes:\n  model.alpha: [1.0]\n")
+    theirs = tmp_path / "data"
+    theirs.mkdir()
+    (theirs / name).write_text("theirs\n")
+    res = invoke("sweep", sweep, "-o", theirs, "--dry-run")
+    assert res.exit_code == 2 and len(res.stderr.strip().splitlines()) == 1, res.stderr
+    assert "no sweep manifest" in res.stderr and name in res.stderr
+    assert (theirs / name).read_text() == "theirs\n" and [p.name for p in theirs.iterdir()] == [name]
+
+
+# ------------------------------------------------------------------ crafted run files
+
+
+@pytest.mark.parametrize("batch", range(len(BATCHES)))
+def test_every_reading_command_skips_and_counts_damaged_files(plot_results_raw, tmp_path, batch):
+    """Each kind of crafted file (tests/hostile_fixtures.py) among good ones: catalog,
+    status, analyze, classify, plot, export and report finish (exit 0 or 1), list the
+    file as damaged, never print a traceback or the bytes of a file outside."""
+    kinds = BATCHES[batch]
+    victim = make_victim(tmp_path / "outside")
+    results = hostile_results(plot_results_raw, tmp_path / "res", kinds, victim)
+    damaged = sorted(p for p in (results / "runs").glob("*.h5"))[2:]
+    res = invoke("catalog", results, "-q")
+    _no_traceback(res)
+    assert res.exit_code == 0, res.stderr
+    catalog = (results / "catalog.csv").read_text()
+    assert VICTIM[:20].decode() not in catalog
+    res = invoke("status", results)
+    _no_traceback(res)
+    assert res.exit_code == 0
+    res = invoke("analyze", results, "-j", "1")
+    _no_traceback(res)
+    assert res.exit_code == 1 and "failed" in res.stderr
+    res = invoke("classify", results, "-j", "1")
+    _no_traceback(res)
+    assert res.exit_code in (0, 1)
+    import pandas as pd
+
+    cat = pd.read_csv(results / "catalog.csv")
+    bad = cat[cat["file"].isin([f"runs/{p.name}" for p in damaged])]
+    # damage only /final values shows in read_run; read_summary (the catalog) sees the layout kinds
+    assert (bad["status"] == "damaged").sum() >= sum(k not in ("nan", "inf_snapshot", "index_out_of_range",
+                                                               "bad_cell_ptr") for k in kinds)
+    for path in damaged:
+        for args in (("plot", "shape", path, "-o", tmp_path / "s.png"),
+                     ("export", path, "--vtk", tmp_path / "s.vtu")):
+            res = invoke(*args)
+            _no_traceback(res)
+            assert res.exit_code in (1, 2) and len(res.stderr.strip().splitlines()) == 1, (args, res.stderr)
+    if pytest.importorskip("plotly"):
+        res = invoke("report", results)
+        _no_traceback(res)
+        assert res.exit_code == 0, res.stderr
+        for page in (results / "report").rglob("*.html"):
+            assert VICTIM[:20].decode() not in page.read_text()
+
+
+@pytest.mark.parametrize("doc", [
+    {"format": "organoid-sweep", "name": "x", "runs": [1, 2, 3]},
+    {"format": "organoid-sweep", "name": "x", "axes": 5, "runs": []},
+    {"format": "organoid-sweep", "name": ["x"], "runs": [{"run_id": "a"}]},
+    {"format": "organoid-sweep", "name": "x", "runs": [{"run_id": "a", "index": "0", "replica": 0, "seed": 0,
+                                                        "point": {}}]},
+    [1, 2],
+])
+def test_a_crafted_sweep_json_is_not_trusted(plot_results_raw, tmp_path, doc):
+    results = tmp_path / "res"
+    shutil.copytree(plot_results_raw, results)
+    (results / "sweep.json").write_text(json.dumps(doc))
+    for args in (("catalog", results, "-q"), ("status", results)):
+        res = invoke(*args)
+        _no_traceback(res)
+        assert res.exit_code == 0, res.stderr
+
+
+# ------------------------------------------------------------------ specs
+
+
+@pytest.mark.parametrize("text, needle", [
+    ("name: x\nseed: 2026-13-45\n", "cannot be converted"),
+    ("model:\n  alpha: !!float abc\n", "cannot be converted"),
+    ('seed: !!int "0xZZ"\n', "cannot be converted"),
+    ("model:\n  alpha: 1.0\n  beta: 1.0\n  alpha: 2.0\n", "duplicate key 'alpha' on line 4"),
+    ("initial:\n  min_junction: 0.5\n", "initial.min_junction"),
+])
+def test_bad_spec_values_are_one_line(tmp_path, outdir, text, needle):
+    spec = tmp_path / "bad.yaml"
+    spec.write_text(text)
+    _assert_bad_input(invoke("run", spec, "-o", outdir / "r.h5"), outdir, needle)
+
+
+def test_a_shell_the_spec_cannot_make_is_a_recorded_failure(tmp_path, outdir):
+    """position_noise = 0.2 at N_c = 21 (seed 1) turns the shell inside out: it ended in a
+    TissueInvariantError traceback; now one line, exit 1, a failure record."""
+    from organoid_cli.store import read_run
+
+    spec = tmp_path / "pn.yaml"
+    spec.write_text("name: pn\nseed: 1\nmodel:\n  n_cells: 21\n  lumen_rescaling: true\n  v_lumen: null\n"
+                    "protocol:\n  t_pre: 0.01\n  t_max: 0.01\n  dt: 1.0e-4\noutput:\n  trace_dt: 0.01\n"
+                    "initial:\n  position_noise: 0.2\n")
+    res = invoke("run", spec, "-o", outdir / "r.h5", "-q")
+    _no_traceback(res)
+    assert res.exit_code == 1 and len(res.stderr.strip().splitlines()) == 1, res.stderr
+    assert "TissueInvariantError" in res.stderr
+    assert read_run(outdir / "r.h5")["status"] == "error"
+
+
+def test_sweep_refuses_a_crafted_sweep_json(tmp_path):
+    (tmp_path / "tiny.yaml").write_text(TINY)
+    sweep = tmp_path / "sweep.yaml"
+    sweep.write_text("name: s\nbase: tiny.yaml\naxes:\n  model.alpha: [1.0]\n")
+    out = tmp_path / "res"
+    (out / "runs").mkdir(parents=True)
+    (out / "sweep.json").write_text(json.dumps({"format": "organoid-sweep", "name": "s", "runs": [{"run_id": 1}]}))
+    res = invoke("sweep", sweep, "-o", out, "--dry-run")
+    _no_traceback(res)
+    assert res.exit_code == 2 and "no sweep manifest" in res.stderr and len(res.stderr.strip().splitlines()) == 1
