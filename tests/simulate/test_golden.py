@@ -1,0 +1,147 @@
+"""Golden results: what a fixed spec and seed must give, pinned in tests/simulate/golden.json.
+
+The guarantee (docs/MODEL.md "Reproducibility"): **bit for bit on the same CPU family and
+library versions; statistically elsewhere.**  The kernels are compiled by LLVM for the
+host CPU (Numba's default target), so vector width (AVX2, AVX-512) and fused multiply-add
+change the rounding of reductions; numpy, Numba, llvmlite and Python versions change the
+generated code.  So:
+
+* where the CPU features (avx2, avx512f, fma of /proc/cpuinfo) and those four versions are
+  the recorded ones, the SHA-256 of the final state (apical, basal, cell_ptr, cell_verts
+  as little-endian bytes) of both golden runs must be the recorded one, and their final
+  energies equal to 1e-12 (relative);
+* elsewhere the deterministic k_T1 = 0 run (a relaxation to the same local minimum) must
+  end within ENERGY_RTOL of the recorded energy, and the active run (a random sequence of
+  T1s, chaotic: one differently rounded step sends it elsewhere) must only be sane:
+  finished, the same cell count, its energy within ACTIVE_RTOL.
+
+The golden runs are made in a process that loads the kernels from the warm on-disk cache
+(``organoid_cli.model.warmup.ensure_warm()`` first, the normal path of every command): a
+process that compiles the kernels itself runs different (interposed) copies of them and
+differs in the last bits (organoid_cli/kernels/__init__.py).  Regenerate (after a change
+of the kernels, or on purpose on a new reference machine) with::
+
+    PYTHONPATH=. python tests/simulate/test_golden.py --regenerate
+"""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+GOLDEN = Path(__file__).with_name("golden.json")
+ROOT = Path(__file__).resolve().parents[2]
+#: relative tolerance of the k_T1 = 0 energy on another CPU family or library version
+ENERGY_RTOL = 1e-6
+#: relative tolerance of the active run's energy there (sanity only)
+ACTIVE_RTOL = 0.05
+#: the two golden runs: N_c = 100, 20,000 steps of dt = 1e-4 (t_pre 0.2 + t_max 1.8)
+BASE = ["model.n_cells=100", "protocol.t_pre=0.2", "protocol.t_max=1.8", "protocol.dt=1e-4",
+        "protocol.stop_when_converged=false", "output.trace_dt=0.1", "output.snapshot_dt=null", "seed=3"]
+RUNS = {"active": BASE + ["activity.profile=constant", "activity.k_t1=200"],
+        "passive": BASE + ["activity.profile=none", "activity.k_t1=0"]}
+CPU_FLAGS = ("avx2", "avx512f", "fma")
+
+
+def environment() -> dict:
+    """The CPU features and library versions a result depends on."""
+    import llvmlite
+    import numba
+    import numpy
+
+    flags: set[str] = set()
+    model = ""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("flags") and not flags:
+                flags = set(line.split(":", 1)[1].split())
+            elif line.startswith("model name") and not model:
+                model = line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return {"cpu_flags": {f: f in flags for f in CPU_FLAGS}, "cpu_model": model,
+            "versions": {"numpy": numpy.__version__, "numba": numba.__version__,
+                         "llvmlite": llvmlite.__version__, "python": sys.version.split()[0]}}
+
+
+def golden_runs() -> dict:
+    """Run both golden runs in this process (after ensure_warm) and return their results."""
+    import hashlib
+
+    import numpy as np
+
+    from organoid_cli.model.spec import load_spec, run_id
+    from organoid_cli.model.warmup import ensure_warm
+    from organoid_cli.simulate import simulate
+
+    ensure_warm()
+    out = {}
+    for name, overrides in RUNS.items():
+        spec = load_spec(ROOT / "configs" / "demo.yaml", overrides)
+        res = simulate(spec)
+        h = hashlib.sha256()
+        for arr, dtype in ((res.apical, "<f8"), (res.basal, "<f8"), (res.cell_ptr, "<i8"), (res.cell_verts, "<i8")):
+            h.update(np.ascontiguousarray(arr, dtype=dtype).tobytes())
+        out[name] = {"run_id": run_id(spec), "status": res.status, "steps": int(res.steps),
+                     "n_cells": int(len(res.cell_ptr) - 1), "sha256": h.hexdigest(),
+                     "energy": float(res.trace["energy"][-1]), "t1": int(res.trace["t1_active"][-1])
+                     if "t1_active" in res.trace else None}
+    return out
+
+
+def _fresh_process_runs() -> dict:
+    proc = subprocess.run([sys.executable, __file__, "--print"], capture_output=True, text=True, cwd=ROOT,
+                          timeout=1200)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+@pytest.mark.slow
+def test_golden_results():
+    """Bit for bit where the CPU features and versions are the recorded ones; statistically
+    elsewhere (see the module docstring)."""
+    golden = json.loads(GOLDEN.read_text())
+    got = _fresh_process_runs()
+    for name in RUNS:
+        assert got[name]["run_id"] == golden["runs"][name]["run_id"], "the golden specs changed: regenerate"
+    env = environment()
+    same = env["cpu_flags"] == golden["environment"]["cpu_flags"] and \
+        env["versions"] == golden["environment"]["versions"]
+    if same:
+        for name in RUNS:
+            want, have = golden["runs"][name], got[name]
+            assert have["sha256"] == want["sha256"], (name, have, want)
+            assert have["energy"] == pytest.approx(want["energy"], rel=1e-12, abs=0)
+            assert (have["steps"], have["n_cells"], have["status"]) == (want["steps"], want["n_cells"], want["status"])
+    else:
+        want, have = golden["runs"]["passive"], got["passive"]
+        assert have["status"] == want["status"] and have["energy"] == pytest.approx(want["energy"], rel=ENERGY_RTOL)
+        want, have = golden["runs"]["active"], got["active"]
+        assert have["status"] == want["status"] and have["n_cells"] == want["n_cells"]
+        assert have["energy"] == pytest.approx(want["energy"], rel=ACTIVE_RTOL)
+
+
+def test_golden_file_records_its_environment():
+    golden = json.loads(GOLDEN.read_text())
+    env = golden["environment"]
+    assert set(env["cpu_flags"]) == set(CPU_FLAGS) and set(env["versions"]) == {"numpy", "numba", "llvmlite",
+                                                                               "python"}
+    for run in golden["runs"].values():
+        assert len(run["sha256"]) == 64 and run["steps"] == 20_000 and run["status"] == "finished"
+
+
+if __name__ == "__main__":
+    if "--print" in sys.argv:
+        print(json.dumps(golden_runs()))
+    elif "--regenerate" in sys.argv:
+        runs = golden_runs()
+        GOLDEN.write_text(json.dumps({"environment": environment(), "runs": runs,
+                                      "note": "made by: PYTHONPATH=. python tests/simulate/test_golden.py "
+                                              "--regenerate (kernels loaded from the warm cache)"},
+                                     indent=1, sort_keys=True) + "\n")
+        print(f"wrote {GOLDEN}")
+    else:
+        sys.exit(f"usage: {sys.argv[0]} --regenerate | --print")
