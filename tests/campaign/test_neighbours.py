@@ -14,6 +14,7 @@ import time
 from pathlib import Path
 
 import pandas as pd
+import pytest
 
 from organoid_cli.campaign import catalog as catalog_mod
 from organoid_cli.campaign.claims import claim_path, is_stale, process_start, read_claim, take_claim
@@ -130,3 +131,53 @@ def test_concurrent_catalog_rebuilds_never_leave_a_finished_run_pending(plot_res
     a.join()
     cat = pd.read_csv(results / "catalog.csv")
     assert cat.loc[cat["run_id"] == last.stem, "status"].tolist() == ["finished"]
+
+
+def _children(pid: int) -> list[int]:
+    try:
+        return [int(c) for c in Path(f"/proc/{pid}/task/{pid}/children").read_text().split()]
+    except OSError:
+        return []
+
+
+def _alive(pid: int) -> bool:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+@pytest.mark.slow
+def test_sigkill_of_a_sweep_ends_its_loky_workers(tmp_path):
+    """`sweep --jobs 2` killed with SIGKILL (the parent only): its loky workers ran on for
+    45 s and more; now they end within seconds."""
+    (tmp_path / "sweep.yaml").write_text(
+        "name: k\nbase:\n  name: k\n  model: {n_cells: 32, lumen_rescaling: true, v_lumen: null}\n"
+        "  protocol: {t_pre: 0.1, t_max: 30.0, dt: 1.0e-4}\n  output: {trace_dt: 1.0}\n"
+        "axes:\n  model.alpha: [0.9, 1.1]\n")
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[2])}
+    sweep = subprocess.Popen([sys.executable, "-m", "organoid_cli.cli", "sweep", str(tmp_path / "sweep.yaml"), "-o",
+                              str(tmp_path / "res"), "--jobs", "2", "--quiet"], env=env,
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    workers: list[int] = []
+    try:
+        deadline = time.monotonic() + 180
+        while time.monotonic() < deadline and len(list((tmp_path / "res" / "runs").glob(".*.claim"))) < 2:
+            time.sleep(0.2)
+        workers = [c for c in _children(sweep.pid) if "loky" in Path(f"/proc/{c}/cmdline").read_text()
+                   and "resource_tracker" not in Path(f"/proc/{c}/cmdline").read_text()]
+        assert len(workers) >= 2, workers
+        sweep.send_signal(signal.SIGKILL)
+        sweep.wait()
+        deadline = time.monotonic() + 15
+        while time.monotonic() < deadline and any(_alive(w) for w in workers):
+            time.sleep(0.2)
+        assert not any(_alive(w) for w in workers), "loky workers outlived their sweep by 15 s"
+    finally:
+        for w in workers:
+            try:
+                os.kill(w, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+        if sweep.poll() is None:
+            sweep.kill()
