@@ -18,11 +18,13 @@ used it).
 The ``--bumps`` form (issue 39, "localized buds on the initial topology") instead pushes
 COUNT localized outward bumps into the shell, centred on the first COUNT five-fold cells
 (by cell index; a Thomson shell has 12): apical vertex j and basal vertex j are both
-translated outward along the radial direction of their midpoint by
-sum_b HEIGHT exp(-s_jb^2 / (2 w^2)), s_jb the great-circle distance on the midplane
-sphere from bump b's centre and w = WIDTH times the mean cell spacing
+translated along the radial direction of their midpoint by d_j - mean(d), with
+d_j = sum_b HEIGHT exp(-s_jb^2 / (2 w^2)), s_jb the great-circle distance on the
+midplane sphere from bump b's centre and w = WIDTH / 2 times the mean cell spacing
 sqrt(4 pi R^2 / N_c), R the midplane radius. HEIGHT is in V_cell^(1/3) (about one cell
-height at 0.5-1), WIDTH in cell spacings; the shell keeps its thickness and topology.
+height at 0.5-1), WIDTH the bump's full width in cell spacings (2-3 cells); removing the
+mean displacement keeps the enclosed volumes to first order (the bumps go out, the rest
+of the shell a little in), and the shell keeps its thickness and topology.
 
 The last form prints, for the first snapshot and the final shape of each run file, the
 distribution of the junction length l = (l_apical + l_basal)/2 (what the passive T1
@@ -71,8 +73,9 @@ def bump_field(directions: np.ndarray, centres: np.ndarray, radius: float, heigh
 
 
 def push_bumps(tissue, height: float, width_cells: float, count: int) -> np.ndarray:
-    """Translate apical and basal vertex j outward by :func:`bump_field` on the first
-    ``count`` five-fold cells, in place; returns the indices of the cells bumped."""
+    """Translate apical and basal vertex j along its radial direction by :func:`bump_field`
+    on the first ``count`` five-fold cells (sigma = width_cells / 2 cell spacings) minus
+    its mean over the vertices, in place; returns the indices of the cells bumped."""
     n = tissue.n_verts
     mid = 0.5 * (tissue.pos[:n] + tissue.pos[n:])
     centre = mid.mean(axis=0)
@@ -85,7 +88,8 @@ def push_bumps(tissue, height: float, width_cells: float, count: int) -> np.ndar
     cell_dirs = np.array([rel[tissue.rings[c, :5]].mean(axis=0) for c in fivefold])
     cell_dirs /= np.linalg.norm(cell_dirs, axis=1)[:, None]
     spacing = np.sqrt(4.0 * np.pi * radius ** 2 / tissue.n_cells)
-    dz = bump_field(directions, cell_dirs, radius, height, width_cells * spacing)
+    dz = bump_field(directions, cell_dirs, radius, height, 0.5 * width_cells * spacing)
+    dz -= dz.mean()
     for rows in (slice(0, n), slice(n, 2 * n)):
         tissue.pos[rows] += dz[:, None] * directions
     return fivefold

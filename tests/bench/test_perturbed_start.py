@@ -57,7 +57,7 @@ def test_bumps_push_both_layers_out_on_the_five_fold_cells_and_keep_the_topology
     tissue = Tissue.from_csr(*organoid_cli.spherical_shell(100, v_lumen=10.0))
     before = tissue.pos.copy()
     n = tissue.n_verts
-    cells = perturbed_start.push_bumps(tissue, 0.8, 0.7, 6)
+    cells = perturbed_start.push_bumps(tissue, 0.8, 1.4, 6)
     check_invariants(tissue, check_volumes=False)
     assert len(cells) == 6 and np.all(tissue.n_sides[cells] == 5)
     move = tissue.pos - before
@@ -66,11 +66,12 @@ def test_bumps_push_both_layers_out_on_the_five_fold_cells_and_keep_the_topology
     radial = (0.5 * (before[:n] + before[n:])) - centre
     radial /= np.linalg.norm(radial, axis=1)[:, None]
     out = np.einsum("ij,ij->i", move[:n], radial)
-    assert np.allclose(np.linalg.norm(move[:n], axis=1), out)  # purely outward
+    assert np.allclose(np.linalg.norm(move[:n], axis=1), np.abs(out))  # purely radial
+    assert abs(out.mean()) < 1e-12  # no net inflation: the mean displacement is removed
     ring = tissue.rings[cells[0], :5]
-    assert out[ring].min() > 0.5 * 0.8  # near a bump centre: close to its height
-    far = out < 1e-2 * 0.8
-    assert far.sum() > n // 3  # the shell away from six narrow bumps barely moves
+    assert out[ring].mean() > 0.4 * 0.8 and out[ring].mean() > 3 * out.mean() + 0.1  # near a bump centre: high
+    far = out < 0
+    assert far.sum() > n // 3 and out.min() > -0.2 * 0.8  # the rest moves a little inward
 
 
 def test_bump_field_is_a_sum_of_gaussians_in_great_circle_distance():
