@@ -26,9 +26,10 @@ height at 0.5-1), WIDTH the bump's full width in cell spacings (2-3 cells); remo
 mean displacement keeps the enclosed volumes to first order (the bumps go out, the rest
 of the shell a little in), and the shell keeps its thickness and topology.
 
-The last form prints, for the first snapshot and the final shape of each run file, the
-distribution of the junction length l = (l_apical + l_basal)/2 (what the passive T1
-threshold dl tests) and the census of cells by number of sides.
+The last form prints, for the first snapshot (when stored) and the final shape of each
+run file, the distribution of the junction length l = (l_apical + l_basal)/2 (what the
+passive T1 threshold dl tests), the census of cells by number of sides, and the
+percentiles of the apical and basal edge lengths with the counts below 0.05 and 0.01.
 """
 from __future__ import annotations
 
@@ -101,7 +102,7 @@ def junction_report(path: str) -> None:
     from organoid_cli.model.tissue import Tissue
 
     with h5py.File(path, "r") as f:
-        for key in ("snapshots/0000", "final"):
+        for key in [k for k in ("snapshots/0000", "final") if k in f]:
             g = f[key]
             t = Tissue.from_csr(g["apical"][()], g["basal"][()], g["cell_ptr"][()], g["cell_verts"][()])
             length = junction_lengths(t)  # l = (l_apical + l_basal)/2, what t1.length "mean" tests
@@ -111,6 +112,13 @@ def junction_report(path: str) -> None:
             print(f"{path} {key}: {length.size} junctions, l min {q[0]:.3f}, 1 % {q[1]:.3f}, 5 % {q[2]:.3f}, "
                   f"median {q[3]:.3f}; {(length < 0.15).sum()} below 0.15, {(length < 0.3).sum()} below 0.3; "
                   f"cells with 4..8 sides {sides}")
+            n = t.n_verts
+            j, k = t.junctions[:, 0], t.junctions[:, 1]
+            for layer, rows in (("apical", 0), ("basal", n)):
+                edge = np.linalg.norm(t.pos[j + rows] - t.pos[k + rows], axis=1)
+                p5, p50, p95 = np.percentile(edge, [5, 50, 95])
+                print(f"  {layer} edges: 5 % {p5:.3f}, median {p50:.3f}, 95 % {p95:.3f}; "
+                      f"{(edge < 0.05).sum()} below 0.05, {(edge < 0.01).sum()} below 0.01")
 
 
 def main(argv: list[str]) -> None:

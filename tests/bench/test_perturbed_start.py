@@ -81,3 +81,25 @@ def test_bump_field_is_a_sum_of_gaussians_in_great_circle_distance():
     assert f[0] == 0.5
     assert np.isclose(f[1], 0.5 * np.exp(-0.5 * (0.2 / 0.3) ** 2))
     assert f[2] < 1e-12
+
+
+def test_junction_report_gives_the_edge_lengths_of_both_layers(tmp_path, capsys):
+    """--junctions on a run file with only /final: the mean-length line, then one line per
+    layer whose median is the median of that layer's junction edges."""
+    import h5py
+
+    apical, basal, cell_ptr, cell_verts = organoid_cli.spherical_shell(60, v_lumen=10.0)
+    path = tmp_path / "run.h5"
+    with h5py.File(path, "w") as f:
+        g = f.create_group("final")
+        for name, arr in (("apical", apical), ("basal", basal), ("cell_ptr", cell_ptr), ("cell_verts", cell_verts)):
+            g[name] = arr
+    perturbed_start.junction_report(str(path))
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert len(lines) == 3 and " final: " in lines[0]
+    t = Tissue.from_csr(apical, basal, cell_ptr, cell_verts)
+    j, k = t.junctions[:, 0], t.junctions[:, 1]
+    for line, rows in ((lines[1], 0), (lines[2], t.n_verts)):
+        median = np.median(np.linalg.norm(t.pos[j + rows] - t.pos[k + rows], axis=1))
+        assert f"median {median:.3f}" in line
+    assert lines[1].lstrip().startswith("apical") and lines[2].lstrip().startswith("basal")
