@@ -23,7 +23,6 @@ import datetime as _dt
 import io
 import json
 import os
-import secrets
 from pathlib import Path
 from typing import Any
 
@@ -31,6 +30,8 @@ import h5py
 import numpy as np
 
 from ._version import full_version
+from .atomic import (TEMP_MARK, first_line, fsync_path, local_writer_dead, stale_temp_files,  # noqa: F401
+                     temp_path_for, this_host, write_bytes, write_error)
 from .model import protocol as _protocol
 from .model import spec as _spec
 
@@ -182,99 +183,6 @@ def _prepare(result) -> tuple[dict, dict, list]:
     return final, trace, snapshots
 
 
-def fsync_path(path: Path) -> None:
-    """Best-effort durability: flush a file (or a directory entry) to the disk."""
-    try:
-        fd = os.open(path, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
-
-
-#: Temporary names: ``.<name>.tmp-<host>-<pid>-<random>`` (host and pid tell a
-#: left-over of a killed writer from a file another process is still writing).
-TEMP_MARK = ".tmp-"
-
-
-def this_host() -> str:
-    """This machine's name as written into temporary and claim file names (no '-')."""
-    import socket
-
-    return socket.gethostname().replace("-", "_") or "host"
-
-
-def local_writer_dead(host: str, pid: Any) -> bool:
-    """True when a writer recorded as (host, pid) is a process of this host that no longer
-    exists; False for a live process, a process of another host (it cannot be checked
-    from here) or an unreadable pid."""
-    if host != this_host() or not str(pid).isdigit() or int(pid) <= 0:
-        return False
-    try:
-        os.kill(int(pid), 0)
-    except ProcessLookupError:
-        return True
-    except PermissionError:  # alive, owned by someone else
-        pass
-    return False
-
-
-def _write_bytes(path: Path, data: bytes) -> None:
-    with open(path, "wb") as fh:  # the reserved temporary file: written, flushed to the disk
-        fh.write(data)
-        fh.flush()
-        os.fsync(fh.fileno())
-
-
-def write_error(err: OSError) -> str:
-    """The reason of a failed write in a few words: "disk full" for a full file system or
-    a file-size limit (ENOSPC, EDQUOT, EFBIG -- also when HDF5 reports it in its own
-    words), else the system's message."""
-    import errno
-
-    words = ("No space left", "File too large", "Disk quota", "write failed")
-    if getattr(err, "errno", None) in (errno.ENOSPC, errno.EDQUOT, errno.EFBIG) or any(w in str(err) for w in words):
-        return "disk full"
-    return err.strerror or _first_line(err)
-
-
-def temp_path_for(path: str | Path, suffix: str = "") -> Path:
-    """Reserve the temporary name a file is written under before it is renamed to ``path``.
-
-    The name (``.<name>.tmp-<host>-<pid>-<16 random hex digits><suffix>``) is created here,
-    empty, with O_CREAT | O_EXCL | O_NOFOLLOW: a name that already exists -- a planted
-    symbolic link, a file of another writer -- is never opened, so a writer never writes
-    through a link to a file outside its directory.  The caller writes the reserved file
-    (truncating it) and renames it into place, or unlinks it on failure.  OSError when the
-    directory is not writable."""
-    path = Path(path)
-    flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_CLOEXEC", 0)
-    for _ in range(32):
-        tmp = path.with_name(f".{path.name}{TEMP_MARK}{this_host()}-{os.getpid()}-{secrets.token_hex(8)}{suffix}")
-        try:
-            fd = os.open(tmp, flags, 0o666)
-        except FileExistsError:
-            continue
-        os.close(fd)
-        return tmp
-    raise FileExistsError(f"{path}: no free temporary name")  # pragma: no cover - 2^64 names
-
-
-def stale_temp_files(directory: str | Path) -> list[Path]:
-    """Temporary files in ``directory`` left by a writer that died: written on this host by
-    a process that no longer exists.  Files of live writers, or of other hosts, are kept."""
-    stale = []
-    for tmp in Path(directory).glob(f".*{TEMP_MARK}*"):
-        owner = tmp.name.rsplit(TEMP_MARK, 1)[1].split("-")
-        if len(owner) == 3 and local_writer_dead(owner[0], owner[1]):
-            stale.append(tmp)
-    return sorted(stale)
-
-
 def write_run(path: str | Path, spec, result) -> Path:
     """Write one run (a RunSpec and its SimulationResult) to ``path`` atomically.
 
@@ -316,7 +224,7 @@ def _write_atomically(path: Path, fill) -> Path:
         image = io.BytesIO()
         with h5py.File(image, "w", track_order=True) as f:
             fill(f)
-        _write_bytes(tmp, image.getvalue())
+        write_bytes(tmp, image.getvalue())
         os.replace(tmp, path)
     except BaseException as err:
         if tmp is not None:
@@ -369,7 +277,7 @@ def write_analysis(path: str | Path, sections: dict[str, dict[str, Any]]) -> Pat
                 if name in group:
                     del group[name]
                 _write_tree(group.create_group(name, track_order=True), tree)
-        _write_bytes(tmp, image.getvalue())
+        write_bytes(tmp, image.getvalue())
         os.replace(tmp, path)
     except BaseException as err:
         if tmp is not None:
@@ -398,10 +306,6 @@ class StoreBusy(StoreError):
     """A run file another process holds open for writing (HDF5 file lock): not damaged."""
 
 
-def _first_line(err: BaseException) -> str:
-    return str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
-
-
 def _open(path: Path) -> h5py.File:
     if not path.is_file():
         raise StoreError(f"{path}: no such run file")
@@ -410,14 +314,14 @@ def _open(path: Path) -> h5py.File:
     except OSError as err:
         if "unable to lock file" in str(err) or getattr(err, "errno", None) in (11, 35):
             raise StoreBusy(f"{path}: busy (held open by another process); left as it is") from None
-        raise StoreError(f"{path}: not a readable HDF5 file ({_first_line(err)})") from None
+        raise StoreError(f"{path}: not a readable HDF5 file ({first_line(err)})") from None
 
 
 def _attrs(f: h5py.File, path: Path) -> dict[str, Any]:
     try:
         raw = {k: _decode(v) for k, v in f.attrs.items()}
     except (OSError, KeyError, RuntimeError, ValueError, TypeError) as err:
-        raise StoreError(f"{path}: damaged run file (attributes unreadable: {_first_line(err)})") from None
+        raise StoreError(f"{path}: damaged run file (attributes unreadable: {first_line(err)})") from None
     if raw.get("format") != FORMAT:
         raise StoreError(f"{path}: not an organoid run file (no format={FORMAT!r} attribute)")
     missing = [k for k in REQUIRED_ATTRS if k not in raw]
@@ -561,7 +465,7 @@ def _checked(path: Path, read) -> dict[str, Any]:
         except StoreError:
             raise
         except (OSError, KeyError, RuntimeError, ValueError, TypeError, IndexError, RecursionError) as err:
-            raise StoreError(f"{path}: damaged run file ({_first_line(err)})") from None
+            raise StoreError(f"{path}: damaged run file ({first_line(err)})") from None
     run["path"] = str(path)
     return run
 

@@ -17,7 +17,7 @@ PKG = Path(organoid_cli.__file__).resolve().parent
 #: the stages of the flow, in order; a module belongs to the first prefix it matches
 #: (``organoid_cli.<prefix>``), the package root being the public API on top
 STAGES = (
-    ("_version", 0),
+    ("_version", 0), ("atomic", 0),
     ("kernels", 1),
     ("model", 2),
     ("simulate", 3), ("warm_runs", 3), ("bench", 3),

@@ -38,7 +38,7 @@ catalog_app = typer.Typer(
     cls=DefaultCommandGroup,
     no_args_is_help=True,
     help="Catalogs: rebuild a results directory's catalog.csv (build), or merge catalogs (merge). "
-         "`organoid catalog results/NAME` (the form before merge) is `organoid catalog build results/NAME`.",
+         "`organoid catalog RESULTS` (the form before merge) is `organoid catalog build RESULTS`.",
 )
 
 

@@ -17,7 +17,7 @@ from typing import Any, Literal, Optional
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from .yamlio import MAX_BYTES as MAX_YAML_CHARS
-from .yamlio import YamlError, load_yaml
+from .yamlio import YamlError, load_yaml, moved_preset  # noqa: F401 (moved_preset: re-exported)
 
 #: Largest seed (seed, initial.shell_seed, sweep_seed): run files store it as int64.
 MAX_SEED = 2**63 - 1
@@ -508,27 +508,6 @@ def spec_from_dict(data: Any, overrides: list[str] | None = None) -> RunSpec:
 
 #: The folders of ``configs/`` by purpose (paper presets, internal studies, examples); a
 #: file of the flat ``configs/`` of 0.1 is found in one of them (:func:`moved_preset`).
-CONFIG_FOLDERS = ("paper", "studies", "examples")
-
-
-def moved_preset(path: str | Path) -> Path:
-    """``path``, or, for a missing ``configs/NAME.yaml`` of the flat layout of 0.1, the file's
-    new place ``configs/{paper,studies,examples}/NAME.yaml``, with a one-line note on
-    stderr naming it (the old names keep working for one release)."""
-    path = Path(path)
-    if path.exists() or path.parent.name != "configs":
-        return path
-    for folder in CONFIG_FOLDERS:
-        moved = path.parent / folder / path.name
-        if moved.is_file():
-            import sys
-
-            print(f"organoid: note: {path} has moved to {moved}; the old name goes in the next release",
-                  file=sys.stderr)
-            return moved
-    return path
-
-
 def read_yaml(path: str | Path, what: str = "spec") -> Any:
     """Parsed YAML of ``path``; SpecError (one line) if it is missing or unreadable."""
     path = Path(path)

@@ -13,6 +13,7 @@ these limits (the largest preset is a few kB, nested four deep).
 """
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import yaml
@@ -116,3 +117,25 @@ def load_yaml(text: str) -> Any:
         raise YamlError(f"a value cannot be converted ({type(err).__name__}: {_first_line(err)})") from None
     except (RecursionError, MemoryError) as err:  # a limit above should have caught it first
         raise YamlError(f"too large to read ({type(err).__name__})") from None
+
+
+#: the folders of configs/ by purpose (paper presets, studies, examples)
+CONFIG_FOLDERS = ("paper", "studies", "examples")
+
+
+def moved_preset(path: str | Path) -> Path:
+    """``path``, or, for a missing ``configs/NAME.yaml`` of the flat layout of 0.1, the file's
+    new place ``configs/{paper,studies,examples}/NAME.yaml``, with a one-line note on
+    stderr naming it (the old names keep working for one release)."""
+    path = Path(path)
+    if path.exists() or path.parent.name != "configs":
+        return path
+    for folder in CONFIG_FOLDERS:
+        moved = path.parent / folder / path.name
+        if moved.is_file():
+            import sys
+
+            print(f"organoid: note: {path} has moved to {moved}; the old name goes in the next release",
+                  file=sys.stderr)
+            return moved
+    return path

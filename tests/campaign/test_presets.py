@@ -41,6 +41,7 @@ RUN_COUNTS = {
     "grid_k0_nc300": 6,
     "fig1e_refined": sum(1 for i in range(13) for j in range(13) if i + j <= 12),  # 0.1 + 0.2 i, level 0
     "fig1e_fast": sum(1 for i in range(13) for j in range(13) if i + j <= 12),  # the same level 0
+    "fig1f_fast": sum(1 for i in range(13) for j in range(13) if i + j <= 12),  # fig1e_fast's level 0, active
     "fig1e_coarse": sum(1 for i in range(7) for j in range(7) if i + j <= 6),  # 0.1 + 0.4 i, level 0
     "dt_study_nc100": 4 * 2 * 5,  # Fig. 1d points x (Euler 1e-4, lumen-implicit 5e-4) x seeds 1-5
     "dt_study_nc300": 4 * 2 * 5,
@@ -121,9 +122,9 @@ def test_preset_runs_are_distinct_labelled_and_on_whole_steps(name):
         assert r.spec.name == name  # run files say which campaign they belong to
         dt = r.spec.protocol.dt
         # the paper's explicit step everywhere, except the larger steps of the time-step
-        # study, of the cheap fig1e and Supp. Fig. 4b and of the demo
+        # study, of the cheap fig1e, fig1f and Supp. Fig. 4b and of the demo
         assert (dt, r.spec.protocol.integrator) == (1e-4, "euler") or (
-            name.startswith(("dt_study", "fig1e_fast", "suppfig4b_fast", "demo_sweep")) and (dt, r.spec.protocol.integrator) == (5e-4, "lumen_implicit"))
+            name.startswith(("dt_study", "fig1e_fast", "fig1f_fast", "suppfig4b_fast", "demo_sweep")) and (dt, r.spec.protocol.integrator) == (5e-4, "lumen_implicit"))
         for value in (r.spec.protocol.t_pre, r.spec.protocol.t_max, r.spec.output.trace_dt,
                       r.spec.output.snapshot_dt or dt):
             assert abs(value / dt - round(value / dt)) < 1e-6

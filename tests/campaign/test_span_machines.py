@@ -23,7 +23,7 @@ ORGANOID = [sys.executable, "-m", "organoid_cli.cli"]
 
 SWEEP = {
     "name": "span",
-    "base": str(ROOT / "configs" / "demo.yaml"),
+    "base": str(ROOT / "configs" / "examples" / "demo.yaml"),
     "set": {"protocol.t_pre": 0.2, "protocol.t_max": 0.6, "output.snapshot_dt": None, "output.trace_dt": 0.2,
             "activity.profile": "linear", "activity.k_t1": 100.0},
     "axes": {"model.alpha": [0.7, 1.2], "model.beta": [0.5, 1.2]},

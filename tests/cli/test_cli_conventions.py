@@ -73,9 +73,9 @@ def test_metavars_are_consistent():
         assert "results/NAME" not in out
 
 
-@pytest.mark.parametrize("command", ["run", "sweep", "analyze", "classify", "catalog", "status", "report"])
+@pytest.mark.parametrize("command", ["run", "sweep", "analyze", "classify", "catalog build", "status", "report"])
 def test_quiet_where_progress_is_printed(command):
-    assert "-q, --quiet" in invoke(command, "-h").stdout
+    assert "-q, --quiet" in invoke(*command.split(), "-h").stdout
 
 
 @pytest.mark.parametrize("command", ["run", "sweep", "plot", "export", "report"])

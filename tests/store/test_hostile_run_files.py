@@ -17,7 +17,7 @@ import h5py
 import pytest
 from hostile_fixtures import DAMAGES, VICTIM, damage_file, make_victim
 
-from organoid_cli import store
+from organoid_cli import atomic, store
 from organoid_cli.campaign.results_dir import needs_run, read_run_file, write_text_atomically
 from organoid_cli.store import StoreError, read_run, read_summary
 
@@ -95,7 +95,7 @@ def test_temporary_names_never_follow_a_planted_link(tmp_path, monkeypatch):
     name it would use is skipped, its target untouched, for every atomic write."""
     victim = make_victim(tmp_path / "outside")
     tokens = iter(["0" * 16, "1" * 16, "2" * 16, "3" * 16])
-    monkeypatch.setattr(store.secrets, "token_hex", lambda n: next(tokens))
+    monkeypatch.setattr(atomic.secrets, "token_hex", lambda n: next(tokens))
     target = tmp_path / "catalog.csv"
     planted = target.with_name(f".catalog.csv{store.TEMP_MARK}{store.this_host()}-{os.getpid()}-{'0' * 16}")
     planted.symlink_to(victim)
@@ -105,17 +105,21 @@ def test_temporary_names_never_follow_a_planted_link(tmp_path, monkeypatch):
 
 
 def test_plotly_asset_never_written_through_a_planted_link(tmp_path):
-    """report/assets used the fixed name .plotly.min.js.tmp: a link there overwrote its target."""
+    """report/assets used the fixed name .plotly.min.js.tmp: a link there overwrote its target.
+    Links planted at the old and the new asset's temporary names, and at the old
+    uncompressed copy (which write_assets removes), all leave their targets alone."""
     pytest.importorskip("plotly")
-    from organoid_cli.report.assets import PLOTLY_NAME, write_assets
+    from organoid_cli.report.assets import LOADER_NAME, PLOTLY_GZ_NAME, PLOTLY_NAME, write_assets
 
     victim = make_victim(tmp_path / "outside")
     assets = tmp_path / "report" / "assets"
     assets.mkdir(parents=True)
-    (assets / f".{PLOTLY_NAME}.tmp").symlink_to(victim)
+    for name in (f".{PLOTLY_NAME}.tmp", f".{PLOTLY_GZ_NAME}.tmp", f".{LOADER_NAME}.tmp", PLOTLY_NAME):
+        (assets / name).symlink_to(victim)
     write_assets(tmp_path / "report")
     assert victim.read_bytes() == VICTIM
-    assert (assets / PLOTLY_NAME).stat().st_size > 1_000_000
+    assert (assets / PLOTLY_GZ_NAME).stat().st_size > 1_000_000 and (assets / LOADER_NAME).is_file()
+    assert not (assets / PLOTLY_NAME).exists()
 
 
 def test_temporary_names_are_unpredictable(tmp_path):
