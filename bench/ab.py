@@ -1,7 +1,7 @@
 """Step rate of several versions of the kernels, timed in the same sitting.
 
     python bench/ab.py [--rounds 8] [--nc 300] [--steps 2000] [--repeats 9] [--k-t1 200]
-                       [--json] REV [REV ...]
+                       [--integrator lumen_implicit] [--dt 5e-4] [--json] REV [REV ...]
 
 Each REV is a git revision of this repository (a commit, a tag, ``HEAD~3``) or ``.`` for
 the working tree as it is.  A revision is checked out once into its own git worktree
@@ -17,8 +17,10 @@ finds its kernels already compiled in the worktree's ``__pycache__``).  Then:
 
 Printed per version and row (no T1s; with ``--k-t1`` also the row with passive and
 active T1s): the median over the rounds of the per-process median us/step, its range,
-the best process, steps/s of the median, and against the first version the median of
-the per-round ratios and the ratio of the best processes.  The machine is shared and
+the best process, steps/s of the median, the median T1 events per 1000 steps, and
+against the first version the median of the per-round ratios and the ratio of the best
+processes.  ``--integrator`` and ``--dt`` are handed to every ``organoid bench`` (the
+time-step scheme and step; by default the bench's own, Euler at 1e-4).  The machine is shared and
 noisy: compare medians of several rounds, never single processes.
 """
 from __future__ import annotations
@@ -76,13 +78,25 @@ def checkout(rev: str, worktrees: Path) -> tuple[str, Path]:
     return label, tree
 
 
-def bench_once(tree: Path, nc: int, steps: int, repeats: int, k_t1: float) -> list[dict]:
-    """One ``organoid bench --json`` process of the version in ``tree`` (its own package
-    first on the path); returns its rows."""
+def bench_command(nc: int, steps: int, repeats: int, k_t1: float, integrator: str | None = None,
+                  dt: float | None = None) -> list[str]:
+    """The ``organoid bench --json`` command line of one timed process."""
     cmd = [sys.executable, "-m", "organoid_cli.cli", "bench", "--nc", str(nc), "--steps", str(steps),
            "--repeats", str(repeats), "--json"]
     if k_t1 > 0:
         cmd += ["--k-t1", repr(k_t1)]
+    if integrator is not None:
+        cmd += ["--integrator", integrator]
+    if dt is not None:
+        cmd += ["--dt", repr(dt)]
+    return cmd
+
+
+def bench_once(tree: Path, nc: int, steps: int, repeats: int, k_t1: float, integrator: str | None = None,
+               dt: float | None = None) -> list[dict]:
+    """One ``organoid bench --json`` process of the version in ``tree`` (its own package
+    first on the path); returns its rows."""
+    cmd = bench_command(nc, steps, repeats, k_t1, integrator, dt)
     env = dict(os.environ, PYTHONPATH=str(tree))
     done = subprocess.run(cmd, cwd=tree, env=env, capture_output=True, text=True)
     if done.returncode != 0:
@@ -91,11 +105,14 @@ def bench_once(tree: Path, nc: int, steps: int, repeats: int, k_t1: float) -> li
     return json.loads(done.stdout)
 
 
-def summarise(samples: dict[str, dict[float, list[float]]]) -> list[dict]:
+def summarise(samples: dict[str, dict[float, list[float]]],
+              t1s: dict[str, dict[float, list[float]]] | None = None) -> list[dict]:
     """One record per (version, k_T1 row) from ``samples[label][k_t1]`` = the us/step of
     each round's process (same round order for every version).  The ratios compare each
     version with the first label's same row: ``ratio_median`` the median of the per-round
-    ratios first / this (> 1: this version is faster), ``ratio_best`` best / best."""
+    ratios first / this (> 1: this version is faster), ``ratio_best`` best / best.  With
+    ``t1s`` (the same layout: T1 events per 1000 steps of each process) also the median
+    ``t1_per_1000_steps``."""
     labels = list(samples)
     out = []
     for label in labels:
@@ -106,19 +123,23 @@ def summarise(samples: dict[str, dict[float, list[float]]]) -> list[dict]:
             out.append(dict(version=label, k_t1=k, processes=len(us), us_median=med, us_min=min(us),
                             us_max=max(us), steps_per_s=1e6 / med, ratio_median=statistics.median(ratios),
                             ratio_best=min(ref) / min(us)))
+            if t1s is not None:
+                out[-1]["t1_per_1000_steps"] = statistics.median(t1s[label][k])
     return out
 
 
 def table(records: list[dict], first: str) -> str:
     """Markdown table of :func:`summarise`'s records."""
+    counted = all("t1_per_1000_steps" in r for r in records)
     lines = [f"| version | T1s | processes | us/step: median (range) | best | steps/s (median) "
-             f"| {first} / this: paired median, best |",
-             "|---|---|---|---|---|---|---|"]
+             f"| {first} / this: paired median, best |" + (" T1s / 1000 steps |" if counted else ""),
+             "|---|---|---|---|---|---|---|" + ("---|" if counted else "")]
     for r in records:
         t1 = "none" if r["k_t1"] == 0 else f"k_T1 = {r['k_t1']:g}"
         lines.append(f"| {r['version']} | {t1} | {r['processes']} | {r['us_median']:.1f} "
                      f"({r['us_min']:.1f} - {r['us_max']:.1f}) | {r['us_min']:.1f} | {r['steps_per_s']:,.0f} "
-                     f"| {r['ratio_median']:.2f}, {r['ratio_best']:.2f} |")
+                     f"| {r['ratio_median']:.2f}, {r['ratio_best']:.2f} |"
+                     + (f" {r['t1_per_1000_steps']:.1f} |" if counted else ""))
     return "\n".join(lines)
 
 
@@ -130,6 +151,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--steps", type=int, default=2000)
     p.add_argument("--repeats", type=int, default=9)
     p.add_argument("--k-t1", type=float, default=0.0, help="also time the row with T1s at this active rate")
+    p.add_argument("--integrator", default=None, help="time-step scheme of every bench (organoid bench --integrator)")
+    p.add_argument("--dt", type=float, default=None, help="time step of every bench (organoid bench --dt)")
     p.add_argument("--worktrees", type=Path, default=Path(tempfile.gettempdir()) / "organoid-ab")
     p.add_argument("--json", action="store_true", help="print the records as JSON instead of a table")
     a = p.parse_args(argv)
@@ -145,23 +168,26 @@ def main(argv: list[str] | None = None) -> int:
         print("ab.py: the same version is named twice", file=sys.stderr)
         return 2
     samples: dict[str, dict[float, list[float]]] = {label: {} for label, _ in versions}
+    t1s: dict[str, dict[float, list[float]]] = {label: {} for label, _ in versions}
     try:
         for label, tree in versions:  # warm: compile or load, untimed
-            bench_once(tree, a.nc, min(a.steps, 200), 1, a.k_t1)
+            bench_once(tree, a.nc, min(a.steps, 200), 1, a.k_t1, a.integrator, a.dt)
         for rnd in range(a.rounds):
             for label, tree in versions:
-                for row in bench_once(tree, a.nc, a.steps, a.repeats, a.k_t1):
+                for row in bench_once(tree, a.nc, a.steps, a.repeats, a.k_t1, a.integrator, a.dt):
                     samples[label].setdefault(float(row["k_t1"]), []).append(float(row["us_per_step"]))
+                    t1s[label].setdefault(float(row["k_t1"]), []).append(float(row.get("t1_per_1000_steps", 0.0)))
             print(f"ab.py: round {rnd + 1} of {a.rounds} done", file=sys.stderr)
     except RuntimeError as e:
         print(f"ab.py: {e}", file=sys.stderr)
         return 1
-    records = summarise(samples)
+    records = summarise(samples, t1s)
     if a.json:
         print(json.dumps(records, indent=2))
     else:
+        scheme = f", {a.integrator or 'euler'} at dt = {a.dt if a.dt is not None else 'the bench default'}"
         print(f"N_c = {a.nc}, {a.rounds} rounds of one process per version ({a.repeats} x {a.steps} steps "
-              f"each), {cpu_name()}, {os.cpu_count()} logical CPUs\n")
+              f"each){scheme}, {cpu_name()}, {os.cpu_count()} logical CPUs\n")
         print(table(records, versions[0][0]))
     return 0
 

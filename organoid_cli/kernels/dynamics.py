@@ -52,7 +52,13 @@ One call advances ``n_steps`` steps without returning to Python.  Each step
    shorter than dl, by the passive threshold's length measure, is dropped
    (``counts[C_ACTIVE_SHORT]``), so that only junctions at least dl long flip actively,
    each with probability k_T1 dt / E, as the Methods state;
-6. after any topology change the face list is rebuilt (no allocation);
+6. after every topology change (each T1 start, resolution, revert, force trial) the faces
+   it touches are updated in place in the batches (``faces.refresh_faces``: the polygons
+   of its four cells and the lateral faces of the junctions at its two vertices); only
+   when a group or a row has no room left are the batches rebuilt, counted in
+   ``counts[C_FACE_REBUILDS]`` (no allocation either way); the plain face list
+   (fptr, fidx, fown) is not kept up to date in the loop -- ``dynamics.Integrator``
+   rebuilds it after each call for the analyses;
 7. growth (``ipar[I_GROWTH]``, MODEL.md "Growth and division"): the V0 of every cell in
    the growing list rises by dt/tau_g (to 2 at most; the step that brings it within half
    an increment of 2 sets it to 2), and the energy the rise test compares the next step
@@ -84,7 +90,7 @@ from . import mechanics as mk
 from . import rng
 from . import t1 as kt
 from .params import (
-    ACTIVE_ON_LONGER, ACTIVITY_OU, COLLAPSE_BOTH, I_COLLAPSE, C_ACTIVE, C_ACTIVE_LOST, C_ACTIVE_SHORT, C_DIVIDE_CELL, C_HELD, C_N_FACES, C_N_GROWING, C_N_ROSETTES, C_ONSETS,
+    ACTIVE_ON_LONGER, ACTIVITY_OU, COLLAPSE_BOTH, I_COLLAPSE, C_ACTIVE, C_ACTIVE_LOST, C_ACTIVE_SHORT, C_DIVIDE_CELL, C_FACE_REBUILDS, C_HELD, C_N_FACES, C_N_GROWING, C_N_ROSETTES, C_ONSETS,
     C_PASSIVE, C_REFUSED, C_REVERTED, D_ENERGY, D_GROW_LAMBDA, D_GROW_TAU, D_LAMBDA, D_RISING,
     D_STEPS, D_T, D_T1_RATE, D_TAU, EXEMPT, FLIP_BACK_HYSTERESIS, FLIP_BACK_REFRACTORY, F_ALPHA,
     F_BETA, F_DL, F_DT, F_K0, F_K_CELL, F_K_LUMEN, F_MAX_STEP, F_REFRACTORY, F_RISE_WINDOW,
@@ -229,7 +235,7 @@ def run_steps(st, n_steps):
     cell_ros, ros_e, ros_cells, ros_t, prev_len = st.cell_ros, st.ros_e, st.ros_cells, st.ros_t, st.prev_len
     free_at, gamma = st.free_at, st.gamma
     grow_cells, divide_at = st.grow_cells, st.divide_at
-    fptr, fidx, fown, batches = st.fptr, st.fidx, st.fown, st.batches
+    batches = st.batches  # (the plain face list st.fptr, st.fidx, st.fown is the Python side's)
     fpar, ipar, rng_state, dstate, counts = st.fpar, st.ipar, st.rng_state, st.dstate, st.counts
     grad, cell_vol, terms, work, trial = st.grad, st.cell_vol, st.terms, st.work, st.trial
     n_cells = n_sides.shape[0]
@@ -344,7 +350,7 @@ def run_steps(st, n_steps):
                 decision = DECIDE_SPLIT
                 if by_forces or (passive_by_forces and in_rosette[ros_e[r]] == ROSETTE_PASSIVE):
                     decision = rosette_decision(pos, n_verts, rings, n_sides, junctions, alias, in_rosette,
-                                                v0_cell, ros_e, ros_cells, r, split, work, fptr, fidx, fown,
+                                                v0_cell, ros_e, ros_cells, r, split, work,
                                                 batches, grad, cell_vol, terms, fpar, trial, fastest)
                     if decision == DECIDE_HOLD:
                         ros_t[r] = t + rosette_time
@@ -359,8 +365,13 @@ def run_steps(st, n_steps):
                 if ou and decision != DECIDE_REVERT:  # a new junction: a fresh tension from the stationary law
                     draw_line_tensions(gamma, ros_e[r], ros_e[r] + 1, activity_level(t, profile, sigma0, t_max),
                                        rng_state)
+                e = ros_e[r]
+                for q in range(4):  # the rosette's row is overwritten by resolve_rosette
+                    trial.cells[q] = ros_cells[r, q]
                 resolve_rosette(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, cell_ros,
                                 ros_e, ros_cells, ros_t, counts, r, split, work, prev_len, fresh, collapse_basal)
+                kf.refresh_faces(n_verts, rings, n_sides, junctions, alias, in_rosette, collapse_basal,
+                                 trial.cells, junctions[e, 0], junctions[e, 1], batches)
             else:
                 r += 1
         if passive:
@@ -393,6 +404,9 @@ def run_steps(st, n_steps):
                                      cell_ros, ros_e, ros_cells, ros_t, counts, e,
                                      t + rosette_time, ROSETTE_PASSIVE, collapse_basal) == kt.T1_OK:
                         counts[C_PASSIVE] += 1
+                        kf.refresh_faces(n_verts, rings, n_sides, junctions, alias, in_rosette, collapse_basal,
+                                         ros_cells[counts[C_N_ROSETTES] - 1], junctions[e, 0], junctions[e, 1],
+                                         batches)
                         changed = True
                     else:
                         counts[C_REFUSED] += 1
@@ -412,6 +426,8 @@ def run_steps(st, n_steps):
                                  cell_ros, ros_e, ros_cells, ros_t, counts, e, t + rosette_time,
                                  ROSETTE_ACTIVE, collapse_basal) == kt.T1_OK:
                     counts[C_ACTIVE] += 1
+                    kf.refresh_faces(n_verts, rings, n_sides, junctions, alias, in_rosette, collapse_basal,
+                                     ros_cells[counts[C_N_ROSETTES] - 1], junctions[e, 0], junctions[e, 1], batches)
                     changed = True
                 else:
                     counts[C_ACTIVE_LOST] += 1
@@ -446,10 +462,8 @@ def run_steps(st, n_steps):
         t1_now = counts[C_PASSIVE] + counts[C_ACTIVE]
         t1_rate = t1_rate * leak + (t1_now - t1_before)
         t1_before = t1_now
-        if changed:
-            counts[C_N_FACES] = kf.build_faces(n_verts, rings, n_sides, junctions, n_junctions, alias,
-                                               in_rosette, fptr, fidx, fown, collapse_basal)
-            kf.build_face_batches(n_cells, counts[C_N_FACES], fptr, fidx, fown, batches)
+        if changed:  # the batches are up to date (faces.refresh_faces after each change)
+            counts[C_N_FACES] = kf.live_faces(batches)
             if ou:
                 kf.set_line_tensions(batches, n_cells, gamma, in_rosette)
             # the rise test skips the next comparison (a T1 may raise the energy); an
@@ -469,6 +483,8 @@ def run_steps(st, n_steps):
                 counts[C_DIVIDE_CELL] = ready
                 status = mk.STEP_DIVIDE
                 break
+    counts[C_FACE_REBUILDS] += batches.meta[kf.META_REBUILDS]
+    batches.meta[kf.META_REBUILDS] = 0
     dstate[D_T] = t
     dstate[D_ENERGY] = w_prev
     dstate[D_RISING] = rising

@@ -142,10 +142,10 @@ def lumen_volume_gradient(fb, n_verts):
         s0 = fb.g_slot0[g]
         f0 = fb.g_face0[g]
         inv = 1.0 / m
-        for i in range(nf):
+        for i in range(fb.g_nlive[g]):
             f = f0 + i
             if fb.face_kind[f] != 0:
-                break  # lanes keep face-list order, apical faces first: the rest is basal or lateral
+                continue  # a basal or lateral face (after a local update the kinds mix in a group)
             ccx = fb.cx[f] * sixth
             ccy = fb.cy[f] * sixth
             ccz = fb.cz[f] * sixth

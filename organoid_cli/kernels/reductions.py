@@ -11,16 +11,21 @@ from .geometry_pass import FASTMATH, _every_geometry
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def _gather(pos, fb):
-    """Copy the position of every slot into ``fb.xs``, ``ys``, ``zs``."""
+    """Copy the position of every live slot into ``fb.xs``, ``ys``, ``zs`` (group by group)."""
     xs = fb.xs
     ys = fb.ys
     zs = fb.zs
     row = fb.slot_row
-    for s in range(np.uint64(fb.meta[1])):
-        r = row[s]
-        xs[s] = pos[r, 0]
-        ys[s] = pos[r, 1]
-        zs[s] = pos[r, 2]
+    for g in range(fb.meta[0]):
+        nf = fb.g_nface[g]
+        nl = fb.g_nlive[g]
+        for k in range(fb.g_size[g]):
+            base = fb.g_slot0[g] + k * nf
+            for s in range(base, base + nl):
+                r = row[s]
+                xs[s] = pos[r, 0]
+                ys[s] = pos[r, 1]
+                zs[s] = pos[r, 2]
 
 
 @njit(inline="always")
@@ -68,19 +73,20 @@ def face_volumes(pos, n_cells, fb, cell_vol):
 def row_sums(grad, fb):
     """(Inlined into :func:`energy_gradient`.)  The gradient of every row of ``pos``,
     grad_r = sum of the slot gradients ``fb.ax``, ``ay``, ``az`` of its slots
-    (``fb.row_ptr``, ``fb.row_slots``), into ``grad`` (2V, 3): a reduction per row, no
+    (``fb.row_ptr``, ``fb.row_cnt``, ``fb.row_slots``), into ``grad`` (2V, 3): a reduction per row, no
     scattered read-modify-write.  Returns the largest squared row gradient."""
     ax = fb.ax
     ay = fb.ay
     az = fb.az
     ptr = fb.row_ptr
+    cnt = fb.row_cnt
     slots = fb.row_slots
     force2 = 0.0
     for r in range(grad.shape[0]):
         gx = 0.0
         gy = 0.0
         gz = 0.0
-        for q in range(ptr[r], ptr[r + 1]):
+        for q in range(ptr[r], ptr[r] + cnt[r]):
             s = slots[q]
             gx += ax[s]
             gy += ay[s]

@@ -145,15 +145,14 @@ def opening_rate(pos, n_verts, j, k, grad):
 
 @njit(cache=True, inline="always")
 def _trial_opening(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, v0_cell, j, k, left, right,
-                   split, work, fptr, fidx, fown, batches, grad, cell_vol, terms, fpar):
-    """Split the un-aliased pair (j, k) with L = ``left`` keeping j, rebuild the faces,
-    and return the opening rate of the split junction (:func:`opening_rate`)."""
+                   cells, split, work, batches, grad, cell_vol, terms, fpar):
+    """Split the un-aliased pair (j, k) with L = ``left`` keeping j, update the faces of the
+    four ``cells`` and of the junctions at j and k (faces.refresh_faces), and return the
+    opening rate of the split junction (:func:`opening_rate`)."""
+    kf.refresh_faces(n_verts, rings, n_sides, junctions, alias, in_rosette, True, cells, j, k, batches)
     if kt.ring_position(rings, n_sides, left, j) < 0:
         j, k = k, j
     kt.split_pair(pos, n_verts, rings, n_sides, j, k, left, right, split, work)
-    n_faces = kf.build_faces(n_verts, rings, n_sides, junctions, junctions.shape[0], alias, in_rosette,
-                             fptr, fidx, fown)
-    kf.build_face_batches(n_sides.shape[0], n_faces, fptr, fidx, fown, batches)
     mk.energy_gradient(pos, n_sides.shape[0], fpar[F_ALPHA], fpar[F_BETA], fpar[F_K_CELL], v0_cell,
                        fpar[F_K_LUMEN], fpar[F_V_LUMEN], grad, cell_vol, terms, batches)
     return opening_rate(pos, n_verts, j, k, grad)
@@ -191,7 +190,7 @@ DECIDE_SPLIT, DECIDE_REVERT, DECIDE_HOLD = 0, 1, 2
 
 @njit(cache=True, inline="always")
 def rosette_decision(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, v0_cell, ros_e, ros_cells, r,
-                     split, work, fptr, fidx, fown, batches, grad, cell_vol, terms, fpar, trial, fastest=False):
+                     split, work, batches, grad, cell_vol, terms, fpar, trial, fastest=False):
     """How the forces would end rosette r: DECIDE_SPLIT (the new junction opens),
     DECIDE_REVERT (it does not, the old one does), DECIDE_HOLD (both are closed).
 
@@ -204,7 +203,7 @@ def rosette_decision(pos, n_verts, rings, n_sides, junctions, alias, in_rosette,
     is held when neither opens (the split rule would flip back and forth: the storm).
     With ``fastest`` the way that opens faster (the more negative rate) wins instead.
     Everything is restored (topology, positions,
-    alias, rosette flag); the face list is left to be rebuilt by the caller.
+    alias, rosette flag, and the face batches, by local updates: faces.refresh_faces).
     """
     e = ros_e[r]
     j = junctions[e, 0]
@@ -217,18 +216,19 @@ def rosette_decision(pos, n_verts, rings, n_sides, junctions, alias, in_rosette,
     kind = in_rosette[e]
     in_rosette[e] = 0
     rate_new = _trial_opening(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, v0_cell, j, k,
-                              ros_cells[r, 0], ros_cells[r, 1], split, work, fptr, fidx, fown, batches, grad,
+                              ros_cells[r, 0], ros_cells[r, 1], ros_cells[r], split, work, batches, grad,
                               cell_vol, terms, fpar)
     _pair_rows(pos, n_verts, j, k, trial.pos, True)
     rate_old = np.inf
     if kt.t1_swap(rings, n_sides, junctions, junctions.shape[0], e, trial.cells) == kt.T1_OK:
         rate_old = _trial_opening(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, v0_cell, j, k,
-                                  trial.cells[0], trial.cells[1], split, work, fptr, fidx, fown, batches,
+                                  trial.cells[0], trial.cells[1], trial.cells, split, work, batches,
                                   grad, cell_vol, terms, fpar)
     _copy_topology(trial.rings, trial.n_sides, trial.junctions, rings, n_sides, junctions)
     _pair_rows(pos, n_verts, j, k, trial.pos, True)
     alias[k] = j
     in_rosette[e] = kind
+    kf.refresh_faces(n_verts, rings, n_sides, junctions, alias, in_rosette, True, ros_cells[r], j, k, batches)
     if rate_new < 0.0 and (not fastest or rate_new <= rate_old):
         return DECIDE_SPLIT
     if rate_old < 0.0:

@@ -148,13 +148,22 @@ class Tissue:
             )
         if self.scratch["faces_stale"]:
             b = self.scratch
-            b["n_faces"] = kf.build_faces(self.n_verts, self.rings, self.n_sides, self.junctions,
-                                          self.n_junctions, self.alias, self.in_rosette,
-                                          b["fptr"], b["fidx"], b["fown"], self.collapses_basal)
-            kf.build_face_batches(self.n_cells, b["n_faces"], b["fptr"], b["fidx"], b["fown"], b["batches"])
+            self.refresh_face_list()
+            kf.build_face_batches(self.n_verts, self.rings, self.n_sides, self.junctions, self.alias,
+                                  self.in_rosette, self.collapses_basal, b["batches"])
             b["faces_stale"] = False
         self.scratch["batches"].meta[kf.META_CENTRE] = kf.CENTRE_CODES[self.face_centre]
         return self.scratch
+
+    def refresh_face_list(self) -> None:
+        """Rebuild the plain face list (``fptr``, ``fidx``, ``fown``, ``n_faces`` of
+        :meth:`buffers`) from the rings, leaving the energy kernel's batches as they are:
+        the compiled time loop keeps only the batches up to date (kernels.faces.refresh_faces),
+        so ``dynamics.Integrator`` calls this after each run of the loop."""
+        b = self.scratch
+        b["n_faces"] = kf.build_faces(self.n_verts, self.rings, self.n_sides, self.junctions,
+                                      self.n_junctions, self.alias, self.in_rosette,
+                                      b["fptr"], b["fidx"], b["fown"], self.collapses_basal)
 
     def topology_changed(self) -> None:
         """Mark the derived face list stale after rings / junctions were edited."""

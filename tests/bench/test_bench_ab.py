@@ -60,3 +60,23 @@ def test_one_round_on_the_working_tree(capsys):
     r = records[0]
     assert r["version"] == "working tree" and r["k_t1"] == 0.0 and r["processes"] == 1
     assert 0 < r["us_median"] < 1e5 and r["ratio_median"] == 1.0
+
+
+def test_scheme_and_step_reach_every_bench_process():
+    """--integrator and --dt are handed to organoid bench; without them the command is the
+    bench's default (Euler at its own dt)."""
+    cmd = ab.bench_command(300, 2000, 9, 200.0, "lumen_implicit", 5e-4)
+    assert cmd[cmd.index("--integrator") + 1] == "lumen_implicit"
+    assert float(cmd[cmd.index("--dt") + 1]) == 5e-4
+    assert float(cmd[cmd.index("--k-t1") + 1]) == 200.0
+    plain = ab.bench_command(300, 2000, 9, 0.0)
+    assert "--integrator" not in plain and "--dt" not in plain and "--k-t1" not in plain
+
+
+def test_table_shows_the_t1_counts_when_given():
+    samples = {"a": {0.0: [30.0, 32.0], 200.0: [40.0, 41.0]}, "b": {0.0: [30.0, 31.0], 200.0: [33.0, 34.0]}}
+    t1s = {"a": {0.0: [0.0, 0.0], 200.0: [70.0, 74.0]}, "b": {0.0: [0.0, 0.0], 200.0: [71.0, 73.0]}}
+    records = ab.summarise(samples, t1s)
+    assert {(r["version"], r["k_t1"]): r["t1_per_1000_steps"] for r in records}[("b", 200.0)] == 72.0
+    text = ab.table(records, "a")
+    assert "T1s / 1000 steps" in text and "| 72.0 |" in text

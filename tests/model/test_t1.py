@@ -973,25 +973,31 @@ def test_simulate_active_run_trace_and_final_state(active_run):
 
 def test_face_batches_are_the_face_list_regrouped(open_rosettes):
     """The energy kernel's batches (kernels.faces.FaceBatches) hold every face of the
-    face list once, with its ring in order and its owners, grouped by ring size; every
-    slot is listed under its row once; the collapsed partners of the open rosettes have
-    no slot.  Checked on a tissue with three open rosettes (faces of 3 to 7+ vertices)."""
+    face list once, with its ring in order and its owners, grouped by ring size, each
+    group with spare lanes after its live ones; every live slot is listed under its row
+    once; the collapsed partners of the open rosettes have no slot.  Checked on a tissue
+    with three open rosettes (faces of 3 to 7+ vertices)."""
     tis, pairs = open_rosettes
     b = tis.buffers()
     fb = b["batches"]
     fptr, fidx, fown = b["fptr"], b["fidx"], b["fown"]
     n_faces, nc = b["n_faces"], tis.n_cells
-    n_groups, n_slots = int(fb.meta[0]), int(fb.meta[1])
-    assert int(fb.meta[2]) == n_faces and n_slots == int(fptr[n_faces])
-    sizes = [int(m) for m in fb.g_size[:n_groups]]
+    n_groups = int(fb.meta[0])
+    assert kf.live_faces(fb) == n_faces
+    sizes = sorted(int(fb.g_size[g]) for g in range(n_groups) if fb.g_nlive[g] > 0)
     assert sizes == sorted(set(np.diff(fptr[: n_faces + 1]).astype(int)))
     seen = set()
+    live_slots = []
     for g in range(n_groups):
-        m, f0, nf, s0 = (int(x) for x in (fb.g_size[g], fb.g_face0[g], fb.g_nface[g], fb.g_slot0[g]))
-        for lane in range(nf):
+        m, f0, nf, nl, s0 = (int(x) for x in (fb.g_size[g], fb.g_face0[g], fb.g_nface[g], fb.g_nlive[g],
+                                                fb.g_slot0[g]))
+        assert nf >= nl + kf.SLACK_MIN
+        for lane in range(nl):
             ring = tuple(int(fb.slot_row[s0 + k * nf + lane]) for k in range(m))
+            live_slots += [s0 + k * nf + lane for k in range(m)]
             kind, plus, minus = int(fb.face_kind[f0 + lane]), int(fb.face_plus[f0 + lane]), int(fb.face_minus[f0 + lane])
             seen.add((ring, kind, plus, minus))
+        assert np.all(fb.face_kind[f0 + nl: f0 + nf] == kf.KIND_EMPTY)
     listed = set()
     for f in range(n_faces):
         ring = tuple(int(v) for v in fidx[fptr[f]: fptr[f + 1]])
@@ -1000,12 +1006,13 @@ def test_face_batches_are_the_face_list_regrouped(open_rosettes):
         listed.add((ring, kind, *((nc, o0) if kind == 0 else ((o0, nc) if kind == 1 else (o0, o1)))))
     assert seen == listed and len(seen) == n_faces
     ptr = fb.row_ptr.astype(np.int64)
-    slots = fb.row_slots[:n_slots].astype(np.int64)
-    assert np.array_equal(np.sort(slots), np.arange(n_slots))
+    cnt = fb.row_cnt.astype(np.int64)
+    slots = np.concatenate([fb.row_slots[ptr[r]: ptr[r] + cnt[r]] for r in range(tis.pos.shape[0])]).astype(np.int64)
+    assert np.array_equal(np.sort(slots), np.sort(live_slots)) and len(set(slots.tolist())) == slots.size
     for r in range(tis.pos.shape[0]):
-        assert np.all(fb.slot_row[slots[ptr[r]: ptr[r + 1]]] == r)
+        assert np.all(fb.slot_row[fb.row_slots[ptr[r]: ptr[r] + cnt[r]].astype(np.int64)] == r)
     for _, k in pairs:
-        assert ptr[k + 1] == ptr[k] and ptr[k + tis.n_verts + 1] == ptr[k + tis.n_verts]
+        assert cnt[k] == 0 and cnt[k + tis.n_verts] == 0
     # volumes from the batches against the divergence theorem on the plain face list
     vol_c, lumen = cell_volumes(tis)
     ref = np.zeros(nc)
@@ -1116,7 +1123,7 @@ def test_force_decided_resolution_matches_the_opening_rates_and_restores_the_sta
         b = tis.buffers()
         got, got_fastest = (kr.rosette_decision(
             tis.pos, tis.n_verts, tis.rings, tis.n_sides, tis.junctions, tis.alias, tis.in_rosette, tis.v0_cell,
-            integ.ros_e, integ.ros_cells, 0, SPLIT, integ.work, b["fptr"], b["fidx"], b["fown"], b["batches"],
+            integ.ros_e, integ.ros_cells, 0, SPLIT, integ.work, b["batches"],
             b["grad"], b["cell_vol"], b["terms"], integ.fpar, integ.trial, fastest) for fastest in (False, True))
         assert _same(_snapshot(integ), before)
         new, jn, kn, _ = _resolved_copy(integ, revert=False)
@@ -1172,7 +1179,7 @@ def test_forces_passive_decides_the_rosettes_of_passive_t1s_and_splits_the_activ
         b = probe.buffers()
         decision = kr.rosette_decision(
             probe.pos, probe.n_verts, probe.rings, probe.n_sides, probe.junctions, probe.alias, probe.in_rosette,
-            probe.v0_cell, integ.ros_e, integ.ros_cells, 0, SPLIT, integ.work, b["fptr"], b["fidx"], b["fown"],
+            probe.v0_cell, integ.ros_e, integ.ros_cells, 0, SPLIT, integ.work,
             b["batches"], b["grad"], b["cell_vol"], b["terms"], integ.fpar, integ.trial)
         assert probe.in_rosette[e] == kp.ROSETTE_ACTIVE  # rosette_decision restores the flag
         if decision != kr.DECIDE_REVERT:
