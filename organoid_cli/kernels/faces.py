@@ -172,6 +172,7 @@ class FaceBatches(NamedTuple):
     list_ptr: np.ndarray    # (2Nc + E + 1,) uint64: scratch face list of the full rebuild (build_faces)
     list_idx: np.ndarray    # (8E,) uint64
     list_own: np.ndarray    # (2Nc + E, 2) uint64
+    g_apfirst: np.ndarray   # (MAX_RING + 1,) uint64: 1 while group g has its apical faces in its first lanes
 
 
 #: index of the line-tension flag in ``FaceBatches.meta``
@@ -224,7 +225,7 @@ def new_face_batches(n_faces: int, n_slots: int, n_cells: int, n_rows: int) -> F
                        np.zeros(n_rows, dtype=np.uint64), np.full(lanes, -1, dtype=np.int64),
                        np.zeros(MAX_RING + 2, dtype=np.uint64), np.zeros(64, dtype=np.int64),
                        np.zeros(n_faces + 1, dtype=np.uint64), np.zeros(n_slots, dtype=np.uint64),
-                       np.zeros((n_faces, 2), dtype=np.uint64))
+                       np.zeros((n_faces, 2), dtype=np.uint64), np.zeros(MAX_RING + 1, dtype=np.uint64))
 
 
 @njit(cache=True, inline="always")
@@ -321,6 +322,7 @@ def build_face_batches(n_verts, rings, n_sides, junctions, alias, in_rosette, co
         g_face0[ng] = face0
         g_nface[ng] = cap
         g_nlive[ng] = U0
+        fb.g_apfirst[ng] = U1  # faces in face-list order: the apical ones first
         g_slot0[ng] = slot0
         g_of_size[m] = ng
         face0 += cap
@@ -447,6 +449,7 @@ def update_faces(n_verts, rings, n_sides, junctions, alias, in_rosette, collapse
     area2 = fb.area2
     eline = fb.eline
     fgam = fb.fgam
+    g_apfirst = fb.g_apfirst
     tmp = fb.ring_tmp
     todo = fb.todo
     n = 0
@@ -500,6 +503,8 @@ def update_faces(n_verts, rings, n_sides, junctions, alias, in_rosette, collapse
                     x += U1
                 row_cnt[r] = cnt - U1
             bl = f0 + last
+            if lane != last and (face_kind[bl] == 0) != (face_kind[bf] == 0):
+                g_apfirst[g] = U0  # an apical face moves behind a basal or lateral one, or the reverse
             if lane != last:  # the group's last live face moves into the lane
                 for kk in range(mg):
                     s_new = s0 + kk * nf + lane
@@ -556,6 +561,8 @@ def update_faces(n_verts, rings, n_sides, junctions, alias, in_rosette, collapse
         g_nlive[g] = lane + U1
         bf = g_face0[g] + lane
         kind, plus, minus = _owners(fid, nc, junctions)
+        if kind == 0 and lane > U0 and face_kind[bf - U1] != 0:
+            g_apfirst[g] = U0
         face_kind[bf] = kind
         face_plus[bf] = plus
         face_minus[bf] = minus

@@ -142,10 +142,13 @@ def lumen_volume_gradient(fb, n_verts):
         s0 = fb.g_slot0[g]
         f0 = fb.g_face0[g]
         inv = 1.0 / m
+        apical_first = fb.g_apfirst[g] != 0
         for i in range(fb.g_nlive[g]):
             f = f0 + i
             if fb.face_kind[f] != 0:
-                continue  # a basal or lateral face (after a local update the kinds mix in a group)
+                if apical_first:
+                    break  # the rest of the group is basal or lateral
+                continue  # a basal or lateral face (local updates mixed the kinds: faces.update_faces)
             ccx = fb.cx[f] * sixth
             ccy = fb.cy[f] * sixth
             ccz = fb.cz[f] * sixth

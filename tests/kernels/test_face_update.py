@@ -112,10 +112,15 @@ def _check(integ, rng):
     assert got == ref
     assert set(got.values()) == _face_list(ref_tis)
     gamma = rng.normal(0.0, 0.1, tis.n_junctions) if tis.collapses_basal and rng.random() < 0.5 else None
+    fb_ref = ref_tis.buffers()["batches"]
     w, g = _energy(tis, fb, gamma)
-    w_ref, g_ref = _energy(ref_tis, ref_tis.buffers()["batches"], gamma)
+    w_ref, g_ref = _energy(ref_tis, fb_ref, gamma)
     assert np.isfinite(w) and abs(w - w_ref) <= 1e-12 * abs(w_ref)
     assert np.max(np.abs(g - g_ref)) <= 1e-12 * np.max(np.abs(g_ref))
+    # the lumen gradient of the implicit step (its loop skips the faces that are not apical)
+    mk.lumen_volume_gradient(fb, tis.n_verts)
+    mk.lumen_volume_gradient(fb_ref, tis.n_verts)
+    assert np.max(np.abs(fb.lumen_grad - fb_ref.lumen_grad)) <= 1e-12 * np.max(np.abs(fb_ref.lumen_grad))
     check_invariants(_copy(tis), check_volumes=False)
 
 
@@ -168,7 +173,6 @@ def test_local_updates_match_full_rebuilds(collapse, face_centre, n_ops):
             kinds["start"] += 1
         rebuilds += int(integ.buf["batches"].meta[kf.META_REBUILDS]) - before if integ.buf["batches"] is fb else 0
         _check(integ, rng)
-    print(collapse, face_centre, kinds, "rebuilds", rebuilds)
     assert min(n for kind, n in kinds.items() if kind != "revert" or collapse == "both") > 0, kinds
     n_changes = kinds["start"] + kinds["resolve"] + kinds["revert"]
     # the slack runs out now and then (both paths are exercised), but most changes are local
