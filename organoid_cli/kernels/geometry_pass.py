@@ -155,12 +155,15 @@ def _over_groups(fixed, any_size, quads_line, perimeter):
     def over_groups(fb, line):
         if fb.meta[META_CENTRE] == CENTRE_PERIMETER:
             for g in range(fb.meta[0]):
-                perimeter(fb.g_size[g], fb.g_nface[g], fb.g_nlive[g], fb.g_slot0[g], fb.g_face0[g], fb, line)
+                if fb.g_nlive[g] != 0:
+                    perimeter(fb.g_size[g], fb.g_nface[g], fb.g_nlive[g], fb.g_slot0[g], fb.g_face0[g], fb, line)
             return
         for g in range(fb.meta[0]):
             m = fb.g_size[g]
             nf = fb.g_nface[g]
             nl = fb.g_nlive[g]
+            if nl == 0:  # a group of spare lanes only: no call (each costs a reference count per array of fb)
+                continue
             s0 = fb.g_slot0[g]
             f0 = fb.g_face0[g]
             if m == 4:

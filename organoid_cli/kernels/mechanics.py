@@ -66,7 +66,6 @@ def energy_gradient(pos, n_cells, alpha, beta, k_cell, v0_cell, k_lumen, v_lumen
     gets (P S / 6 - sum of those)/n, the centre's share.  No allocation.
     """
     lumen = _volumes(pos, n_cells, fb, cell_vol)
-    n_faces = np.uint64(fb.meta[2])
     pres = fb.pres
     e_cv = 0.0
     for c in range(n_cells):
@@ -81,27 +80,31 @@ def energy_gradient(pos, n_cells, alpha, beta, k_cell, v0_cell, k_lumen, v_lumen
     pcoef = fb.pcoef
     hgam = fb.hgam
     area2 = fb.area2
-    for f in range(n_faces):
-        kind = fb.face_kind[f]
-        pc = pres[fb.face_plus[f]] - pres[fb.face_minus[f]]
-        if kind == 0:
-            pc += p_lumen
-        pcoef[f] = pc / 6.0
-        hgam[f] = ha if kind == 0 else (hb if kind == 1 else 0.5)
+    for g in range(fb.meta[0]):  # the live lanes of each group (faces.FaceBatches)
+        f0 = fb.g_face0[g]
+        for f in range(f0, f0 + fb.g_nlive[g]):
+            kind = fb.face_kind[f]
+            pc = pres[fb.face_plus[f]] - pres[fb.face_minus[f]]
+            if kind == 0:
+                pc += p_lumen
+            pcoef[f] = pc / 6.0
+            hgam[f] = ha if kind == 0 else (hb if kind == 1 else 0.5)
     _every_gradient(fb, fb.meta[META_LINE] != 0)
     w_line = _line_energy(fb) if fb.meta[META_LINE] != 0 else 0.0
     force2 = row_sums(grad, fb)
     area_a = 0.0
     area_b = 0.0
     area_l = 0.0
-    for f in range(n_faces):
-        kind = fb.face_kind[f]
-        if kind == 0:
-            area_a += area2[f]
-        elif kind == 1:
-            area_b += area2[f]
-        else:
-            area_l += area2[f]
+    for g in range(fb.meta[0]):
+        f0 = fb.g_face0[g]
+        for f in range(f0, f0 + fb.g_nlive[g]):
+            kind = fb.face_kind[f]
+            if kind == 0:
+                area_a += area2[f]
+            elif kind == 1:
+                area_b += area2[f]
+            else:
+                area_l += area2[f]
     terms[T_APICAL] = 0.5 * alpha * area_a
     terms[T_BASAL] = 0.5 * beta * area_b
     terms[T_LATERAL] = 0.5 * area_l

@@ -47,16 +47,18 @@ def _volumes(pos, n_cells, fb, cell_vol):
     for c in range(n_cells):
         cell_vol[c] = 0.0
     lumen = 0.0
-    for f in range(np.uint64(fb.meta[2])):
-        vol = (cx[f] * sx[f] + cy[f] * sy[f] + cz[f] * sz[f]) / 6.0
-        p = fb.face_plus[f]
-        q = fb.face_minus[f]
-        if p < nc:
-            cell_vol[p] += vol
-        if q < nc:
-            cell_vol[q] -= vol
-        if fb.face_kind[f] == 0:
-            lumen += vol
+    for g in range(fb.meta[0]):  # the live lanes of each group
+        f0 = fb.g_face0[g]
+        for f in range(f0, f0 + fb.g_nlive[g]):
+            vol = (cx[f] * sx[f] + cy[f] * sy[f] + cz[f] * sz[f]) / 6.0
+            p = fb.face_plus[f]
+            q = fb.face_minus[f]
+            if p < nc:
+                cell_vol[p] += vol
+            if q < nc:
+                cell_vol[q] -= vol
+            if fb.face_kind[f] == 0:
+                lumen += vol
     return lumen
 
 
