@@ -35,7 +35,7 @@ _TIMED = textwrap.dedent("""
         tissue_energy(integ.tissue, 1.2, 1.2)
     relax(integ, 500)
     times = []
-    for _ in range(9):
+    for _ in range(15):
         t0 = time.perf_counter()
         integ.advance(1000)
         times.append(time.perf_counter() - t0)
@@ -76,11 +76,12 @@ def test_the_standalone_energy_kernel_loads_the_step_first():
 @pytest.mark.slow
 def test_every_load_order_steps_at_the_same_speed():
     """Fresh processes in three load orders (the step first, the standalone energy kernel
-    first, a whole ``simulate()`` first), each twice, interleaved; the best of 9 x 1000
-    steps at N_c = 100 per process.  Before the fix the energy-first and simulate-first
+    first, a whole ``simulate()`` first), each three times, interleaved; the best of
+    15 x 1000 steps at N_c = 100 per process, the best process per order (the other
+    xdist worker and any neighbour slow single calls, not the best of many).  Before the fix the energy-first and simulate-first
     orders were 1.6-2x slower; the bound is 1.15x of the fastest order."""
     best = {order: [] for order in ORDERS}
-    for _ in range(2):
+    for _ in range(3):
         for order in ORDERS:
             best[order].append(json.loads(_run(_TIMED, order)))
     per_order = {order: min(v) for order, v in best.items()}
