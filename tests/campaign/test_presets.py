@@ -41,6 +41,7 @@ RUN_COUNTS = {
     "grid_k0_nc300": 6,
     "fig1e_refined": sum(1 for i in range(13) for j in range(13) if i + j <= 12),  # 0.1 + 0.2 i, level 0
     "fig1e_fast": sum(1 for i in range(13) for j in range(13) if i + j <= 12),  # the same level 0
+    "fig1f_refined": sum(1 for i in range(13) for j in range(13) if i + j <= 12),  # the same level 0, Euler
     "fig1f_fast": sum(1 for i in range(13) for j in range(13) if i + j <= 12),  # fig1e_fast's level 0, active
     "fig1e_coarse": sum(1 for i in range(7) for j in range(7) if i + j <= 6),  # 0.1 + 0.4 i, level 0
     "dt_study_nc100": 4 * 2 * 5,  # Fig. 1d points x (Euler 1e-4, lumen-implicit 5e-4) x seeds 1-5
