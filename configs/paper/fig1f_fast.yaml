@@ -11,9 +11,10 @@
 # - protocol.unstable_retries: 2 -- a run that stops unstable is rerun at 2.5e-4, then
 #   1.25e-4 (the larger step's failures are not counted as the model's);
 # - the 0.2 grid (91 points), refined once to 0.1, instead of the 0.1 grid.
+# Runs: 91 at level 0 (0.2 grid), plus the points the refinement adds.
 # Cost (organoid sweep --dry-run, default cost model): 2.97 core-hours for 91 runs at level 0 (refinement adds runs as labels come in).
-# A campaign that does not fit one machine continues from its committed catalog:
-#   organoid sweep configs/paper/fig1f_fast.yaml -o results/fig1f_fast --done docs/validation/fig1f_fast.csv
+# A campaign that does not fit one machine continues from its committed catalog (sweep
+# --done CATALOG.csv, docs/sweeps.md "Campaigns that span machines").
 
 name: fig1f_fast
 base: fig1d_spherical.yaml
