@@ -144,7 +144,7 @@ def test_catalog_keeps_its_old_form(tmp_path):
     build = invoke("catalog", "build", tmp_path / "nowhere")
     assert build.exit_code == 2
     help_text = invoke("catalog", "--help").output
-    assert "merge" in help_text and "build" in help_text and "organoid catalog results/NAME" in help_text
+    assert "merge" in help_text and "build" in help_text and "organoid catalog RESULTS" in help_text
 
 
 def test_a_disagreement_names_the_input_each_value_came_from(tmp_path, shards):

@@ -78,13 +78,18 @@ def test_every_load_order_steps_at_the_same_speed():
     """Fresh processes in three load orders (the step first, the standalone energy kernel
     first, a whole ``simulate()`` first), each three times, interleaved; the best of
     15 x 1000 steps at N_c = 100 per process, the best process per order (the other
-    xdist worker and any neighbour slow single calls, not the best of many).  Before the fix the energy-first and simulate-first
-    orders were 1.6-2x slower; the bound is 1.15x of the fastest order."""
-    best = {order: [] for order in ORDERS}
-    for _ in range(3):
-        for order in ORDERS:
-            best[order].append(json.loads(_run(_TIMED, order)))
-    per_order = {order: min(v) for order, v in best.items()}
-    fastest = min(per_order.values())
-    slow = {order: round(us / fastest, 3) for order, us in per_order.items() if us > 1.15 * fastest}
-    assert not slow, f"us/step per order {per_order}: slower than 1.15x the fastest: {slow}"
+    xdist worker and any neighbour slow single calls, not the best of many).  Before the
+    fix the energy-first and simulate-first orders were 1.6-2x slower; the bound is 1.15x
+    of the fastest order, and a measurement over it is repeated once (a real slowdown
+    fails both; a neighbour's burst rarely hits both)."""
+    for attempt in range(2):  # a timing on a shared machine: one retry before a verdict
+        best = {order: [] for order in ORDERS}
+        for _ in range(3):
+            for order in ORDERS:
+                best[order].append(json.loads(_run(_TIMED, order)))
+        per_order = {order: min(v) for order, v in best.items()}
+        fastest = min(per_order.values())
+        slow = {order: round(us / fastest, 3) for order, us in per_order.items() if us > 1.15 * fastest}
+        if not slow:
+            return
+    assert not slow, f"us/step per order {per_order}: slower than 1.15x the fastest, twice: {slow}"

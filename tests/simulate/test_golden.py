@@ -38,6 +38,17 @@ ROOT = Path(__file__).resolve().parents[2]
 ENERGY_RTOL = 1e-6
 #: relative tolerance of the active run's energy there (sanity only)
 ACTIVE_RTOL = 0.05
+#: the golden runs' spec, written out here so that no preset's edit changes it (the demo
+#: preset of 0.1.0, which the first golden file was made from: the same run ids)
+SPEC = {"name": "demo", "seed": 0,
+        "model": {"n_cells": 100, "alpha": 0.7, "beta": 0.5, "v_lumen": None, "lumen_rescaling": True,
+                  "k_cell": 100.0, "k_lumen": 100.0, "v0_cell": 1.0},
+        "protocol": {"dt": 1e-4, "t_pre": 5.0, "t_max": 50.0, "max_step": 0.5, "rise_window": 100,
+                     "stop_when_converged": True},
+        "initial": {"shell_seed": 0, "thomson_starts": 8, "min_junction": 0.05},
+        "t1": {"passive": True, "dl": 0.15, "rosette_time": 2e-3, "split_length": 5e-4},
+        "activity": {"profile": "none", "k_t1": 0.0, "rescale_with_n_cells": False},
+        "output": {"trace_dt": 0.5, "snapshot_dt": 10.0}}
 #: the two golden runs: N_c = 100, 20,000 steps of dt = 1e-4 (t_pre 0.2 + t_max 1.8)
 BASE = ["model.n_cells=100", "protocol.t_pre=0.2", "protocol.t_max=1.8", "protocol.dt=1e-4",
         "protocol.stop_when_converged=false", "output.trace_dt=0.1", "output.snapshot_dt=null", "seed=3"]
@@ -73,14 +84,14 @@ def golden_runs() -> dict:
 
     import numpy as np
 
-    from organoid_cli.model.spec import load_spec, run_id
+    from organoid_cli.model.spec import run_id, spec_from_dict
     from organoid_cli.model.warmup import ensure_warm
     from organoid_cli.simulate import simulate
 
     ensure_warm()
     out = {}
     for name, overrides in RUNS.items():
-        spec = load_spec(ROOT / "configs" / "demo.yaml", overrides)
+        spec = spec_from_dict(SPEC, overrides)
         res = simulate(spec)
         h = hashlib.sha256()
         for arr, dtype in ((res.apical, "<f8"), (res.basal, "<f8"), (res.cell_ptr, "<i8"), (res.cell_verts, "<i8")):
