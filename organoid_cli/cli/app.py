@@ -19,6 +19,7 @@ import typer
 from .._version import full_version
 from .errors import EXIT_FAILED, EXIT_OK, KindsCommand, OneLineErrors
 from .errors import check_output as _check_output
+from .errors import check_results_source as _check_results_source
 from .errors import check_results_target as _check_results_target
 from .errors import fail as _fail
 from .catalogs import catalog_app, report_reruns
@@ -242,13 +243,8 @@ def catalog(
 ) -> None:
     """Rebuild RESULTS/catalog.csv from the run files and print it (also: organoid catalog RESULTS)."""
     from ..campaign.catalog import catalog_preview, write_catalog
-    from ..campaign.results_dir import check_results_dir
-    from ..model.spec import SpecError
 
-    try:
-        check_results_dir(results)
-    except SpecError as err:
-        raise _fail(str(err)) from None
+    _check_results_source(results)
     path = write_catalog(results)
     if not quiet:
         import pandas as pd
@@ -265,13 +261,8 @@ def status(
 ) -> None:
     """Counts by status, time spent, the slowest runs and the failures of a results directory."""
     from ..campaign.progress import status_report
-    from ..campaign.results_dir import check_results_dir
-    from ..model.spec import SpecError
 
-    try:
-        check_results_dir(results)
-    except SpecError as err:
-        raise _fail(str(err)) from None
+    _check_results_source(results)
     typer.echo(status_report(results, slowest, brief=quiet))
 
 

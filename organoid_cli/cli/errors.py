@@ -106,3 +106,15 @@ def check_results_target(out: Path) -> None:
         parent = parent.parent
     if not os.access(parent, os.W_OK | os.X_OK):
         raise fail(f"{out}: {parent} is not writable")
+
+
+def check_results_source(results: Path) -> None:
+    """Refuse a path that is not a readable results directory (campaign.results_dir
+    .check_results_dir's one line, exit 2) before a command reads it."""
+    from ..campaign.results_dir import check_results_dir
+    from ..model.spec import SpecError
+
+    try:
+        check_results_dir(results)
+    except SpecError as err:
+        raise fail(str(err)) from None
