@@ -61,10 +61,12 @@ def check_own_results_dir(path: str | Path) -> None:
     did not write: no sweep manifest of ours (format organoid-sweep) beside them.  A sweep
     never overwrites the files of a directory it did not create."""
     path = Path(path)
-    if not path.is_dir() or read_manifest(path) is not None:
+    if not path.is_dir():
         return
     theirs = [name for name in (MANIFEST, CATALOG) if (path / name).exists() or (path / name).is_symlink()]
-    if theirs:
+    # the manifest is read after the files are seen: a concurrent sweep of this tool that
+    # renames its manifest into place in between is then recognised, not refused
+    if theirs and read_manifest(path) is None:
         raise SpecError(f"{path}: holds {' and '.join(theirs)} but no sweep manifest of organoid: not a results "
                         f"directory of this tool, nothing overwritten (choose another -o)")
 
