@@ -52,12 +52,20 @@ def smooth_radial_field(directions: np.ndarray, lmin: int, lmax: int, seed: int)
     return f / np.abs(f).max()
 
 
-def deform(tissue, eps: float, lmin: int, lmax: int, seed: int) -> None:
-    """Scale apical and basal vertex j about the shell centre by 1 + eps f(n_j), in place."""
+def radial_frame(tissue) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(centre, midplane vertices relative to it (V, 3), their unit directions (V, 3)) of
+    the shell: the midplane vertex j is (a_j + b_j)/2, the centre their mean."""
     n = tissue.n_verts
     mid = 0.5 * (tissue.pos[:n] + tissue.pos[n:])
     centre = mid.mean(axis=0)
-    directions = (mid - centre) / np.linalg.norm(mid - centre, axis=1)[:, None]
+    rel = mid - centre
+    return centre, rel, rel / np.linalg.norm(rel, axis=1)[:, None]
+
+
+def deform(tissue, eps: float, lmin: int, lmax: int, seed: int) -> None:
+    """Scale apical and basal vertex j about the shell centre by 1 + eps f(n_j), in place."""
+    n = tissue.n_verts
+    centre, _, directions = radial_frame(tissue)
     scale = 1.0 + eps * smooth_radial_field(directions, lmin, lmax, seed)
     for rows in (slice(0, n), slice(n, 2 * n)):
         tissue.pos[rows] = centre + (tissue.pos[rows] - centre) * scale[:, None]
@@ -78,11 +86,8 @@ def push_bumps(tissue, height: float, width_cells: float, count: int) -> np.ndar
     on the first ``count`` five-fold cells (sigma = width_cells / 2 cell spacings) minus
     its mean over the vertices, in place; returns the indices of the cells bumped."""
     n = tissue.n_verts
-    mid = 0.5 * (tissue.pos[:n] + tissue.pos[n:])
-    centre = mid.mean(axis=0)
-    rel = mid - centre
+    _, rel, directions = radial_frame(tissue)
     radius = float(np.linalg.norm(rel, axis=1).mean())
-    directions = rel / np.linalg.norm(rel, axis=1)[:, None]
     fivefold = np.flatnonzero(tissue.n_sides == 5)[:count]
     if fivefold.size < count:
         raise ValueError(f"--bumps: the shell has {fivefold.size} five-fold cells, not {count}")
