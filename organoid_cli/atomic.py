@@ -60,14 +60,6 @@ def local_writer_dead(host: str, pid: Any) -> bool:
     return False
 
 
-def write_bytes(path: Path, data: bytes) -> None:
-    """Write ``data`` into the reserved temporary file ``path`` and flush it to the disk."""
-    with open(path, "wb") as fh:
-        fh.write(data)
-        fh.flush()
-        os.fsync(fh.fileno())
-
-
 def write_error(err: OSError) -> str:
     """The reason of a failed write in a few words: "disk full" for a full file system or
     a file-size limit (ENOSPC, EDQUOT, EFBIG -- also when HDF5 reports it in its own

@@ -21,7 +21,8 @@ class SimulationResult:
     cell_ptr: np.ndarray  # (Nc + 1,) int64
     cell_verts: np.ndarray  # (sum of sides,) int64, rings CCW seen from outside
     trace: dict[str, np.ndarray]  # equal-length 1D arrays, "t" first
-    snapshots: list[dict] = field(default_factory=list)  # each: t, apical, basal, cell_ptr, cell_verts
+    snapshots: list[dict] = field(default_factory=list)  # each: t, apical, basal, cell_ptr, cell_verts;
+    # empty when simulate() streamed them to a snapshot_sink (store.RunWriter)
     steps: int = 0
     wall_s: float = 0.0
     rules: dict[str, str] = field(default_factory=dict)
@@ -230,10 +231,11 @@ def converged(trace: dict[str, np.ndarray], window_rows: int, energy_tol: float,
 class _Recorder:
     """Collects trace rows and snapshots; energy terms come from the kernel's output."""
 
-    def __init__(self, spec):
+    def __init__(self, spec, snapshot_sink=None):
         self.spec = spec
         self.rows: list[tuple] = []
         self.snapshots: list[dict] = []
+        self.sink = snapshot_sink
 
     def trace(self, t: float, phase: int, integrator, replace_last: bool = False) -> float:
         m = self.spec.model
@@ -258,7 +260,10 @@ class _Recorder:
 
     def snapshot(self, t: float, integrator) -> None:
         a, b, ptr, verts = integrator.resolved_csr()
-        self.snapshots.append(dict(t=t, apical=a, basal=b, cell_ptr=ptr, cell_verts=verts))
+        if self.sink is not None:
+            self.sink.snapshot(t, a, b, ptr, verts)
+        else:
+            self.snapshots.append(dict(t=t, apical=a, basal=b, cell_ptr=ptr, cell_verts=verts))
 
     def columns(self, last: int) -> dict[str, np.ndarray]:
         """The last ``last`` rows as float arrays by column name (for the convergence test)."""
@@ -274,8 +279,13 @@ class _Recorder:
         return out
 
 
-def simulate(spec, progress=None) -> SimulationResult:
+def simulate(spec, progress=None, snapshot_sink=None) -> SimulationResult:
     """Run one spec (:func:`simulate_at_dt`), rerun at half the step while it stops unstable.
+
+    ``snapshot_sink``: where the snapshots go as they are taken (an object with
+    ``snapshot(t, apical, basal, cell_ptr, cell_verts)`` and ``restart()``, e.g.
+    :class:`organoid_cli.store.RunWriter`, which writes them to the run file at once);
+    without one they are kept in the result's ``snapshots``.
 
     With ``protocol.unstable_retries`` = n > 0 a run that stops with status "unstable"
     is rerun from its start at dt/2, dt/4, ... up to n times; the first attempt that
@@ -297,7 +307,9 @@ def simulate(spec, progress=None) -> SimulationResult:
     for attempt in range(spec.protocol.unstable_retries + 1):
         dt = spec.protocol.dt / 2 ** attempt
         run_spec = spec if attempt == 0 else with_dt(spec, dt)
-        result = simulate_at_dt(run_spec, progress)
+        if attempt and snapshot_sink is not None:
+            snapshot_sink.restart()  # the snapshots of the unstable attempt are not the result's
+        result = simulate_at_dt(run_spec, progress, snapshot_sink)
         steps += result.steps
         if result.status != "unstable" or attempt == spec.protocol.unstable_retries:
             break
@@ -319,7 +331,7 @@ def with_dt(spec, dt: float):
     return spec.model_copy(update={"protocol": spec.protocol.model_copy(update={"dt": dt})})
 
 
-def simulate_at_dt(spec, progress=None) -> SimulationResult:
+def simulate_at_dt(spec, progress=None, snapshot_sink=None) -> SimulationResult:
     """Run one spec at its protocol.dt: initial shell -> pre-relaxation (k_T1 = 0) -> main phase.
 
     ``progress(t_done, t_total)`` is called after every compiled chunk (at most
@@ -343,7 +355,7 @@ def simulate_at_dt(spec, progress=None) -> SimulationResult:
     integ = Integrator(tissue, Mechanics(m.alpha, m.beta, m.k_cell, m.k_lumen, m.resolved_v_lumen()),
                        t1_rule(spec), dt, spec.seed, t0=-p.t_pre, max_step=p.max_step,
                        rise_window=p.rise_window, scheme=p.integrator, growth=growth_rule(spec))
-    rec = _Recorder(spec)
+    rec = _Recorder(spec, snapshot_sink)
     trace_steps = max(1, int(round(o.trace_dt / dt)))
     snap_steps = max(1, int(round(o.snapshot_dt / dt))) if o.snapshot_dt else 0
     phases = [(PHASE_PRE, -p.t_pre, int(round(p.t_pre / dt))), (PHASE_MAIN, 0.0, int(round(p.t_max / dt)))]

@@ -20,7 +20,6 @@ Everything is plain HDF5: strings are UTF-8 attributes, JSON where a mapping is 
 from __future__ import annotations
 
 import datetime as _dt
-import io
 import json
 import os
 from pathlib import Path
@@ -31,7 +30,7 @@ import numpy as np
 
 from ._version import full_version
 from .atomic import (TEMP_MARK, first_line, fsync_path, local_writer_dead, stale_temp_files,  # noqa: F401
-                     temp_path_for, this_host, write_bytes, write_error)
+                     temp_path_for, this_host, write_error)
 from .model import protocol as _protocol
 from .model import spec as _spec
 
@@ -151,15 +150,6 @@ def _write_trace(f: h5py.File, trace: dict[str, np.ndarray]) -> None:
         _dataset(group, name, column, compress=True)
 
 
-def _write_snapshots(f: h5py.File, snapshots: list[tuple[float, dict[str, np.ndarray]]]) -> None:
-    group = f.create_group("snapshots", track_order=True)
-    width = max(4, len(str(len(snapshots) - 1)))
-    for i, (t, arrays) in enumerate(snapshots):
-        snap = group.create_group(f"{i:0{width}d}")
-        snap.attrs["t"] = float(t)
-        _write_shape(snap, arrays, compress=True)
-
-
 def _prepare(result) -> tuple[dict, dict, list]:
     """Check the whole result before touching the disk."""
     final = _shape_arrays(result, "result")
@@ -183,24 +173,226 @@ def _prepare(result) -> tuple[dict, dict, list]:
     return final, trace, snapshots
 
 
+class _DiskImage:
+    """A reserved temporary file as HDF5 sees it through h5py's file-object driver.
+
+    HDF5 writes with this object's plain ``write``, so a full disk (ENOSPC, EDQUOT, or
+    EFBIG of a file-size limit) is an OSError here and never a failure inside HDF5's own
+    cache flush, which would crash the process at exit.  The first failed write is kept in
+    ``error`` and every later write is dropped (the position still moves on), so the HDF5
+    file closes cleanly; its owner then discards the file and raises the error.  Memory:
+    HDF5's caches only (a few MiB), whatever the size of the file."""
+
+    def __init__(self, path: Path):
+        self._fh = open(path, "r+b", buffering=0)
+        self.error: OSError | None = None
+
+    def write(self, data) -> int:
+        view = memoryview(data).cast("B")
+        if self.error is None:
+            try:
+                done = 0
+                while done < len(view):
+                    done += self._fh.write(view[done:])
+                return len(view)
+            except OSError as err:
+                self.error = err
+                self._fh.seek(len(view) - done, os.SEEK_CUR)
+                return len(view)
+        self._fh.seek(len(view), os.SEEK_CUR)
+        return len(view)
+
+    def readinto(self, buffer) -> int:
+        return self._fh.readinto(buffer)
+
+    def read(self, size: int = -1) -> bytes:
+        return self._fh.read(size)
+
+    def seek(self, offset: int, whence: int = os.SEEK_SET) -> int:
+        return self._fh.seek(offset, whence)
+
+    def tell(self) -> int:
+        return self._fh.tell()
+
+    def truncate(self, size: int | None = None) -> int:
+        if self.error is None:
+            try:
+                return self._fh.truncate(size)
+            except OSError as err:
+                self.error = err
+        return self._fh.tell() if size is None else size
+
+    def flush(self) -> None:
+        pass  # unbuffered: every write is already the system's
+
+    def sync_and_close(self) -> None:
+        """fsync (a failure of it counts as a failed write), then close."""
+        try:
+            if self.error is None:
+                os.fsync(self._fh.fileno())
+        except OSError as err:
+            self.error = err
+        finally:
+            self._fh.close()
+
+
+class _AtomicFile:
+    """An HDF5 file written under a reserved temporary name and renamed into place whole.
+
+    ``open()`` reserves the name (:func:`temp_path_for`: a planted link or another
+    writer's file is never opened) and returns the h5py.File, written straight to the
+    disk; ``commit()`` closes, flushes and renames it over ``path``; ``discard()`` (also on
+    any error) closes and unlinks it, leaving an existing file at ``path`` untouched.  A
+    failed write becomes StoreError("<path>: cannot <verb> (disk full)")."""
+
+    def __init__(self, path: Path, verb: str = "write"):
+        self.path, self.verb = path, verb
+        self.tmp: Path | None = None
+        self._image: _DiskImage | None = None
+        self.file: h5py.File | None = None
+
+    def open(self, mode: str = "w", copy_of: Path | None = None) -> h5py.File:
+        if not self.path.parent.is_dir():
+            raise StoreError(f"{self.path}: directory {self.path.parent} does not exist")
+        try:
+            self.tmp = temp_path_for(self.path)
+            if copy_of is not None:
+                import shutil
+
+                with open(copy_of, "rb") as src, open(self.tmp, "r+b") as dst:
+                    shutil.copyfileobj(src, dst, 1 << 20)
+            self._image = _DiskImage(self.tmp)
+            self.file = h5py.File(self._image, mode, track_order=True) if mode == "w" else h5py.File(self._image, mode)
+        except BaseException as err:
+            self.discard()
+            self._raise(err)
+        return self.file
+
+    def check(self) -> None:
+        """Raise (and discard the file) as soon as a write has failed."""
+        if self._image is not None and self._image.error is not None:
+            err = self._image.error
+            self.discard()
+            self._raise(err)
+
+    def commit(self) -> Path:
+        try:
+            self.file.close()
+            self.file = None
+            self._image.sync_and_close()
+            self.check()
+            os.replace(self.tmp, self.path)
+        except BaseException as err:
+            error = self._image.error if self._image is not None and self._image.error is not None else err
+            self.discard()
+            self._raise(error)
+        self.tmp = None
+        fsync_path(self.path.parent)
+        return self.path
+
+    def discard(self) -> None:
+        for close in (getattr(self.file, "close", None), getattr(self._image, "sync_and_close", None)):
+            try:
+                if close is not None:
+                    close()
+            except Exception:
+                pass
+        self.file = None
+        if self.tmp is not None:
+            self.tmp.unlink(missing_ok=True)
+            self.tmp = None
+
+    def _raise(self, err: BaseException):
+        if isinstance(err, OSError):
+            raise StoreError(f"{self.path}: cannot {self.verb} ({write_error(err)})") from None
+        raise err
+
+
+class RunWriter:
+    """A run file written while its run goes: snapshots go to the disk as they are taken.
+
+    Use as a context manager around :func:`organoid_cli.simulate.simulate`, passing the
+    writer as its ``snapshot_sink``; then :meth:`finish` with the result::
+
+        with RunWriter(path, spec) as writer:
+            result = simulate(spec, snapshot_sink=writer)
+            writer.finish(result)
+
+    Memory stays that of one snapshot however many the spec asks for (output.snapshot_dt
+    = dt over a long run included).  Until :meth:`finish` the file lives under a hidden
+    temporary name in the target directory; leaving the block without it (an error, an
+    interrupt) removes that file and leaves an existing file at ``path`` untouched.  A
+    full disk raises StoreError at the first snapshot that does not fit."""
+
+    def __init__(self, path: str | Path, spec):
+        self.path, self.spec = Path(path), spec
+        self._file = _AtomicFile(self.path)
+        self._snapshots: h5py.Group | None = None
+        self.n_snapshots = 0
+
+    def __enter__(self) -> "RunWriter":
+        self._start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._file.discard()  # a no-op after finish()
+
+    def _start(self) -> None:
+        f = self._file.open("w")
+        self._snapshots = f.create_group("snapshots", track_order=True)
+        self.n_snapshots = 0
+
+    def snapshot(self, t: float, apical, basal, cell_ptr, cell_verts) -> None:
+        """Write one snapshot (time t [tau_0], the four shape arrays of /final) now."""
+        arrays = _shape_arrays(dict(apical=apical, basal=basal, cell_ptr=cell_ptr, cell_verts=cell_verts),
+                               f"snapshot at t = {t:g}")
+        group = self._snapshots.create_group(f"{self.n_snapshots:04d}")
+        group.attrs["t"] = float(t)
+        _write_shape(group, arrays, compress=True)
+        self.n_snapshots += 1
+        self._file.check()
+
+    def restart(self) -> None:
+        """Drop every snapshot written so far (a rerun of the run from its start:
+        protocol.unstable_retries): the temporary file starts again, empty."""
+        self._file.discard()
+        self._file = _AtomicFile(self.path)
+        self._start()
+
+    def finish(self, result) -> Path:
+        """Write the result (attributes, /final, /trace, and any snapshots it holds itself),
+        then rename the file into place.  Returns the final path."""
+        final, trace, snapshots = _prepare(result)
+        f = self._file.file
+        _write_attrs(f, self.spec, result)
+        _write_final(f, final)
+        _write_trace(f, trace)
+        for t, arrays in snapshots:
+            self.snapshot(t, **arrays)
+        width = len(str(self.n_snapshots - 1))
+        if width > 4:  # one width for all, so that names sort as numbers; creation order kept
+            wide = f.create_group("snapshots.wide", track_order=True)
+            for i in range(self.n_snapshots):
+                f.move(f"snapshots/{i:04d}", f"snapshots.wide/{i:0{width}d}")
+            del f["snapshots"]
+            f.move("snapshots.wide", "snapshots")
+            self._snapshots = wide
+        return self._file.commit()
+
+
 def write_run(path: str | Path, spec, result) -> Path:
     """Write one run (a RunSpec and its SimulationResult) to ``path`` atomically.
 
     The data go to a hidden temporary file in the same directory, which is flushed,
     closed and then renamed over ``path``; on any error (or interrupt) the temporary
-    file is removed and an existing file at ``path`` is left untouched.
+    file is removed and an existing file at ``path`` is left untouched (:class:`RunWriter`,
+    which also streams the snapshots of a run in progress).
     Returns the final path.  Raises StoreError for an inconsistent result or an
     unwritable destination.
     """
-    final, trace, snapshots = _prepare(result)
-
-    def fill(f: h5py.File) -> None:
-        _write_attrs(f, spec, result)
-        _write_final(f, final)
-        _write_trace(f, trace)
-        _write_snapshots(f, snapshots)
-
-    return _write_atomically(Path(path), fill)
+    _prepare(result)  # check the whole result before touching the disk
+    with RunWriter(path, spec) as writer:
+        return writer.finish(result)
 
 
 def write_failure(path: str | Path, spec, message: str, wall_s: float = 0.0, status: str = "error") -> Path:
@@ -209,31 +401,12 @@ def write_failure(path: str | Path, spec, message: str, wall_s: float = 0.0, sta
     from types import SimpleNamespace
 
     record = SimpleNamespace(status=status, message=message, wall_s=wall_s, steps=0, rules={})
-    return _write_atomically(Path(path), lambda f: _write_attrs(f, spec, record))
-
-
-def _write_atomically(path: Path, fill) -> Path:
-    """Create ``path`` via a temporary file that ``fill(h5py.File)`` writes, then rename."""
-    if not path.parent.is_dir():
-        raise StoreError(f"{path}: directory {path.parent} does not exist")
-    tmp = None
+    target = _AtomicFile(Path(path))
     try:
-        tmp = temp_path_for(path)
-        # built in memory, written with plain writes: a full disk is an OSError of write(),
-        # where HDF5 would fail inside its cache flush and crash the process at exit
-        image = io.BytesIO()
-        with h5py.File(image, "w", track_order=True) as f:
-            fill(f)
-        write_bytes(tmp, image.getvalue())
-        os.replace(tmp, path)
-    except BaseException as err:
-        if tmp is not None:
-            tmp.unlink(missing_ok=True)
-        if isinstance(err, OSError):
-            raise StoreError(f"{path}: cannot write ({write_error(err)})") from None
-        raise
-    fsync_path(path.parent)
-    return path
+        _write_attrs(target.open("w"), spec, record)
+        return target.commit()
+    finally:
+        target.discard()
 
 
 def _write_tree(group: h5py.Group, tree: dict[str, Any]) -> None:
@@ -267,26 +440,18 @@ def write_analysis(path: str | Path, sections: dict[str, dict[str, Any]]) -> Pat
     update leaves the old file whole.  Each section is a nested mapping (_write_tree)."""
     path = Path(path)
     read_attrs(path)  # refuses foreign or damaged files with a one-line StoreError
-    tmp = None
+    target = _AtomicFile(path, verb="update")
     try:
-        tmp = temp_path_for(path)
-        image = io.BytesIO(path.read_bytes())  # updated in memory, written with plain writes
-        with h5py.File(image, "r+") as f:
-            group = f.require_group("analysis")
-            for name, tree in sections.items():
-                if name in group:
-                    del group[name]
-                _write_tree(group.create_group(name, track_order=True), tree)
-        write_bytes(tmp, image.getvalue())
-        os.replace(tmp, path)
-    except BaseException as err:
-        if tmp is not None:
-            tmp.unlink(missing_ok=True)
-        if isinstance(err, OSError):
-            raise StoreError(f"{path}: cannot update ({write_error(err)})") from None
-        raise
-    fsync_path(path.parent)
-    return path
+        f = target.open("r+", copy_of=path)  # a copy on the disk, updated there
+        group = f.require_group("analysis")
+        for name, tree in sections.items():
+            if name in group:
+                del group[name]
+            _write_tree(group.create_group(name, track_order=True), tree)
+        target.check()
+        return target.commit()
+    finally:
+        target.discard()
 
 
 # ----------------------------------------------------------------------------- reading

@@ -216,11 +216,12 @@ def _claim_and_run(spec, path: str, labels: dict | None, retry_failed: bool, own
 def _simulate_and_write(spec, path: str, rid: str, labels: dict | None, t0: float) -> dict[str, Any]:
     """The claimed part of :func:`execute_run`: run, write the run file or a failure record."""
     from ..simulate import simulate
-    from ..store import write_failure, write_run
+    from ..store import RunWriter, write_failure
 
     try:
-        result = simulate(spec)
-        write_run(path, spec, result)
+        with RunWriter(path, spec) as writer:  # snapshots go to the file as they are taken
+            result = simulate(spec, snapshot_sink=writer)
+            writer.finish(result)
         if labels is not None:
             from .plan import point_label
 

@@ -92,7 +92,7 @@ def run(
         raise _fail(str(err)) from None
 
     simulate_mod = importlib.import_module("organoid_cli.simulate")
-    from ..store import StoreError, write_failure, write_run
+    from ..store import RunWriter, StoreError, write_failure
 
     rid = run_id(run_spec)
     if not quiet:
@@ -102,31 +102,28 @@ def run(
                    f"t = {run_spec.protocol.t_pre:g} + {run_spec.protocol.t_max:g}, dt = {run_spec.protocol.dt:g}",
                    err=True)
     try:
-        with terminate_on_sigterm(), \
-                RunProgress(run_spec.name, run_spec.protocol.t_pre + run_spec.protocol.t_max,
-                            enabled=not quiet) as progress:
-            result = simulate_mod.simulate(run_spec, progress=progress)
+        output.parent.mkdir(parents=True, exist_ok=True)
+        # the run file is written as the run goes (its snapshots at once), under a temporary
+        # name that an interrupt or a failure removes
+        with terminate_on_sigterm(), RunWriter(output, run_spec) as writer:
+            with RunProgress(run_spec.name, run_spec.protocol.t_pre + run_spec.protocol.t_max,
+                             enabled=not quiet) as progress:
+                result = simulate_mod.simulate(run_spec, progress=progress, snapshot_sink=writer)
+            path = writer.finish(result)
     except KeyboardInterrupt as err:  # Ctrl-C, or SIGTERM (kill, a batch system's time limit)
         how, code = _interruption(err)
         raise _fail(f"{how}; nothing written", code) from None
+    except StoreError as err:  # the file cannot be written (a full disk, ...)
+        raise _fail(str(err), EXIT_FAILED) from None
+    except OSError as err:  # the output's folder cannot be made
+        raise _fail(f"{output.parent}: cannot create ({err.strerror or err})", EXIT_FAILED) from None
     except Exception as err:  # the run raised (a shell its spec cannot make, ...): recorded, one line
         message = " ".join(f"{type(err).__name__}: {err}".split())[:500]
         try:
-            output.parent.mkdir(parents=True, exist_ok=True)
             write_failure(output, run_spec, message)
         except (OSError, StoreError):
             pass
         raise _fail(f"run failed: {message} (recorded in {output})", EXIT_FAILED) from None
-
-    try:
-        output.parent.mkdir(parents=True, exist_ok=True)
-        with terminate_on_sigterm():  # Ctrl-C or SIGTERM while writing: the temporary file goes
-            path = write_run(output, run_spec, result)
-    except KeyboardInterrupt as err:
-        how, code = _interruption(err)
-        raise _fail(f"{how} while writing {output}; nothing written", code) from None
-    except StoreError as err:
-        raise _fail(str(err), EXIT_FAILED) from None
 
     typer.echo(f"wrote {path}")
     typer.echo(result.summary())

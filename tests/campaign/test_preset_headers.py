@@ -81,7 +81,7 @@ def redirect(args: list[str], tmp: Path) -> list[str]:
 @pytest.mark.parametrize("path", [p for p in PRESETS if commands(p)], ids=lambda p: p.stem)
 def test_header_commands_work_as_written(path, tmp_path, monkeypatch):
     monkeypatch.chdir(ROOT)
-    monkeypatch.setattr("organoid_cli.simulate.simulate", lambda spec, progress=None: _stub_result(spec),
+    monkeypatch.setattr("organoid_cli.simulate.simulate", lambda spec, progress=None, snapshot_sink=None: _stub_result(spec),
                         raising=False)
     group = typer.main.get_command(app)
     done: list[str] = []

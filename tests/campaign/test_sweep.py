@@ -102,10 +102,10 @@ def test_failing_runs_are_recorded_while_the_others_finish(tmp_path, monkeypatch
 
     real = simulate_mod.simulate
 
-    def flaky(spec, progress=None):
+    def flaky(spec, progress=None, snapshot_sink=None):
         if spec.model.alpha == 1.2 and spec.model.beta == 0.5:
             raise RuntimeError("disk on fire")
-        return real(spec, progress)
+        return real(spec, progress, snapshot_sink)
 
     monkeypatch.setattr(simulate_mod, "simulate", flaky)
     path = write_sweep(tmp_path, overrides=[{"when": "model.alpha == 0.7 and model.beta == 1.2",

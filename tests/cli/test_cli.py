@@ -227,7 +227,7 @@ def fake_simulate(monkeypatch):
     """Replace organoid_cli.simulate.simulate; set .status to make the next run fail."""
     state = types.SimpleNamespace(calls=[], status="finished")
 
-    def simulate(spec, progress=None):
+    def simulate(spec, progress=None, snapshot_sink=None):
         state.calls.append(spec)
         total = spec.protocol.t_pre + spec.protocol.t_max
         if progress is not None:

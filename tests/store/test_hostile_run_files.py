@@ -166,12 +166,12 @@ def test_sigterm_during_the_write_leaves_no_temporary_file(tmp_path):
     code = (
         "import os, signal, sys\n"
         "import organoid_cli.store as st\n"
-        "orig = st._write_snapshots\n"
-        "def slow(f, snaps):\n"
-        "    orig(f, snaps[:2])\n"
+        "orig = st._write_final\n"
+        "def slow(f, final):\n"
+        "    orig(f, final)\n"
         "    os.kill(os.getpid(), signal.SIGTERM)\n"
         "    import time; time.sleep(5)\n"
-        "st._write_snapshots = slow\n"
+        "st._write_final = slow\n"
         "from organoid_cli.cli.app import app\n"
         "sys.argv = ['organoid', 'run', sys.argv[1], '-o', sys.argv[2], '-q']\n"
         "app()\n")

@@ -119,7 +119,7 @@ def test_crash_during_write_leaves_nothing(tmp_path, spec, monkeypatch, exc):
     def boom(*args, **kwargs):
         raise exc
 
-    monkeypatch.setattr(store, "_write_snapshots", boom)  # after attrs, /final and /trace
+    monkeypatch.setattr(store, "_write_trace", boom)  # after the attributes and /final
     with pytest.raises(type(exc)):
         write_run(tmp_path / "run.h5", spec, _result())
     assert list(tmp_path.iterdir()) == []
