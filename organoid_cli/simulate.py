@@ -124,7 +124,7 @@ def t1_rule(spec):
 
     act = spec.activity
     return T1Rule(passive=spec.t1.passive, dl=spec.t1.dl, rosette_time=spec.t1.rosette_time,
-                  split_length=spec.t1.split_length, length=spec.t1.length,
+                  split_length=spec.t1.split_length, length=spec.t1.length, edge_trigger=spec.t1.edge_trigger,
                   resolution=spec.t1.resolution, flip_back=spec.t1.flip_back, active_on=spec.t1.active_on,
                   collapse=spec.t1.collapse,
                   refractory_time=spec.t1.refractory_time, profile=act.profile,

@@ -37,13 +37,18 @@ One call advances ``n_steps`` steps without returning to Python.  Each step
    ``forces_passive`` only for a rosette a passive T1 began, ``in_rosette`` =
    ROSETTE_PASSIVE);
 4. passive T1s: every junction not in a rosette with l = (l_a + l_b)/2 < dl (or, with
-   the ``midplane`` length, l = |m_j - m_k| with m = (a + b)/2) whose length
+   the ``midplane`` length, l = |m_j - m_k| with m = (a + b)/2; ``apical``, l = l_a;
+   ``min``, l = min(l_a, l_b): ``ipar[I_LENGTH]``) whose length
    decreased over the last step (the rule against flip-flop: a fresh junction that the
    forces open survives, one they close flips back; with the ``hysteresis`` rule a fresh
    junction is moreover exempt until it has once been longer than dl, with the
    ``refractory`` rule for ``refractory_time`` after it formed); a junction with l_a or l_b >= 2 dl
    is skipped without square roots (its l >= dl) and remembered as infinitely long, which
-   decides the next step's "decreased" test the same way;
+   decides the next step's "decreased" test the same way.  With the per-edge trigger
+   (``fpar[F_EDGE]`` = t1.edge_trigger > 0) a junction whose apical or basal edge is
+   shorter than it starts a T1 whatever l, before the test above; the junction a rosette
+   leaves is exempt from it (``edge_exempt``) until both of its edges have once been
+   longer than the trigger;
 5. active T1s: a Poisson process of total rate k_T1(t) (per unit time) drawn by
    next-event sampling -- the integrated rate is compared with an Exp(1) threshold,
    and each event picks a uniformly random junction, which is the same as a probability
@@ -89,7 +94,8 @@ from .params import (
     D_STEPS, D_T, D_T1_RATE, D_TAU, EXEMPT, FLIP_BACK_HYSTERESIS, FLIP_BACK_REFRACTORY, F_ALPHA,
     F_BETA, F_DL, F_DT, F_K0, F_K_CELL, F_K_LUMEN, F_MAX_STEP, F_REFRACTORY, F_RISE_WINDOW,
     F_ROSETTE_TIME, F_SPLIT, F_TAU_D, F_TAU_G, F_T_MAX, F_V_LUMEN, I_ACTIVE_ON, I_FLIP_BACK, I_GROWTH, I_LENGTH,
-    I_PASSIVE, I_PROFILE, I_RESOLUTION, I_SCHEME, LENGTH_MIDPLANE, PROFILE_CONSTANT, PROFILE_LINEAR,
+    I_PASSIVE, I_PROFILE, I_RESOLUTION, I_SCHEME, LENGTH_APICAL, LENGTH_MEAN, LENGTH_MIDPLANE, PROFILE_CONSTANT,
+    PROFILE_LINEAR, F_EDGE,
     PROFILE_NONE, RESOLUTION_FORCES, RESOLUTION_FORCES_FASTEST, RESOLUTION_FORCES_PASSIVE, ROSETTE_ACTIVE,
     ROSETTE_PASSIVE, SCHEME_LUMEN_IMPLICIT, D_OU_NEXT, F_OU_DT, F_SIGMA0, F_TAU_OU, I_ACTIVITY,
 )
@@ -184,6 +190,7 @@ class LoopState(NamedTuple):
     ros_t: np.ndarray       # (E,) float64: time rosette r is due
     prev_len: np.ndarray    # (E,) float64: junction length at the previous step (passive rule)
     free_at: np.ndarray     # (E,) float64: time from which a fresh junction may flip passively (refractory rule)
+    edge_exempt: np.ndarray  # (E,) int8: 1 while a fresh junction is exempt from the per-edge trigger
     gamma: np.ndarray       # (E,) float64: line tension of each junction (the OU scheme; zeros otherwise)
     # growth (ipar[I_GROWTH]); the list is short (about N_c tau_g / tau_d cells plus waiting ones)
     grow_cells: np.ndarray  # (Nc,) int32: the growing cells, first counts[C_N_GROWING] entries
@@ -227,7 +234,7 @@ def run_steps(st, n_steps):
     pos, n_verts, rings, n_sides, junctions = st.pos, st.n_verts, st.rings, st.n_sides, st.junctions
     v0_cell, alias, in_rosette = st.v0_cell, st.alias, st.in_rosette
     cell_ros, ros_e, ros_cells, ros_t, prev_len = st.cell_ros, st.ros_e, st.ros_cells, st.ros_t, st.prev_len
-    free_at, gamma = st.free_at, st.gamma
+    free_at, edge_exempt, gamma = st.free_at, st.edge_exempt, st.gamma
     grow_cells, divide_at = st.grow_cells, st.divide_at
     fptr, fidx, fown, batches = st.fptr, st.fidx, st.fown, st.batches
     fpar, ipar, rng_state, dstate, counts = st.fpar, st.ipar, st.rng_state, st.dstate, st.counts
@@ -250,7 +257,9 @@ def run_steps(st, n_steps):
     passive = ipar[I_PASSIVE] != 0
     profile = ipar[I_PROFILE]
     lumen_implicit = ipar[I_SCHEME] == SCHEME_LUMEN_IMPLICIT
-    midplane = ipar[I_LENGTH] == LENGTH_MIDPLANE
+    length_mode = ipar[I_LENGTH]
+    edge2 = fpar[F_EDGE] * fpar[F_EDGE]
+    edge_on = edge2 > 0.0
     by_forces = ipar[I_RESOLUTION] == RESOLUTION_FORCES or ipar[I_RESOLUTION] == RESOLUTION_FORCES_FASTEST
     passive_by_forces = ipar[I_RESOLUTION] == RESOLUTION_FORCES_PASSIVE
     fastest = ipar[I_RESOLUTION] == RESOLUTION_FORCES_FASTEST
@@ -359,6 +368,8 @@ def run_steps(st, n_steps):
                 if ou and decision != DECIDE_REVERT:  # a new junction: a fresh tension from the stationary law
                     draw_line_tensions(gamma, ros_e[r], ros_e[r] + 1, activity_level(t, profile, sigma0, t_max),
                                        rng_state)
+                if edge_on:  # the junction this rosette leaves: exempt until both edges were once longer
+                    edge_exempt[ros_e[r]] = 1
                 resolve_rosette(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, cell_ros,
                                 ros_e, ros_cells, ros_t, counts, r, split, work, prev_len, fresh, collapse_basal)
             else:
@@ -367,7 +378,21 @@ def run_steps(st, n_steps):
             for e in range(n_junctions):
                 if in_rosette[e] != 0:
                     continue
-                if midplane:
+                if edge_on:  # the per-edge trigger first: an apical or basal edge shorter than t1.edge_trigger
+                    la2, lb2 = kt.junction_squared_lengths(pos, n_verts, junctions[e, 0], junctions[e, 1])
+                    if edge_exempt[e] != 0:
+                        if la2 > edge2 and lb2 > edge2:
+                            edge_exempt[e] = 0  # both edges have once been longer: armed from now on
+                    elif la2 < edge2 or lb2 < edge2:
+                        if start_rosette(pos, n_verts, rings, n_sides, junctions, n_junctions, alias, in_rosette,
+                                         cell_ros, ros_e, ros_cells, ros_t, counts, e,
+                                         t + rosette_time, ROSETTE_PASSIVE, collapse_basal) == kt.T1_OK:
+                            counts[C_PASSIVE] += 1
+                            changed = True
+                        else:
+                            counts[C_REFUSED] += 1
+                        continue
+                if length_mode == LENGTH_MIDPLANE:
                     m2 = kt.junction_midplane_squared_length(pos, n_verts, junctions[e, 0], junctions[e, 1])
                     if m2 >= dl2:  # l >= dl: inf decides the next step the same (below)
                         prev_len[e] = np.inf
@@ -375,12 +400,23 @@ def run_steps(st, n_steps):
                     length = np.sqrt(m2)
                 else:
                     la2, lb2 = kt.junction_squared_lengths(pos, n_verts, junctions[e, 0], junctions[e, 1])
-                    if la2 >= dl2x4 or lb2 >= dl2x4:
-                        # l_a or l_b >= 2 dl, so l >= dl: no T1 now, and whenever l < dl next
-                        # step it is below this step's length -- inf decides the same
-                        prev_len[e] = np.inf
-                        continue
-                    length = 0.5 * (np.sqrt(la2) + np.sqrt(lb2))
+                    if length_mode == LENGTH_MEAN:
+                        if la2 >= dl2x4 or lb2 >= dl2x4:
+                            # l_a or l_b >= 2 dl, so l >= dl: no T1 now, and whenever l < dl next
+                            # step it is below this step's length -- inf decides the same
+                            prev_len[e] = np.inf
+                            continue
+                        length = 0.5 * (np.sqrt(la2) + np.sqrt(lb2))
+                    elif length_mode == LENGTH_APICAL:
+                        if la2 >= dl2:
+                            prev_len[e] = np.inf
+                            continue
+                        length = np.sqrt(la2)
+                    else:  # LENGTH_MIN
+                        if la2 >= dl2 and lb2 >= dl2:
+                            prev_len[e] = np.inf
+                            continue
+                        length = np.sqrt(min(la2, lb2))
                 if prev_len[e] < 0.0:  # hysteresis: fresh and exempt until once >= dl
                     if length >= dl:
                         prev_len[e] = length
@@ -405,7 +441,7 @@ def run_steps(st, n_steps):
                 tau = rng.exponential(rng_state)
                 e = rng.below(rng_state, n_junctions)
                 if (active_longer and in_rosette[e] == 0
-                        and kt.junction_measure(pos, n_verts, junctions[e, 0], junctions[e, 1], midplane) < dl):
+                        and kt.junction_measure(pos, n_verts, junctions[e, 0], junctions[e, 1], length_mode) < dl):
                     counts[C_ACTIVE_SHORT] += 1  # only junctions at least dl long are active (Methods)
                     continue
                 if start_rosette(pos, n_verts, rings, n_sides, junctions, n_junctions, alias, in_rosette,

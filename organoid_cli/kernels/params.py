@@ -10,7 +10,9 @@ F_DL, F_ROSETTE_TIME, F_SPLIT, F_K0, F_T_MAX, F_REFRACTORY = 8, 9, 10, 11, 12, 1
 F_TAU_D, F_TAU_G = 14, 15  # growth (ipar[I_GROWTH] != 0): onset time scale and growth time
 # OU line tensions (ipar[I_ACTIVITY] == ACTIVITY_OU): sigma^(0), tau, time between exact OU updates
 F_SIGMA0, F_TAU_OU, F_OU_DT = 16, 17, 18
-N_FPAR = 19
+# the per-edge passive trigger (t1.edge_trigger; 0: off): an apical or basal edge shorter than this
+F_EDGE = 19
+N_FPAR = 20
 # integer parameters (ipar)
 I_PASSIVE, I_PROFILE, I_SCHEME, I_LENGTH, I_RESOLUTION, I_FLIP_BACK, I_GROWTH, I_ACTIVITY = 0, 1, 2, 3, 4, 5, 6, 7
 I_ACTIVE_ON, I_COLLAPSE = 8, 9
@@ -44,9 +46,10 @@ RESOLUTIONS = {"split": RESOLUTION_SPLIT, "forces": RESOLUTION_FORCES, "forces_f
 #: values of a junction's in_rosette flag: not in a rosette, in one an active T1 began, in
 #: one a passive T1 began (every test of the flag is "!= 0" but forces_passive's)
 ROSETTE_NONE, ROSETTE_ACTIVE, ROSETTE_PASSIVE = 0, 1, 2
-# junction length of the passive threshold (ipar[I_LENGTH])
-LENGTH_MEAN, LENGTH_MIDPLANE = 0, 1
-LENGTHS = {"mean": LENGTH_MEAN, "midplane": LENGTH_MIDPLANE}
+# junction length of the passive threshold (ipar[I_LENGTH]): (l_a + l_b)/2, the midplane
+# edge |m_j - m_k|, the apical edge l_a, or min(l_a, l_b)
+LENGTH_MEAN, LENGTH_MIDPLANE, LENGTH_APICAL, LENGTH_MIN = 0, 1, 2, 3
+LENGTHS = {"mean": LENGTH_MEAN, "midplane": LENGTH_MIDPLANE, "apical": LENGTH_APICAL, "min": LENGTH_MIN}
 # time-step schemes (ipar[I_SCHEME]; MODEL.md "Time-step stability")
 SCHEME_EULER, SCHEME_LUMEN_IMPLICIT = 0, 1
 SCHEMES = {"euler": SCHEME_EULER, "lumen_implicit": SCHEME_LUMEN_IMPLICIT}

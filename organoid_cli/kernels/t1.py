@@ -170,20 +170,26 @@ def junction_length(pos, n_verts, j, k):
 
 
 @njit(cache=True)
-def junction_measure(pos, n_verts, j, k, midplane):
+def junction_measure(pos, n_verts, j, k, mode):
     """The length the T1 threshold compares with dl, of the junction (j, k)
-    [V_cell^(1/3)]: l = (l_apical + l_basal)/2, or the midplane edge length |m_j - m_k|
-    when ``midplane`` (t1.length)."""
-    if midplane:
+    [V_cell^(1/3)], by ``mode`` (t1.length, params.LENGTH_*): 0, l = (l_apical +
+    l_basal)/2; 1, the midplane edge length |m_j - m_k|; 2, the apical edge l_apical;
+    3, min(l_apical, l_basal)."""
+    if mode == 1:
         return np.sqrt(junction_midplane_squared_length(pos, n_verts, j, k))
-    return junction_length(pos, n_verts, j, k)
+    la2, lb2 = junction_squared_lengths(pos, n_verts, j, k)
+    if mode == 2:
+        return np.sqrt(la2)
+    if mode == 3:
+        return np.sqrt(min(la2, lb2))
+    return 0.5 * (np.sqrt(la2) + np.sqrt(lb2))
 
 
 @njit(cache=True)
-def junction_lengths(pos, n_verts, junctions, n_junctions, out, midplane=False):
+def junction_lengths(pos, n_verts, junctions, n_junctions, out, mode=0):
     """Junction length of every junction into ``out`` (:func:`junction_measure`)."""
     for e in range(n_junctions):
-        out[e] = junction_measure(pos, n_verts, junctions[e, 0], junctions[e, 1], midplane)
+        out[e] = junction_measure(pos, n_verts, junctions[e, 0], junctions[e, 1], mode)
 
 
 @njit(cache=True)

@@ -80,7 +80,10 @@ class T1Rule:
     dl: float = 0.15
     rosette_time: float = 2e-3
     split_length: float = 5e-4
-    length: str = "mean"  # mean: (l_a + l_b)/2; midplane: |m_j - m_k|, m = (a + b)/2
+    length: str = "mean"  # mean: (l_a + l_b)/2; midplane: |m_j - m_k|, m = (a + b)/2; apical: l_a;
+    # min: min(l_a, l_b)
+    edge_trigger: float = 0.0  # > 0: also a T1 when l_a or l_b < edge_trigger (the fresh junction exempt until
+    # both its edges were once longer); 0: off
     resolution: str = "split"  # split: new junction; forces / forces_fastest: the way the forces open, or hold;
     # forces_passive: forces for the rosettes of passive T1s, split for the active ones
     flip_back: str = "decreased"  # decreased: l decreased over the last step; hysteresis: also exempt until
@@ -119,12 +122,15 @@ class T1Rule:
         return False  # constant
 
     def describe(self) -> str:
-        measure = ("l = (l_a + l_b)/2" if self.length == "mean"
-                   else "l = |m_j - m_k| (midplane vertices m = (a + b)/2)")
+        measure = {"mean": "l = (l_a + l_b)/2", "midplane": "l = |m_j - m_k| (midplane vertices m = (a + b)/2)",
+                   "apical": "l = l_a (the apical edge)", "min": "l = min(l_a, l_b)"}[self.length]
         exempt = {"hysteresis": ", a fresh junction exempt until it has once been >= dl",
                   "refractory": f", a fresh junction exempt for {self.refractory_time:g} after it formed"}.get(
             self.flip_back, "")
-        passive = (f"passive T1 when {measure} < {self.dl:g} and l decreased over the last step{exempt}"
+        edge = (f"; also a passive T1 when the apical or basal edge l_a or l_b < {self.edge_trigger:g}, the "
+                f"junction a rosette leaves exempt until both its edges have once been longer"
+                if self.edge_trigger > 0 else "")
+        passive = (f"passive T1 when {measure} < {self.dl:g} and l decreased over the last step{exempt}{edge}"
                    if self.passive else "no passive T1s")
         split_end = (f"split by {self.split_length:g} along the L -> R face-centroid direction perpendicular "
                      f"to the apico-basal axis")
@@ -197,6 +203,7 @@ class Integrator:
         self.ros_t = np.zeros(n_e)
         self.prev_len = junction_lengths(tissue, rule.length)
         self.free_at = np.full(n_e, -np.inf)  # refractory rule: no junction of the start is fresh
+        self.edge_exempt = np.zeros(n_e, dtype=np.int8)  # per-edge trigger: every junction of the start armed
         self.gamma = np.zeros(n_e)  # OU line tensions: zero until the main phase draws them
         self.grow_cells = np.zeros(tissue.n_cells, dtype=np.int32)
         self.divide_at = np.full(tissue.n_cells, np.inf)  # nobody grows at the start
@@ -210,6 +217,7 @@ class Integrator:
         self.fpar[[kp.F_DL, kp.F_ROSETTE_TIME, kp.F_SPLIT, kp.F_K0, kp.F_T_MAX, kp.F_REFRACTORY]] = (
             rule.dl, rule.rosette_time, rule.split_length, rule.k0, rule.t_max, rule.refractory_time)
         self.fpar[[kp.F_SIGMA0, kp.F_TAU_OU, kp.F_OU_DT]] = rule.sigma0, rule.tau_ou, rule.ou_dt
+        self.fpar[kp.F_EDGE] = rule.edge_trigger
         self.ipar = np.array([int(rule.passive), kp.PROFILES[rule.profile], kp.SCHEMES[scheme],
                               kp.LENGTHS[rule.length], kp.RESOLUTIONS[rule.resolution],
                               kp.FLIP_BACKS[rule.flip_back], int(growth is not None),
@@ -239,7 +247,7 @@ class Integrator:
         tis, b = self.tissue, self.buf
         return kd.LoopState(tis.pos, tis.n_verts, tis.rings, tis.n_sides, tis.junctions, tis.v0_cell, tis.alias,
                             tis.in_rosette, self.cell_ros, self.ros_e, self.ros_cells, self.ros_t, self.prev_len,
-                            self.free_at, self.gamma, self.grow_cells, self.divide_at, b["fptr"], b["fidx"], b["fown"],
+                            self.free_at, self.edge_exempt, self.gamma, self.grow_cells, self.divide_at, b["fptr"], b["fidx"], b["fown"],
                             b["batches"], self.fpar, self.ipar, self.rng_state,
                             self.dstate, self.counts, b["grad"], b["cell_vol"], b["terms"], self.work, self.trial)
 
@@ -356,6 +364,7 @@ class Integrator:
         self.prev_len = per_junction(self.prev_len, kp.EXEMPT if rule.flip_back == "hysteresis" else 0.0)
         self.free_at = per_junction(self.free_at, t + rule.refractory_time if rule.flip_back == "refractory"
                                     else -np.inf)
+        self.edge_exempt = per_junction(self.edge_exempt, 1)  # the daughters' fresh junctions: exempt
         self.gamma = per_junction(self.gamma, 0.0)
         self._fresh_line_tensions(np.sort(fresh_rows))
         n_ros = self.n_rosettes

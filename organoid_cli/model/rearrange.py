@@ -4,6 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..kernels import t1 as kt
+from ..kernels.params import LENGTHS
 from .tissue import Tissue
 
 T1_REASONS = {
@@ -16,11 +17,11 @@ T1_REASONS = {
 
 
 def junction_lengths(tissue: Tissue, measure: str = "mean") -> np.ndarray:
-    """Length of every junction (E,) in V_cell^(1/3): ``measure`` "mean", l = (l_apical +
-    l_basal)/2, or "midplane", the edge between the midplane vertices (a + b)/2."""
+    """Length of every junction (E,) in V_cell^(1/3) by ``measure`` (t1.length): "mean",
+    l = (l_apical + l_basal)/2; "midplane", the edge between the midplane vertices
+    (a + b)/2; "apical", l_apical; "min", min(l_apical, l_basal)."""
     out = np.empty(tissue.n_junctions)
-    kt.junction_lengths(tissue.pos, tissue.n_verts, tissue.junctions, tissue.n_junctions, out,
-                        measure == "midplane")
+    kt.junction_lengths(tissue.pos, tissue.n_verts, tissue.junctions, tissue.n_junctions, out, LENGTHS[measure])
     return out
 
 

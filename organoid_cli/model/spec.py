@@ -160,9 +160,15 @@ class T1Params(StrictModel):
 
     passive: bool = Field(True, description="passive T1s: l < dl and l decreased over the last step")
     dl: float = Field(0.15, gt=0.0, description="passive threshold delta l on the junction length l")
-    length: Literal["mean", "midplane"] = Field(
+    length: Literal["mean", "midplane", "apical", "min"] = Field(
         "mean", description="junction length of the passive threshold: mean, l = (l_apical + l_basal)/2; "
-                            "midplane, the edge between the midplane vertices (a + b)/2")
+                            "midplane, the edge between the midplane vertices (a + b)/2; apical, l_apical "
+                            "(the Methods apply T1s to the apical network); min, min(l_apical, l_basal)")
+    edge_trigger: float = Field(
+        0.0, ge=0.0, description="a second passive trigger: a junction whose apical or basal edge is shorter than "
+                                 "this starts a T1 whatever its length l; the junction a rosette leaves is exempt "
+                                 "until both of its edges have once been longer (0: off; the Methods' 0.01 of "
+                                 "the OU scheme is the value issue 39 tests)")
     rosette_time: float = Field(2e-3, gt=0.0, description="time a rosette (merged 4-fold vertex) lasts")
     split_length: float = Field(5e-4, gt=0.0, description="length of the fresh junction when a rosette resolves")
     flip_back: Literal["decreased", "hysteresis", "refractory"] = Field(
@@ -554,6 +560,7 @@ def load_spec(path: str | Path, overrides: list[str] | None = None) -> RunSpec:
 ID_NEUTRAL_DEFAULTS: dict[str, Any] = {
     "protocol.unstable_retries": 0,
     "t1.collapse": "both",
+    "t1.edge_trigger": 0.0,
 }
 
 

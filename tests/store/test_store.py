@@ -257,12 +257,13 @@ def test_run_id_of_a_spec_stored_before_a_neutral_field_existed_is_unchanged():
     older = spec.resolved()  # what a version without the neutral fields stored
     del older["protocol"]["unstable_retries"]
     del older["t1"]["collapse"]
+    del older["t1"]["edge_trigger"]
     text = json.dumps(older, sort_keys=True)
     stored_id = hashlib.sha256(text.encode()).hexdigest()[:16]
     assert run_id(spec) == stored_id
     assert run_id(RunSpec.model_validate(json.loads(text))) == stored_id  # the old file's spec read back
     # a neutral field at another value is hashed: another run, another id
-    other = {"protocol.unstable_retries": 2, "t1.collapse": "apical"}
+    other = {"protocol.unstable_retries": 2, "t1.collapse": "apical", "t1.edge_trigger": 0.01}
     ids = {run_id(spec_from_dict({"model": {"alpha": 1.3, "beta": 0.5, "n_cells": 32}, "seed": 5},
                                  [f"{k}={v}"])) for k, v in other.items()}
-    assert len(ids) == 2 and stored_id not in ids
+    assert len(ids) == 3 and stored_id not in ids
