@@ -354,7 +354,8 @@ def run_steps(st, n_steps):
                 if by_forces or (passive_by_forces and in_rosette[ros_e[r]] == ROSETTE_PASSIVE):
                     decision = rosette_decision(pos, n_verts, rings, n_sides, junctions, alias, in_rosette,
                                                 v0_cell, ros_e, ros_cells, r, split, work, fptr, fidx, fown,
-                                                batches, grad, cell_vol, terms, fpar, trial, fastest)
+                                                batches, grad, cell_vol, terms, fpar, trial, fastest,
+                                                2 if collapse_basal else 1)
                     if decision == DECIDE_HOLD:
                         ros_t[r] = t + rosette_time
                         counts[C_HELD] += 1

@@ -124,13 +124,14 @@ def new_rosette_trial(rings: np.ndarray, n_sides: np.ndarray, junctions: np.ndar
 
 
 @njit(cache=True)
-def opening_rate(pos, n_verts, j, k, grad):
+def opening_rate(pos, n_verts, j, k, grad, layers=2):
     """dw/ds of a freshly split junction (j, k): both pairs at their midpoints plus and
-    minus (s/2) u with u = (p_j - p_k)/|p_j - p_k| per layer, so dw/ds = sum over the two
+    minus (s/2) u with u = (p_j - p_k)/|p_j - p_k| per layer, so dw/ds = sum over the
     layers of (grad_j - grad_k) . u / 2 [Gamma_l V_cell^(1/3)].  Negative: the forces open
-    the junction."""
+    the junction.  ``layers`` = 1: the apical pair only (``t1.collapse: apical``, where
+    the basal pair was never merged)."""
     rate = 0.0
-    for layer in range(2):
+    for layer in range(layers):
         a = j + layer * n_verts
         b = k + layer * n_verts
         ux = pos[a, 0] - pos[b, 0]
@@ -145,18 +146,19 @@ def opening_rate(pos, n_verts, j, k, grad):
 
 @njit(cache=True, inline="always")
 def _trial_opening(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, v0_cell, j, k, left, right,
-                   split, work, fptr, fidx, fown, batches, grad, cell_vol, terms, fpar):
-    """Split the un-aliased pair (j, k) with L = ``left`` keeping j, rebuild the faces,
-    and return the opening rate of the split junction (:func:`opening_rate`)."""
+                   split, work, fptr, fidx, fown, batches, grad, cell_vol, terms, fpar, layers):
+    """Split the un-aliased pair (j, k) with L = ``left`` keeping j (``layers`` 2: both
+    pairs; 1: the apical pair only), rebuild the faces, and return the opening rate of the
+    split junction (:func:`opening_rate`)."""
     if kt.ring_position(rings, n_sides, left, j) < 0:
         j, k = k, j
-    kt.split_pair(pos, n_verts, rings, n_sides, j, k, left, right, split, work)
+    kt.split_pair(pos, n_verts, rings, n_sides, j, k, left, right, split, work, layers)
     n_faces = kf.build_faces(n_verts, rings, n_sides, junctions, junctions.shape[0], alias, in_rosette,
                              fptr, fidx, fown)
     kf.build_face_batches(n_sides.shape[0], n_faces, fptr, fidx, fown, batches)
     mk.energy_gradient(pos, n_sides.shape[0], fpar[F_ALPHA], fpar[F_BETA], fpar[F_K_CELL], v0_cell,
                        fpar[F_K_LUMEN], fpar[F_V_LUMEN], grad, cell_vol, terms, batches)
-    return opening_rate(pos, n_verts, j, k, grad)
+    return opening_rate(pos, n_verts, j, k, grad, layers)
 
 
 @njit(cache=True)
@@ -191,7 +193,8 @@ DECIDE_SPLIT, DECIDE_REVERT, DECIDE_HOLD = 0, 1, 2
 
 @njit(cache=True, inline="always")
 def rosette_decision(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, v0_cell, ros_e, ros_cells, r,
-                     split, work, fptr, fidx, fown, batches, grad, cell_vol, terms, fpar, trial, fastest=False):
+                     split, work, fptr, fidx, fown, batches, grad, cell_vol, terms, fpar, trial, fastest=False,
+                     layers=2):
     """How the forces would end rosette r: DECIDE_SPLIT (the new junction opens),
     DECIDE_REVERT (it does not, the old one does), DECIDE_HOLD (both are closed).
 
@@ -203,7 +206,9 @@ def rosette_decision(pos, n_verts, rings, n_sides, junctions, alias, in_rosette,
     split rule would split, see it close and flip it back passively), and the rosette
     is held when neither opens (the split rule would flip back and forth: the storm).
     With ``fastest`` the way that opens faster (the more negative rate) wins instead.
-    Everything is restored (topology, positions,
+    With ``layers`` = 1 (``t1.collapse: apical``: a four-fold apical vertex over a basal
+    network that was only reconnected) only the apical pair is split and weighed, in
+    either topology.  Everything is restored (topology, positions,
     alias, rosette flag); the face list is left to be rebuilt by the caller.
     """
     e = ros_e[r]
@@ -218,13 +223,13 @@ def rosette_decision(pos, n_verts, rings, n_sides, junctions, alias, in_rosette,
     in_rosette[e] = 0
     rate_new = _trial_opening(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, v0_cell, j, k,
                               ros_cells[r, 0], ros_cells[r, 1], split, work, fptr, fidx, fown, batches, grad,
-                              cell_vol, terms, fpar)
+                              cell_vol, terms, fpar, layers)
     _pair_rows(pos, n_verts, j, k, trial.pos, True)
     rate_old = np.inf
     if kt.t1_swap(rings, n_sides, junctions, junctions.shape[0], e, trial.cells) == kt.T1_OK:
         rate_old = _trial_opening(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, v0_cell, j, k,
                                   trial.cells[0], trial.cells[1], split, work, fptr, fidx, fown, batches,
-                                  grad, cell_vol, terms, fpar)
+                                  grad, cell_vol, terms, fpar, layers)
     _copy_topology(trial.rings, trial.n_sides, trial.junctions, rings, n_sides, junctions)
     _pair_rows(pos, n_verts, j, k, trial.pos, True)
     alias[k] = j

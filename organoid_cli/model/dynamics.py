@@ -181,9 +181,9 @@ class Integrator:
         from .protocol import check_active_rate
 
         check_active_rate(rule.k0 if rule.activity == "rate" else 0.0, dt, tissue.n_junctions, "k_T1")
-        if rule.collapse != "both" and (rule.resolution != "split" or rule.activity != "rate"):
-            raise ValueError(f"t1.collapse '{rule.collapse}' needs t1.resolution 'split' and the rate scheme "
-                             f"(the force-decided trials and the OU line tensions assume both pairs collapsed)")
+        if rule.collapse != "both" and rule.activity != "rate":
+            raise ValueError(f"t1.collapse '{rule.collapse}' needs the rate scheme (the OU line tensions assume "
+                             f"both pairs collapsed)")
         if tissue.collapse != rule.collapse:  # what the tissue's rosettes merge is the rule's
             if np.any(tissue.in_rosette != 0):
                 raise ValueError("the tissue has open rosettes of another collapse rule")

@@ -188,7 +188,8 @@ class T1Params(StrictModel):
                             "basal pair) or apical (the apical pair only, the Methods' 'the two apical vertices "
                             "... are first moved to the average of their previous positions'; the basal vertices "
                             "stay where they are, only the basal network is reconnected); apical needs "
-                            "resolution split, the rate scheme and no growth")
+                            "the rate scheme and no growth; with resolution forces the four-fold apical vertex "
+                            "is resolved the way the forces open its apical pair, in either topology")
     resolution: Literal["split", "forces", "forces_fastest", "forces_passive"] = Field(
         "split", description="how a rosette ends after rosette_time: split (the new junction, the paper's); forces "
                              "(the new junction if the forces open it, else the old one if they open that, else "
@@ -366,12 +367,11 @@ class RunSpec(StrictModel):
     def _collapse(self) -> "RunSpec":
         if self.t1.collapse == "both":
             return self
-        for ok, what in ((self.t1.resolution == "split", f"t1.resolution '{self.t1.resolution}' (use 'split')"),
-                         (self.activity.scheme == "rate", "activity.scheme 'ou' (use 'rate')"),
+        for ok, what in ((self.activity.scheme == "rate", "activity.scheme 'ou' (use 'rate')"),
                          (not self.growth.enabled, "growth.enabled (not with growth)")):
             if not ok:
-                raise ValueError(f"t1.collapse: 'apical' is not available with {what}: the force-decided "
-                                 f"trials, the OU line tensions and divisions assume both pairs collapsed")
+                raise ValueError(f"t1.collapse: 'apical' is not available with {what}: the OU line tensions "
+                                 f"and divisions assume both pairs collapsed")
         return self
 
     @model_validator(mode="after")

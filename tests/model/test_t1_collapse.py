@@ -212,8 +212,7 @@ def test_spec_records_refuses_and_passes_the_rule():
     r = simulate(spec_from_dict({**base, "t1": {"collapse": "apical"}}))
     assert r.status == "finished" and "the apical pair merged at its midpoint, the basal pair left" in r.rules["t1"]
     assert "the apical and the basal pair each merged" in simulate(spec_from_dict(base)).rules["t1"]
-    for extra, needle in (({"t1": {"collapse": "apical", "resolution": "forces"}}, "t1.resolution"),
-                          ({"t1": {"collapse": "apical"}, "activity": {"scheme": "ou", "profile": "constant",
+    for extra, needle in (({"t1": {"collapse": "apical"}, "activity": {"scheme": "ou", "profile": "constant",
                                                                         "sigma": 0.1}}, "activity.scheme"),
                           ({"t1": {"collapse": "apical"}, "growth": {"enabled": True, "target_n_cells": 40},
                             "activity": {"profile": "none", "k_t1": 0.0}}, "growth.enabled")):
@@ -221,5 +220,84 @@ def test_spec_records_refuses_and_passes_the_rule():
             spec_from_dict({**base, **extra})
         assert needle in str(err.value)
     with pytest.raises(ValueError, match="t1.collapse"):
-        Integrator(Tissue.from_csr(*spherical_shell(32)), MECH, T1Rule(collapse="apical", resolution="forces"),
-                   dt=1e-4, seed=0)
+        Integrator(Tissue.from_csr(*spherical_shell(32)), MECH,
+                   T1Rule(collapse="apical", activity="ou", profile="constant", sigma0=0.1), dt=1e-4, seed=0)
+    forces = spec_from_dict({**base, "t1": {"collapse": "apical", "resolution": "forces"}})
+    assert "the forces decide" in simulate(forces).rules["t1"]
+
+
+def _apical_opening_rate_numpy(tis, j, k):
+    """dw/ds of the split apical pair (j, k) from the Python energy: (grad_j - grad_k) . u / 2,
+    u the unit vector from a_k to a_j (the basal pair was never merged: not weighed)."""
+    _, _, g = tissue_energy(tis, 1.2, 1.2, 100.0, 100.0, V_LUMEN)
+    u = tis.pos[j] - tis.pos[k]
+    return 0.5 * float((g[j] - g[k]) @ u) / float(np.linalg.norm(u))
+
+
+def _resolved_copy(integ, revert):
+    """A copy of the integrator's tissue with its one apical-only rosette resolved (after
+    the reverse swap when ``revert``); returns (tissue, j, k, the junction's two cells)."""
+    tis = _clone(integ.tissue)
+    cell_ros, ros_e, ros_cells, ros_t = (integ.cell_ros.copy(), integ.ros_e.copy(), integ.ros_cells.copy(),
+                                         integ.ros_t.copy())
+    counts, prev = integ.counts.copy(), integ.prev_len.copy()
+    if revert:
+        assert kr.revert_rosette(tis.rings, tis.n_sides, tis.junctions, ros_e, ros_cells, 0,
+                                 np.zeros(4, dtype=np.int32)) == kt.T1_OK
+    e = int(ros_e[0])
+    kr.resolve_rosette(tis.pos, tis.n_verts, tis.rings, tis.n_sides, tis.junctions, tis.alias, tis.in_rosette,
+                       cell_ros, ros_e, ros_cells, ros_t, counts, 0, SPLIT, np.zeros((4, 3)), prev, 0.0, False)
+    tis.topology_changed()
+    check_invariants(tis, check_volumes=False)
+    j, k = (int(x) for x in tis.junctions[e, :2])
+    return tis, j, k, frozenset(tis.junctions[e, 2:4].tolist())
+
+
+def test_forces_resolve_a_four_fold_apical_vertex_either_way(relaxed):
+    """t1.collapse apical with t1.resolution forces (issue 39, hypothesis 6: a collapsed
+    apical edge as a four-fold apical vertex over a reconnected basal network, resolved by
+    the forces in either direction).  On apical-only rosettes opened by hand on 6 short
+    and 6 long junctions, rosette_decision (layers = 1) gives the decision that the apical
+    opening rates of the two splits give when computed independently from the Python
+    energy (split if the new way opens, else revert if the old way does, else hold),
+    leaves every array as it was, and the reverted split separates the original cells."""
+    order = np.argsort(junction_lengths(relaxed))
+    decisions = []
+    for e in [*order[:6], *order[-6:]]:
+        tis = _clone(relaxed, "apical")
+        integ = _integrator(tis, resolution="forces")
+        cells_before = frozenset(tis.junctions[e, 2:4].tolist())
+        if _start(integ, int(e)) != kt.T1_OK:
+            continue
+        before = [a.copy() for a in (tis.pos, tis.rings, tis.n_sides, tis.junctions, tis.alias, tis.in_rosette)]
+        b = tis.buffers()
+        got = kr.rosette_decision(
+            tis.pos, tis.n_verts, tis.rings, tis.n_sides, tis.junctions, tis.alias, tis.in_rosette, tis.v0_cell,
+            integ.ros_e, integ.ros_cells, 0, SPLIT, integ.work, b["fptr"], b["fidx"], b["fown"], b["batches"],
+            b["grad"], b["cell_vol"], b["terms"], integ.fpar, integ.trial, False, 1)
+        after = (tis.pos, tis.rings, tis.n_sides, tis.junctions, tis.alias, tis.in_rosette)
+        assert all(np.array_equal(x, y) for x, y in zip(before, after))
+        new, jn, kn, _ = _resolved_copy(integ, revert=False)
+        old, jo, ko, cells_old = _resolved_copy(integ, revert=True)
+        assert cells_old == cells_before
+        assert np.array_equal(new.pos[new.n_verts:], tis.pos[tis.n_verts:])  # the basal layer never moves
+        rate_new, rate_old = _apical_opening_rate_numpy(new, jn, kn), _apical_opening_rate_numpy(old, jo, ko)
+        want = kr.DECIDE_SPLIT if rate_new < 0 else kr.DECIDE_REVERT if rate_old < 0 else kr.DECIDE_HOLD
+        assert got == want, (e, rate_new, rate_old)
+        decisions.append(got)
+    assert len(decisions) >= 10
+    assert kr.DECIDE_REVERT in decisions  # the relaxed shell wants its junctions back (measured: all 12)
+
+
+def test_active_run_with_apical_collapse_and_forces_keeps_the_mesh(relaxed):
+    """The same rule in the loop: an active run (k_T1 = 300 for t = 0.3) reverts some T1s
+    and splits others, with the invariants every 300 steps and at the end."""
+    tis = _clone(relaxed, "apical")
+    integ = _integrator(tis, resolution="forces", profile="constant", k0=300.0, t_max=1.0)
+    for _ in range(10):
+        assert integ.advance(300) == (0, 300)
+        check_invariants(tis, check_volumes=False)
+    c = integ.t1_counts()
+    assert c["t1_active"] >= 40 and 0 < c["t1_reverted"] < c["t1_active"] + c["t1_passive"], c
+    integ.resolve_rosettes()
+    check_invariants(tis)
