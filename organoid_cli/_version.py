@@ -3,7 +3,7 @@ read it).
 
 ``__version__`` is the release number.  :func:`full_version` adds, for a development install
 (a git checkout of the source), the commit it runs from as a PEP 440 local label:
-``0.2.0+g1a2b3c4d5e6f`` or, with uncommitted changes to tracked files, ``0.2.0+g1a2b3c4d5e6f.dirty``.
+``0.3.0+g1a2b3c4d5e6f`` or, with uncommitted changes to tracked files, ``0.3.0+g1a2b3c4d5e6f.dirty``.
 An installed wheel (no ``.git`` beside the package) reports ``__version__`` alone.
 """
 from __future__ import annotations
@@ -12,7 +12,7 @@ import functools
 import subprocess
 from pathlib import Path
 
-__version__ = "0.2.0"
+__version__ = "0.3.0"
 
 
 @functools.lru_cache(maxsize=None)
@@ -45,8 +45,8 @@ def full_version() -> str:
     Returns
     -------
     str
-        e.g. ``"0.2.0+g1a2b3c4d5e6f"`` (``".dirty"`` appended for uncommitted changes), or
-        ``"0.2.0"`` outside a git checkout.
+        e.g. ``"0.3.0+g1a2b3c4d5e6f"`` (``".dirty"`` appended for uncommitted changes), or
+        ``"0.3.0"`` outside a git checkout.
     """
     c = commit()
     return f"{__version__}+{c}" if c else __version__

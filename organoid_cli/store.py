@@ -3,7 +3,7 @@
 One file per run (docs/DESIGN.md "HDF5 run file")::
 
     /                 attrs: format, spec (resolved spec JSON), run_id, seed, version (with the git
-                             commit of a development install: 0.2.0+g<hash>[.dirty]),
+                             commit of a development install: 0.3.0+g<hash>[.dirty]),
                              status, message, wall_s, steps, rules (JSON), created (ISO 8601)
     /final/apical     (V, 3) float64      /final/basal      (V, 3) float64
     /final/cell_ptr   (Nc + 1,) int64     /final/cell_verts (sum of sides,) int64
@@ -29,8 +29,8 @@ import h5py
 import numpy as np
 
 from ._version import full_version
-from .atomic import (TEMP_MARK, first_line, fsync_path, local_writer_dead, stale_temp_files,  # noqa: F401
-                     temp_path_for, this_host, write_error)
+from .atomic import (TEMP_MARK, AtomicHDF5, first_line, fsync_path, local_writer_dead,  # noqa: F401
+                     stale_temp_files, temp_path_for, this_host, write_error)
 from .model import protocol as _protocol
 from .model import spec as _spec
 
@@ -57,7 +57,7 @@ SCHEMA: tuple[tuple[str, str, str, str], ...] = (
     ("/run_id", "attr", "str", "16 hex digits of SHA-256 of the resolved spec (model.spec.run_id)"),
     ("/seed", "attr", "int", "seed of every random draw of the run"),
     ("/version", "attr", "str", "version of the code that wrote it; a development install adds the git "
-                                "commit: 0.2.0+g<hash>[.dirty]"),
+                                "commit: 0.3.0+g<hash>[.dirty]"),
     ("/status", "attr", "str", "finished | converged | unstable | error"),
     ("/message", "attr", "str", "why it stopped, if not finished"),
     ("/wall_s", "attr", "float", "wall time of the run [s]"),
@@ -89,6 +89,11 @@ _COMPRESSION = dict(compression="gzip", compression_opts=4, shuffle=True)
 
 class StoreError(RuntimeError):
     """A run file that cannot be read or written; the message is one line naming the file."""
+
+
+def _atomic(path: Path, verb: str = "write") -> AtomicHDF5:
+    """An HDF5 file written whole under ``path`` (atomic.AtomicHDF5), failing with StoreError."""
+    return AtomicHDF5(path, verb, StoreError)
 
 
 # ----------------------------------------------------------------------------- writing
@@ -131,7 +136,7 @@ def _write_attrs(f: h5py.File, spec, result) -> None:
     attrs["spec"] = spec.to_json()
     attrs["run_id"] = run_id(spec)
     attrs["seed"] = int(spec.seed)
-    attrs["version"] = full_version()  # "0.2.0+g<commit>[.dirty]" in a git checkout
+    attrs["version"] = full_version()  # "0.3.0+g<commit>[.dirty]" in a git checkout
     attrs["status"] = str(result.status)
     attrs["message"] = str(result.message or "")
     attrs["wall_s"] = float(result.wall_s)
@@ -173,141 +178,6 @@ def _prepare(result) -> tuple[dict, dict, list]:
     return final, trace, snapshots
 
 
-class _DiskImage:
-    """A reserved temporary file as HDF5 sees it through h5py's file-object driver.
-
-    HDF5 writes with this object's plain ``write``, so a full disk (ENOSPC, EDQUOT, or
-    EFBIG of a file-size limit) is an OSError here and never a failure inside HDF5's own
-    cache flush, which would crash the process at exit.  The first failed write is kept in
-    ``error`` and every later write is dropped (the position still moves on), so the HDF5
-    file closes cleanly; its owner then discards the file and raises the error.  Memory:
-    HDF5's caches only (a few MiB), whatever the size of the file."""
-
-    def __init__(self, path: Path):
-        self._fh = open(path, "r+b", buffering=0)
-        self.error: OSError | None = None
-
-    def write(self, data) -> int:
-        view = memoryview(data).cast("B")
-        if self.error is None:
-            try:
-                done = 0
-                while done < len(view):
-                    done += self._fh.write(view[done:])
-                return len(view)
-            except OSError as err:
-                self.error = err
-                self._fh.seek(len(view) - done, os.SEEK_CUR)
-                return len(view)
-        self._fh.seek(len(view), os.SEEK_CUR)
-        return len(view)
-
-    def readinto(self, buffer) -> int:
-        return self._fh.readinto(buffer)
-
-    def read(self, size: int = -1) -> bytes:
-        return self._fh.read(size)
-
-    def seek(self, offset: int, whence: int = os.SEEK_SET) -> int:
-        return self._fh.seek(offset, whence)
-
-    def tell(self) -> int:
-        return self._fh.tell()
-
-    def truncate(self, size: int | None = None) -> int:
-        if self.error is None:
-            try:
-                return self._fh.truncate(size)
-            except OSError as err:
-                self.error = err
-        return self._fh.tell() if size is None else size
-
-    def flush(self) -> None:
-        pass  # unbuffered: every write is already the system's
-
-    def sync_and_close(self) -> None:
-        """fsync (a failure of it counts as a failed write), then close."""
-        try:
-            if self.error is None:
-                os.fsync(self._fh.fileno())
-        except OSError as err:
-            self.error = err
-        finally:
-            self._fh.close()
-
-
-class _AtomicFile:
-    """An HDF5 file written under a reserved temporary name and renamed into place whole.
-
-    ``open()`` reserves the name (:func:`temp_path_for`: a planted link or another
-    writer's file is never opened) and returns the h5py.File, written straight to the
-    disk; ``commit()`` closes, flushes and renames it over ``path``; ``discard()`` (also on
-    any error) closes and unlinks it, leaving an existing file at ``path`` untouched.  A
-    failed write becomes StoreError("<path>: cannot <verb> (disk full)")."""
-
-    def __init__(self, path: Path, verb: str = "write"):
-        self.path, self.verb = path, verb
-        self.tmp: Path | None = None
-        self._image: _DiskImage | None = None
-        self.file: h5py.File | None = None
-
-    def open(self, mode: str = "w", copy_of: Path | None = None) -> h5py.File:
-        if not self.path.parent.is_dir():
-            raise StoreError(f"{self.path}: directory {self.path.parent} does not exist")
-        try:
-            self.tmp = temp_path_for(self.path)
-            if copy_of is not None:
-                import shutil
-
-                with open(copy_of, "rb") as src, open(self.tmp, "r+b") as dst:
-                    shutil.copyfileobj(src, dst, 1 << 20)
-            self._image = _DiskImage(self.tmp)
-            self.file = h5py.File(self._image, mode, track_order=True) if mode == "w" else h5py.File(self._image, mode)
-        except BaseException as err:
-            self.discard()
-            self._raise(err)
-        return self.file
-
-    def check(self) -> None:
-        """Raise (and discard the file) as soon as a write has failed."""
-        if self._image is not None and self._image.error is not None:
-            err = self._image.error
-            self.discard()
-            self._raise(err)
-
-    def commit(self) -> Path:
-        try:
-            self.file.close()
-            self.file = None
-            self._image.sync_and_close()
-            self.check()
-            os.replace(self.tmp, self.path)
-        except BaseException as err:
-            error = self._image.error if self._image is not None and self._image.error is not None else err
-            self.discard()
-            self._raise(error)
-        self.tmp = None
-        fsync_path(self.path.parent)
-        return self.path
-
-    def discard(self) -> None:
-        for close in (getattr(self.file, "close", None), getattr(self._image, "sync_and_close", None)):
-            try:
-                if close is not None:
-                    close()
-            except Exception:
-                pass
-        self.file = None
-        if self.tmp is not None:
-            self.tmp.unlink(missing_ok=True)
-            self.tmp = None
-
-    def _raise(self, err: BaseException):
-        if isinstance(err, OSError):
-            raise StoreError(f"{self.path}: cannot {self.verb} ({write_error(err)})") from None
-        raise err
-
-
 class RunWriter:
     """A run file written while its run goes: snapshots go to the disk as they are taken.
 
@@ -326,7 +196,7 @@ class RunWriter:
 
     def __init__(self, path: str | Path, spec):
         self.path, self.spec = Path(path), spec
-        self._file = _AtomicFile(self.path)
+        self._file = _atomic(self.path)
         self._snapshots: h5py.Group | None = None
         self.n_snapshots = 0
 
@@ -356,7 +226,7 @@ class RunWriter:
         """Drop every snapshot written so far (a rerun of the run from its start:
         protocol.unstable_retries): the temporary file starts again, empty."""
         self._file.discard()
-        self._file = _AtomicFile(self.path)
+        self._file = _atomic(self.path)
         self._start()
 
     def finish(self, result) -> Path:
@@ -401,7 +271,7 @@ def write_failure(path: str | Path, spec, message: str, wall_s: float = 0.0, sta
     from types import SimpleNamespace
 
     record = SimpleNamespace(status=status, message=message, wall_s=wall_s, steps=0, rules={})
-    target = _AtomicFile(Path(path))
+    target = _atomic(Path(path))
     try:
         _write_attrs(target.open("w"), spec, record)
         return target.commit()
@@ -440,7 +310,7 @@ def write_analysis(path: str | Path, sections: dict[str, dict[str, Any]]) -> Pat
     update leaves the old file whole.  Each section is a nested mapping (_write_tree)."""
     path = Path(path)
     read_attrs(path)  # refuses foreign or damaged files with a one-line StoreError
-    target = _AtomicFile(path, verb="update")
+    target = _atomic(path, verb="update")
     try:
         f = target.open("r+", copy_of=path)  # a copy on the disk, updated there
         group = f.require_group("analysis")
