@@ -214,8 +214,10 @@ class RunWriter:
 
     def snapshot(self, t: float, apical, basal, cell_ptr, cell_verts) -> None:
         """Write one snapshot (time t [tau_0], the four shape arrays of /final) now."""
-        arrays = _shape_arrays(dict(apical=apical, basal=basal, cell_ptr=cell_ptr, cell_verts=cell_verts),
-                               f"snapshot at t = {t:g}")
+        self._append(t, _shape_arrays(dict(apical=apical, basal=basal, cell_ptr=cell_ptr, cell_verts=cell_verts),
+                                      f"snapshot at t = {t:g}"))
+
+    def _append(self, t: float, arrays: dict[str, np.ndarray]) -> None:
         group = self._snapshots.create_group(f"{self.n_snapshots:04d}")
         group.attrs["t"] = float(t)
         _write_shape(group, arrays, compress=True)
@@ -237,8 +239,8 @@ class RunWriter:
         _write_attrs(f, self.spec, result)
         _write_final(f, final)
         _write_trace(f, trace)
-        for t, arrays in snapshots:
-            self.snapshot(t, **arrays)
+        for t, arrays in snapshots:  # checked by _prepare
+            self._append(t, arrays)
         width = len(str(self.n_snapshots - 1))
         if width > 4:  # one width for all, so that names sort as numbers; creation order kept
             wide = f.create_group("snapshots.wide", track_order=True)
@@ -260,8 +262,7 @@ def write_run(path: str | Path, spec, result) -> Path:
     Returns the final path.  Raises StoreError for an inconsistent result or an
     unwritable destination.
     """
-    _prepare(result)  # check the whole result before touching the disk
-    with RunWriter(path, spec) as writer:
+    with RunWriter(path, spec) as writer:  # finish() checks the whole result before writing it
         return writer.finish(result)
 
 

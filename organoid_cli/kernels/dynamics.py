@@ -379,29 +379,22 @@ def run_steps(st, n_steps):
             for e in range(n_junctions):
                 if in_rosette[e] != 0:
                     continue
+                la2, lb2 = kt.junction_squared_lengths(pos, n_verts, junctions[e, 0], junctions[e, 1])
+                fire = False
                 if edge_on:  # the per-edge trigger first: an apical or basal edge shorter than t1.edge_trigger
-                    la2, lb2 = kt.junction_squared_lengths(pos, n_verts, junctions[e, 0], junctions[e, 1])
                     if edge_exempt[e] != 0:
                         if la2 > edge2 and lb2 > edge2:
                             edge_exempt[e] = 0  # both edges have once been longer: armed from now on
                     elif la2 < edge2 or lb2 < edge2:
-                        if start_rosette(pos, n_verts, rings, n_sides, junctions, n_junctions, alias, in_rosette,
-                                         cell_ros, ros_e, ros_cells, ros_t, counts, e,
-                                         t + rosette_time, ROSETTE_PASSIVE, collapse_basal) == kt.T1_OK:
-                            counts[C_PASSIVE] += 1
-                            changed = True
-                        else:
-                            counts[C_REFUSED] += 1
-                        continue
-                if length_mode == LENGTH_MIDPLANE:
-                    m2 = kt.junction_midplane_squared_length(pos, n_verts, junctions[e, 0], junctions[e, 1])
-                    if m2 >= dl2:  # l >= dl: inf decides the next step the same (below)
-                        prev_len[e] = np.inf
-                        continue
-                    length = np.sqrt(m2)
-                else:
-                    la2, lb2 = kt.junction_squared_lengths(pos, n_verts, junctions[e, 0], junctions[e, 1])
-                    if length_mode == LENGTH_MEAN:
+                        fire = True  # whatever l, and l's memory (prev_len) left as it was
+                if not fire:
+                    if length_mode == LENGTH_MIDPLANE:
+                        m2 = kt.junction_midplane_squared_length(pos, n_verts, junctions[e, 0], junctions[e, 1])
+                        if m2 >= dl2:  # l >= dl: inf decides the next step the same (below)
+                            prev_len[e] = np.inf
+                            continue
+                        length = np.sqrt(m2)
+                    elif length_mode == LENGTH_MEAN:
                         if la2 >= dl2x4 or lb2 >= dl2x4:
                             # l_a or l_b >= 2 dl, so l >= dl: no T1 now, and whenever l < dl next
                             # step it is below this step's length -- inf decides the same
@@ -418,14 +411,16 @@ def run_steps(st, n_steps):
                             prev_len[e] = np.inf
                             continue
                         length = np.sqrt(min(la2, lb2))
-                if prev_len[e] < 0.0:  # hysteresis: fresh and exempt until once >= dl
-                    if length >= dl:
+                    if prev_len[e] < 0.0:  # hysteresis: fresh and exempt until once >= dl
+                        if length >= dl:
+                            prev_len[e] = length
+                        continue
+                    if refractory and t < free_at[e]:  # refractory: fresh and exempt for a while
                         prev_len[e] = length
-                    continue
-                if refractory and t < free_at[e]:  # refractory: fresh and exempt for a while
+                        continue
+                    fire = length < dl and length < prev_len[e]
                     prev_len[e] = length
-                    continue
-                if length < dl and length < prev_len[e]:
+                if fire:
                     if start_rosette(pos, n_verts, rings, n_sides, junctions, n_junctions, alias, in_rosette,
                                      cell_ros, ros_e, ros_cells, ros_t, counts, e,
                                      t + rosette_time, ROSETTE_PASSIVE, collapse_basal) == kt.T1_OK:
@@ -433,7 +428,6 @@ def run_steps(st, n_steps):
                         changed = True
                     else:
                         counts[C_REFUSED] += 1
-                prev_len[e] = length
         rate = activity_level(t_step, profile, k0, t_max) if not ou else 0.0
         if rate > 0.0:
             lam += rate * dt

@@ -163,13 +163,6 @@ def junction_midplane_squared_length(pos, n_verts, j, k):
 
 
 @njit(cache=True)
-def junction_length(pos, n_verts, j, k):
-    """Junction length l = (l_apical + l_basal)/2 of the junction (j, k) [V_cell^(1/3)]."""
-    la, lb = junction_squared_lengths(pos, n_verts, j, k)
-    return 0.5 * (np.sqrt(la) + np.sqrt(lb))
-
-
-@njit(cache=True)
 def junction_measure(pos, n_verts, j, k, mode):
     """The length the T1 threshold compares with dl, of the junction (j, k)
     [V_cell^(1/3)], by ``mode`` (t1.length, params.LENGTH_*): 0, l = (l_apical +

@@ -46,6 +46,7 @@ from organoid_cli.model.spec import SpecError, spec_from_dict
 from organoid_cli.model.tissue import MAX_SIDES, cell_volumes
 from organoid_cli.model.rearrange import junction_lengths, t1
 from conftest import TERM_PARAMS
+from rosette_fixtures import resolved_copy
 
 NC = 100
 V_LUMEN = rescaled_lumen_volume(NC)
@@ -1074,25 +1075,6 @@ def _opening_rate_numpy(tis, j, k):
     return rate
 
 
-def _resolved_copy(integ, revert):
-    """The integrator's tissue with its one rosette resolved (after the reverse swap when
-    ``revert``), on copies; returns (tissue, j, k) of the split junction."""
-    tis = _clone(integ.tissue)
-    cell_ros, ros_e, ros_cells, ros_t = (integ.cell_ros.copy(), integ.ros_e.copy(), integ.ros_cells.copy(),
-                                         integ.ros_t.copy())
-    counts, prev = integ.counts.copy(), integ.prev_len.copy()
-    if revert:
-        assert kr.revert_rosette(tis.rings, tis.n_sides, tis.junctions, ros_e, ros_cells, 0,
-                                 np.zeros(4, dtype=np.int32)) == kt.T1_OK
-    e = int(ros_e[0])
-    kr.resolve_rosette(tis.pos, tis.n_verts, tis.rings, tis.n_sides, tis.junctions, tis.alias, tis.in_rosette,
-                       cell_ros, ros_e, ros_cells, ros_t, counts, 0, SPLIT, np.zeros((4, 3)), prev)
-    tis.topology_changed()
-    check_invariants(tis, check_volumes=False)
-    j, k = (int(x) for x in tis.junctions[e, :2])
-    return tis, j, k, frozenset(tis.junctions[e, 2:4].tolist())
-
-
 def test_force_decided_resolution_matches_the_opening_rates_and_restores_the_state(relaxed):
     """t1.resolution = forces (kernels.dynamics.rosette_decision) on rosettes opened by
     hand on 6 long and 6 short junctions of the relaxed shell: the decision is the one the
@@ -1119,8 +1101,8 @@ def test_force_decided_resolution_matches_the_opening_rates_and_restores_the_sta
             integ.ros_e, integ.ros_cells, 0, SPLIT, integ.work, b["fptr"], b["fidx"], b["fown"], b["batches"],
             b["grad"], b["cell_vol"], b["terms"], integ.fpar, integ.trial, fastest) for fastest in (False, True))
         assert _same(_snapshot(integ), before)
-        new, jn, kn, _ = _resolved_copy(integ, revert=False)
-        old, jo, ko, cells_old = _resolved_copy(integ, revert=True)
+        new, jn, kn, _ = resolved_copy(integ, SPLIT, revert=False)
+        old, jo, ko, cells_old = resolved_copy(integ, SPLIT, revert=True)
         assert cells_old == cells_before
         rate_new, rate_old = _opening_rate_numpy(new, jn, kn), _opening_rate_numpy(old, jo, ko)
         want = (kr.DECIDE_SPLIT if rate_new < 0 else kr.DECIDE_REVERT if rate_old < 0 else kr.DECIDE_HOLD)

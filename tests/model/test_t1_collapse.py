@@ -23,6 +23,7 @@ from organoid_cli.model.rearrange import junction_lengths
 from organoid_cli.simulate import simulate
 from organoid_cli.model.spec import SpecError, spec_from_dict
 from organoid_cli.model.tissue import cell_volumes
+from rosette_fixtures import resolved_copy
 
 NC = 100
 V_LUMEN = rescaled_lumen_volume(NC)
@@ -234,25 +235,6 @@ def _apical_opening_rate_numpy(tis, j, k):
     return 0.5 * float((g[j] - g[k]) @ u) / float(np.linalg.norm(u))
 
 
-def _resolved_copy(integ, revert):
-    """A copy of the integrator's tissue with its one apical-only rosette resolved (after
-    the reverse swap when ``revert``); returns (tissue, j, k, the junction's two cells)."""
-    tis = _clone(integ.tissue)
-    cell_ros, ros_e, ros_cells, ros_t = (integ.cell_ros.copy(), integ.ros_e.copy(), integ.ros_cells.copy(),
-                                         integ.ros_t.copy())
-    counts, prev = integ.counts.copy(), integ.prev_len.copy()
-    if revert:
-        assert kr.revert_rosette(tis.rings, tis.n_sides, tis.junctions, ros_e, ros_cells, 0,
-                                 np.zeros(4, dtype=np.int32)) == kt.T1_OK
-    e = int(ros_e[0])
-    kr.resolve_rosette(tis.pos, tis.n_verts, tis.rings, tis.n_sides, tis.junctions, tis.alias, tis.in_rosette,
-                       cell_ros, ros_e, ros_cells, ros_t, counts, 0, SPLIT, np.zeros((4, 3)), prev, 0.0, False)
-    tis.topology_changed()
-    check_invariants(tis, check_volumes=False)
-    j, k = (int(x) for x in tis.junctions[e, :2])
-    return tis, j, k, frozenset(tis.junctions[e, 2:4].tolist())
-
-
 def test_forces_resolve_a_four_fold_apical_vertex_either_way(relaxed):
     """t1.collapse apical with t1.resolution forces (issue 39, hypothesis 6: a collapsed
     apical edge as a four-fold apical vertex over a reconnected basal network, resolved by
@@ -277,8 +259,8 @@ def test_forces_resolve_a_four_fold_apical_vertex_either_way(relaxed):
             b["grad"], b["cell_vol"], b["terms"], integ.fpar, integ.trial, False, 1)
         after = (tis.pos, tis.rings, tis.n_sides, tis.junctions, tis.alias, tis.in_rosette)
         assert all(np.array_equal(x, y) for x, y in zip(before, after))
-        new, jn, kn, _ = _resolved_copy(integ, revert=False)
-        old, jo, ko, cells_old = _resolved_copy(integ, revert=True)
+        new, jn, kn, _ = resolved_copy(integ, SPLIT, revert=False)
+        old, jo, ko, cells_old = resolved_copy(integ, SPLIT, revert=True)
         assert cells_old == cells_before
         assert np.array_equal(new.pos[new.n_verts:], tis.pos[tis.n_verts:])  # the basal layer never moves
         rate_new, rate_old = _apical_opening_rate_numpy(new, jn, kn), _apical_opening_rate_numpy(old, jo, ko)
