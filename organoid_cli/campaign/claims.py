@@ -21,7 +21,7 @@ import os
 from pathlib import Path
 from typing import Any
 
-from ..store import local_writer_dead, this_host
+from ..store import TEMP_MARK, local_writer_dead, this_host
 
 CLAIM_SUFFIX = ".claim"
 #: An unreadable claim file (its writer died between creating and filling it) is stale
@@ -142,29 +142,49 @@ def _create(path: Path, owner: str | None = None) -> bool:
     return True
 
 
-def remove_if_stale(path: str | Path, owner: str | None = None) -> bool:
+def remove_if_stale(path: str | Path, owner: str | None = None) -> dict[str, Any] | None:
     """Delete a claim file whose holder is dead or an abandoned attempt of ``owner`` (read
     again just before, so that a claim taken over by another process meanwhile is kept);
-    True if it was deleted."""
+    the holder it named if it was deleted, else None."""
     path = Path(path)
     holder = read_claim(path)
     if not is_stale(holder, path, owner) or read_claim(path) != holder:
-        return False
+        return None
     try:
         path.unlink()
     except FileNotFoundError:
         pass
-    return True
+    return holder
+
+
+def holder_temp_files(run_file: str | Path, holder: dict[str, Any]) -> list[Path]:
+    """The temporary files of ``run_file`` written by the process a claim names
+    (``.<name>.tmp-<host>-<pid>-*``): the partial run file a killed holder left, since
+    the run file is streamed to its temporary name while the run goes.  Nothing for a
+    holder without host and pid, or for this very process."""
+    from glob import escape
+
+    run_file = Path(run_file)
+    host, pid = str(holder.get("host", "")), str(holder.get("pid", ""))
+    if not host or not pid.isdigit() or (host == this_host() and int(pid) == os.getpid()):
+        return []
+    return sorted(run_file.parent.glob(f".{escape(run_file.name)}{TEMP_MARK}{escape(host)}-{pid}-*"))
 
 
 def take_claim(run_file: str | Path, owner: str | None = None) -> bool:
     """Claim a run for this process, for the sweep invocation ``owner``: True if it is
-    ours now (a stale claim is taken over), False if a live process (or one of another
-    host, for another invocation) holds it."""
+    ours now (a stale claim is taken over, and the partial run file its holder left --
+    on any host, for a claim of the same invocation -- is deleted), False if a live
+    process (or one of another host, for another invocation) holds it."""
     path = claim_path(run_file)
     if _create(path, owner):
         return True
-    return remove_if_stale(path, owner) and _create(path, owner)
+    holder = remove_if_stale(path, owner)
+    if holder is None or not _create(path, owner):
+        return False
+    for tmp in holder_temp_files(run_file, holder):
+        tmp.unlink(missing_ok=True)
+    return True
 
 
 def release_claim(run_file: str | Path) -> None:

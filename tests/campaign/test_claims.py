@@ -104,6 +104,27 @@ def test_a_claim_of_the_same_sweep_invocation_is_taken_over_from_any_host(tmp_pa
     assert not take_claim(tmp_path / "theirs.h5", owner) and read_claim(theirs)["host"] == "node_b"
 
 
+def test_taking_over_a_claim_deletes_the_partial_run_file_its_holder_left(tmp_path):
+    """The run file is streamed to its temporary name while the run goes, so a holder
+    killed mid-run leaves a partial file.  Taking over its claim (here: a dask worker of
+    another node, killed, whose task this invocation runs again) deletes that file and
+    only that one: another holder's temporary file, and one of another run, are kept
+    (seen in CI, 2026-12-24: the killed node's ``.<id>.h5.tmp-organoid_node_b-26387-...``
+    left beside the finished run)."""
+    from organoid_cli.campaign.claims import new_owner
+
+    owner, dead = new_owner(), _dead_pid()
+    _write_claim(tmp_path / "run.h5", host="node_b", pid=dead, started="x", owner=owner)
+    partial = tmp_path / f".run.h5.tmp-node_b-{dead}-0123456789abcdef"
+    other_writer = tmp_path / f".run.h5.tmp-node_b-{dead + 1}-0123456789abcdef"
+    other_run = tmp_path / f".run2.h5.tmp-node_b-{dead}-0123456789abcdef"
+    for tmp in (partial, other_writer, other_run):
+        tmp.write_bytes(b"partial")
+    assert not take_claim(tmp_path / "run.h5") and partial.exists()  # not taken over: kept
+    assert take_claim(tmp_path / "run.h5", owner)
+    assert not partial.exists() and other_writer.exists() and other_run.exists()
+
+
 def test_worker_leaves_a_claimed_run_alone(tmp_path):
     """execute_run does not start a run another live process has claimed: nothing written."""
     spec = spec_from_dict(yaml.safe_load(TINY_SWEEP)["base"])
