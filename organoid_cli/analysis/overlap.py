@@ -154,6 +154,31 @@ def soup_intersections(s: TriangleSoup, eps: float, adjacent: bool) -> Intersect
     return Intersections(pairs.copy(), faces.reshape(-1, 2), cells.reshape(-1, 4), eps_abs)
 
 
+def crossing_depths(s: TriangleSoup, inter: Intersections) -> np.ndarray:
+    """How deep each crossing pair of :func:`soup_intersections` crosses, in units of the
+    mean edge length.
+
+    For triangles P and Q, the penetration of P through the plane of Q is
+    min(max_i d_i, -min_i d_i) over the signed distances d_i of P's corners from that
+    plane: how far P would have to move along Q's normal to lie on one side.  The depth
+    of the pair is the smaller of the two penetrations (P through Q, Q through P): a
+    contact crossing by rounding or a light press gives ~0, a pierced shell a sizable
+    fraction of an edge.  Coplanar overlapping pairs have depth 0."""
+    if inter.tri_pairs.shape[0] == 0:
+        return np.zeros(0)
+    corners = s.pts[s.tris[inter.tri_pairs]]  # (n, 2, 3 corners, 3)
+
+    def through(p, q):
+        normal = np.cross(q[:, 1] - q[:, 0], q[:, 2] - q[:, 0])
+        length = np.linalg.norm(normal, axis=1, keepdims=True)
+        normal = np.divide(normal, length, out=np.zeros_like(normal), where=length > 0)
+        d = np.einsum("nij,nj->ni", p - q[:, :1], normal)
+        return np.minimum(d.max(axis=1), -d.min(axis=1))
+
+    depth = np.minimum(through(corners[:, 0], corners[:, 1]), through(corners[:, 1], corners[:, 0]))
+    return np.maximum(depth, 0.0) / s.mean_edge
+
+
 def find_self_intersections(apical, basal, cell_ptr, cell_verts, eps: float = EPS_REL,
                             adjacent: bool = True) -> Intersections:
     """All pairs of fan triangles of the shape that cross each other.
@@ -249,6 +274,9 @@ def check_shape(apical, basal, cell_ptr, cell_verts, eps: float = EPS_REL, min_v
       1 negative volume, 2 tiny volume (< ``min_volume``), 4 apical and basal sides
       swapped, 8 apical and basal faces cross, 16 inverted lateral face, 32 twisted
       lateral face (see :data:`REASONS`);
+    * ``max_crossing_depth`` (float): the deepest crossing pair (:func:`crossing_depths`),
+      in mean edge lengths; 0 without crossings.  It tells a contact (two parts of the
+      surface pressed together by a fraction of a per cent of an edge) from a pierced shell;
     * ``eps`` (float): absolute tolerance used, ``eps`` (relative) x mean edge length.
     """
     s = triangle_soup(apical, basal, cell_ptr, cell_verts)
@@ -259,6 +287,7 @@ def check_shape(apical, basal, cell_ptr, cell_verts, eps: float = EPS_REL, min_v
     return {
         "self_overlap": bool(inter.tri_pairs.shape[0] > 0),
         "n_intersecting_pairs": int(inter.tri_pairs.shape[0]),
+        "max_crossing_depth": float(crossing_depths(s, inter).max(initial=0.0)),
         "overlap_cells": overlap_cells,
         "nonphysical": bool(bad.size > 0),
         "n_nonphysical_cells": int(bad.size),

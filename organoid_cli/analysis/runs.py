@@ -13,7 +13,7 @@ Layout::
     /analysis/shape/cells/...  per-cell arrays (height, curvature, areas, n_sides,
                                anisometries, long axes, center)
     /analysis/shape/correlations/{d, g5, g7}
-    /analysis/overlap          attrs: self_overlap, n_intersecting_pairs, nonphysical,
+    /analysis/overlap          attrs: self_overlap, n_intersecting_pairs, max_crossing_depth, nonphysical,
                                n_nonphysical_cells; datasets overlap_cells,
                                nonphysical_cells, nonphysical_reason
     /analysis/classification   attrs: label, reason, thresholds (JSON), the features;

@@ -84,3 +84,38 @@ def shell_height_curvature(n_cells, v_lumen):
 
     r_in, r_out = shell_radii(n_cells, v_lumen)
     return r_out - r_in, 2.0 / (r_in + r_out)
+
+
+def fit_slope_law(differential, slope):
+    """Least-squares fit of the slope law k = lambda1 + lambda2 (alpha - beta) to the
+    slopes k of the h(c) fits of a set of shapes (the paper's Supp. Fig. 10b).
+
+    Parameters
+    ----------
+    differential : array_like
+        alpha - beta of each shape.
+    slope : array_like
+        Slope k of its h(c) fit, in V_cell^(2/3).
+
+    Returns
+    -------
+    dict
+        ``lambda1``, ``lambda2`` and their standard errors ``se1``, ``se2`` (from the
+        residual variance, n - 2 degrees of freedom; NaN for fewer than 3 shapes),
+        ``rms`` the root-mean-square residual and ``n`` the number of shapes.
+    """
+    x = np.asarray(differential, dtype=np.float64).ravel()
+    y = np.asarray(slope, dtype=np.float64).ravel()
+    keep = np.isfinite(x) & np.isfinite(y)
+    x, y = x[keep], y[keep]
+    if x.size < 2 or np.ptp(x) == 0.0:
+        raise ValueError(f"fit_slope_law: {x.size} shape(s) with distinct alpha - beta needed, at least 2")
+    design = np.column_stack([np.ones_like(x), x])
+    coef, *_ = np.linalg.lstsq(design, y, rcond=None)
+    resid = y - design @ coef
+    se = np.full(2, np.nan)
+    if x.size > 2:
+        cov = np.linalg.inv(design.T @ design) * (resid @ resid) / (x.size - 2)
+        se = np.sqrt(np.diag(cov))
+    return {"lambda1": float(coef[0]), "lambda2": float(coef[1]), "se1": float(se[0]), "se2": float(se[1]),
+            "rms": float(np.sqrt(np.mean(resid ** 2))), "n": int(x.size)}

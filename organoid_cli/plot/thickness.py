@@ -167,7 +167,7 @@ def _collapse(df, opts: Options, out: Path, what: str) -> Path:
 def _fits(df, opts: Options, out: Path, what: str) -> Path:
     from matplotlib.lines import Line2D
 
-    from ..analysis.theory import FIT_TENSION_MAX, LAMBDA1, LAMBDA2, flat_height, slope_line
+    from ..analysis.theory import FIT_TENSION_MAX, LAMBDA1, LAMBDA2, fit_slope_law, flat_height, slope_line
 
     tmax = opts.float("tension_max", FIT_TENSION_MAX)
     df = df[np.isfinite(df["fit_n"].astype(float)) & np.isfinite(df["fit_k"].astype(float))]
@@ -193,8 +193,18 @@ def _fits(df, opts: Options, out: Path, what: str) -> Path:
         ax1.plot(x_out, flat_height(x_out), color=OKABE_ITO["vermillion"], linewidth=1.4, linestyle="--", zorder=2)
     d = np.linspace(float(dif.min()) - 0.1, float(dif.max()) + 0.1, 50)
     (k_line,) = ax2.plot(d, slope_line(d, 0.0), color=OKABE_ITO["blue"], linewidth=1.4, zorder=2,
-                         label=rf"$k = \lambda_1+(\alpha-\beta)\lambda_2$ ($\lambda_1$ = {LAMBDA1:g}, "
+                         label=rf"paper: $k = \lambda_1+(\alpha-\beta)\lambda_2$ ($\lambda_1$ = {LAMBDA1:g}, "
                                rf"$\lambda_2$ = {LAMBDA2:g})")
+    lines = [n_line, k_line]
+    fitted = inside & (labels != "spherical")  # the paper's fit: non-spherical shapes below tension_max
+    if np.unique(dif[fitted]).size >= 2:
+        law = fit_slope_law(dif[fitted], df["fit_k"].to_numpy(float)[fitted])
+        (ours,) = ax2.plot(d, slope_line(d, 0.0, law["lambda1"], law["lambda2"]), color="black", linewidth=1.0,
+                           linestyle="--", zorder=2,
+                           label=rf"ours ({law['n']} non-spherical, $\alpha+\beta<{fmt(tmax)}$): "
+                                 rf"$\lambda_1$ = {law['lambda1']:.3f} $\pm$ {law['se1']:.3f}, "
+                                 rf"$\lambda_2$ = {law['lambda2']:.3f} $\pm$ {law['se2']:.3f}")
+        lines.append(ours)
     ax1.set_xlabel(SYMBOLS["tension"])
     ax1.set_ylabel(f"intercept $n$ {L_UNIT}")
     ax2.set_xlabel(SYMBOLS["differential"])
@@ -206,7 +216,7 @@ def _fits(df, opts: Options, out: Path, what: str) -> Path:
                       else "#444444", markeredgecolor="black", markeredgewidth=0.3, label=lab) for lab in present]
     handles += [Line2D([], [], marker="o", linestyle="none", color="#777777", label=rf"$\alpha+\beta<{fmt(tmax)}$"),
                 Line2D([], [], marker="o", linestyle="none", markerfacecolor="none", markeredgecolor="#777777",
-                       label=rf"$\alpha+\beta\geq{fmt(tmax)}$ (hollow)"), n_line, k_line]
+                       label=rf"$\alpha+\beta\geq{fmt(tmax)}$ (hollow)"), *lines]
     fig.legend(handles=handles, loc="outside lower center", ncol=min(4, len(handles)), frameon=False)
     fig.suptitle(f"Straight-line fits of h(c), {describe(df)}, {len(df)} shapes")
     return save(fig, out)

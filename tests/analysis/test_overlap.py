@@ -213,7 +213,7 @@ def test_perfect_shell_is_clean(n_cells, v_lumen):
 
 def test_check_shape_returns_plain_numbers_and_arrays():
     res = ov.check_shape(*_shell(32))
-    assert set(res) == {"self_overlap", "n_intersecting_pairs", "overlap_cells", "nonphysical",
+    assert set(res) == {"self_overlap", "n_intersecting_pairs", "max_crossing_depth", "overlap_cells", "nonphysical",
                         "n_nonphysical_cells", "nonphysical_cells", "nonphysical_reason", "eps"}
     for key in ("self_overlap", "nonphysical"):
         assert type(res[key]) is bool
@@ -222,6 +222,7 @@ def test_check_shape_returns_plain_numbers_and_arrays():
     for key in ("overlap_cells", "nonphysical_cells", "nonphysical_reason"):
         assert isinstance(res[key], np.ndarray) and res[key].dtype == np.int64 and res[key].ndim == 1
     assert type(res["eps"]) is float and 0 < res["eps"] < 1e-5
+    assert type(res["max_crossing_depth"]) is float and res["max_crossing_depth"] == 0.0
 
 
 @pytest.fixture(scope="module")
@@ -360,6 +361,18 @@ def test_touching_shells_are_not_flagged_pressed_shells_are():
         assert res["self_overlap"]
         assert res["overlap_cells"].tolist() == sorted([0] + cells_b)
         assert not res["nonphysical"]
+
+
+@pytest.mark.parametrize("depth", [1e-5, 1e-3, 1e-2, 5e-2])
+def test_crossing_depth_is_how_far_the_shell_is_pressed_in(depth):
+    """A vertex of shell B pressed ``depth`` through a face of shell A: the deepest
+    crossing pair is that deep (to rounding), in units of the mean edge length."""
+    shape, _ = _two_shells(-depth)
+    s = ov.triangle_soup(*shape)
+    res = ov.check_shape(*shape)
+    assert res["max_crossing_depth"] * s.mean_edge == pytest.approx(depth, rel=1e-9)
+    depths = ov.crossing_depths(s, ov.soup_intersections(s, ov.EPS_REL, True))
+    assert depths.shape == (res["n_intersecting_pairs"],) and np.all(depths >= 0)
 
 
 @pytest.fixture(scope="module")

@@ -87,3 +87,19 @@ def test_a_catalog_without_the_columns_or_a_bad_csv_is_one_plot_error(tmp_path):
     bad.write_text("alpha,beta\n1,2\n")
     with pytest.raises(PlotError, match="not a catalog CSV"):
         kinds()["phase-diagram"](bad, tmp_path / "fig.png", {})
+
+
+def test_the_fits_figure_draws_our_slope_law_beside_the_papers(cat, tmp_path, monkeypatch):
+    """Supp. Fig. 10b: the fitted law over the non-spherical shapes below alpha + beta =
+    1.9 (r0-r3 of the catalog; the non-physical r5 is left out) is drawn and named."""
+    import organoid_cli.plot.thickness as thickness
+    from organoid_cli.analysis.theory import fit_slope_law
+
+    figures = []
+    monkeypatch.setattr(thickness, "save", lambda fig, out: figures.append(fig) or out)
+    kinds()["thickness"](cat, tmp_path / "fig.png", {"mode": "fits"})
+    texts = [t.get_text() for t in figures[0].legends[0].get_texts()]
+    law = fit_slope_law([0.0, -0.2, 0.2, 0.0], [-0.2, -0.19, -0.18, -0.17])
+    ours = [t for t in texts if t.startswith("ours (4 non-spherical")]
+    assert len(ours) == 1 and f"{law['lambda2']:.3f}" in ours[0] and f"{law['lambda1']:.3f}" in ours[0]
+    assert any(t.startswith("paper:") for t in texts)
