@@ -19,10 +19,14 @@ from .style import (C_UNIT, K_UNIT, KT1, L_UNIT, MORPHOLOGY_COLORS, NC, OKABE_IT
 
 THICKNESS_MODES = {
     "portrait": ("run", "alpha", "beta", "k_t1", "n_cells", "include_nonphysical"),
-    "delta-map": ("k_t1", "n_cells", "hatch_above", "include_nonphysical"),
-    "collapse": ("k_t1", "n_cells", "tension_max", "include_nonphysical"),
-    "fits": ("k_t1", "n_cells", "tension_max", "include_nonphysical"),
+    "delta-map": ("k_t1", "n_cells", "dt", "hatch_above", "include_nonphysical"),
+    "collapse": ("k_t1", "n_cells", "dt", "tension_max", "include_nonphysical"),
+    "fits": ("k_t1", "n_cells", "dt", "tension_max", "include_nonphysical"),
 }
+
+#: one value of each is drawn: a catalog merged from campaigns of several rates, cell
+#: numbers or time steps (an Euler and a lumen-implicit arm) must choose
+PLANE_KEYS = ("k_t1", "n_cells", "dt")
 
 
 def plot_thickness(path: Path, out: Path, options: dict) -> Path:
@@ -35,10 +39,10 @@ def plot_thickness(path: Path, out: Path, options: dict) -> Path:
     df = catalog_rows(path, opts, what, default_nonphysical=(mode == "delta-map"))
     if mode == "delta-map":
         require(df, ["delta"], what)
-        df = with_keys(select(df, opts, what, keys=("k_t1", "n_cells"), single=("k_t1", "n_cells")))
+        df = with_keys(select(df, opts, what, keys=PLANE_KEYS, single=PLANE_KEYS))
         return _delta_map(df, opts, out, what)
     need_physical_check(df, opts, what)
-    df = with_keys(select(df, opts, what, keys=("k_t1", "n_cells"), single=("k_t1", "n_cells")))
+    df = with_keys(select(df, opts, what, keys=PLANE_KEYS, single=PLANE_KEYS))
     if mode == "collapse":
         return _collapse(df, opts, out, what)
     require(df, ["fit_n", "fit_k"], what)

@@ -103,3 +103,24 @@ def test_the_fits_figure_draws_our_slope_law_beside_the_papers(cat, tmp_path, mo
     ours = [t for t in texts if t.startswith("ours (4 non-spherical")]
     assert len(ours) == 1 and f"{law['lambda2']:.3f}" in ours[0] and f"{law['lambda1']:.3f}" in ours[0]
     assert any(t.startswith("paper:") for t in texts)
+
+
+def test_the_thickness_views_draw_one_time_step(tmp_path, monkeypatch):
+    """A catalog merged from an Euler and a lumen-implicit arm: the fits ask for one dt
+    and draw the chosen arm's shapes only."""
+    header = "run_id,status,index,n_cells,alpha,beta,k_t1,dt,fit_n,fit_k,delta,label,self_overlap,nonphysical"
+    rows = [f"r{i},finished,{i},300,{a},{b},200,{dt},1.3,{k},0.1,budded,False,False"
+            for i, (a, b, dt, k) in enumerate([(0.7, 0.5, 1e-4, 0.1), (0.5, 0.7, 1e-4, -0.1),
+                                               (0.9, 0.5, 1e-4, 0.2), (0.7, 0.5, 5e-4, 3.0)])]
+    path = tmp_path / "arms.csv"
+    path.write_text("\n".join([header, *rows]) + "\n")
+    with pytest.raises(PlotError, match=r"several dt values .* --set dt=VALUE"):
+        kinds()["thickness"](path, tmp_path / "fig.png", {"mode": "fits"})
+    import organoid_cli.plot.thickness as thickness
+
+    figures = []
+    monkeypatch.setattr(thickness, "save", lambda fig, out: figures.append(fig) or out)
+    kinds()["thickness"](path, tmp_path / "fig.png", {"mode": "fits", "dt": "1e-4"})
+    assert figures[0].texts[0].get_text().endswith(", 3 shapes")  # r3, the implicit arm, left out
+    slopes = np.concatenate([c.get_offsets()[:, 1] for c in figures[0].axes[1].collections])
+    assert sorted(slopes) == [-0.1, 0.1, 0.2]
