@@ -179,13 +179,17 @@ def replica_seed(sweep_seed: int, replica: int) -> int:
     return int.from_bytes(digest[:8], "big") >> 1
 
 
-def load_sweep(path: str | Path, overrides: list[str] | None = None) -> tuple[SweepSpec, Path]:
+def load_sweep(path: str | Path, overrides: list[str] | None = None,
+               replicas: int | None = None) -> tuple[SweepSpec, Path]:
     """Read a YAML sweep spec; returns (spec, directory it lives in).  SpecError on bad input,
     and for a run spec given as a sweep (naming ``organoid run``).
 
     ``overrides`` (``dotted.key=value``, the values parsed as ``--set`` values) are added to
     the sweep's ``set:``, the overrides of its base run spec, so every run and its run id
-    change with them; a key that is an axis of the sweep is refused (the axis would win)."""
+    change with them; a key that is an axis of the sweep is refused (the axis would win).
+    ``replicas`` (``--replicas``) replaces the sweep's replica count: replica r keeps its
+    seed and run id whatever the count, so a campaign runs in parts (the first 10
+    replicas, later 20: the 10 more) and every part's runs are runs of the full preset."""
     path = moved_preset(path)  # base: paths are relative to where the file really is
     data = read_yaml(path, "sweep")
     if not isinstance(data, dict):
@@ -200,6 +204,11 @@ def load_sweep(path: str | Path, overrides: list[str] | None = None) -> tuple[Sw
         raise SpecError(first_error_line(err, SweepSpec)) from None
     if overrides:
         sweep = sweep.model_copy(update={"set": {**sweep.set, **parse_overrides(sweep, overrides)}})
+    if replicas is not None:
+        try:
+            sweep = SweepSpec.model_validate({**sweep.model_dump(exclude_unset=True), "replicas": replicas})
+        except ValidationError as err:
+            raise SpecError(f"--replicas {replicas}: {first_error_line(err, SweepSpec)}") from None
     return sweep, path.parent
 
 

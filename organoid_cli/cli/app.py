@@ -167,6 +167,10 @@ def sweep(
     only: Annotated[Optional[list[str]], typer.Option(
         "--only", metavar="RUN_ID", help="Run only this run of the sweep, even if a --done catalog holds it: a rerun "
                                          "checks its row (repeatable; a unique prefix will do).")] = None,
+    replicas: Annotated[Optional[int], typer.Option(
+        "--replicas", min=1, metavar="N", help="Replicas per point instead of the sweep's own count: replica r keeps "
+                                               "its seed and run id, so --replicas 10 now and 20 later run the "
+                                               "campaign in parts.")] = None,
 ) -> None:
     """Run a sweep: expand the grid, skip finished runs, dispatch the rest, rebuild the catalog."""
     from ..campaign import sweep as sw
@@ -180,7 +184,7 @@ def sweep(
     try:
         shard_of = parse_shard(shard_text) if shard_text is not None else None
         check_backend(backend, scheduler)
-        spec, where = load_sweep(sweep_file, list(overrides or []))
+        spec, where = load_sweep(sweep_file, list(overrides or []), replicas)
         _check_results_target(output)
         plan = sw.plan_sweep(spec, where, output, shard_of, retry_failed, tuple(done_files or ()), tuple(only or ()))
     except SpecError as err:

@@ -152,3 +152,25 @@ def test_overrides_apply_before_validation():
         expand_sweep(_sweep(overrides=[{"when": "model.nope > 1", "set": {}}]))
     with pytest.raises(SpecError, match="^overrides: "):
         expand_sweep(_sweep(overrides=[{"when": "import os", "set": {}}]))
+
+
+def test_replicas_option_runs_a_campaign_in_parts(tmp_path):
+    """--replicas N: the first N replicas of every point, with the run ids and seeds they
+    have in the full sweep (constraints on ``replica`` still apply); a later, larger N
+    adds replicas and keeps the first; a bad count is one SpecError line."""
+    import yaml
+
+    path = tmp_path / "s.yaml"
+    path.write_text(yaml.safe_dump({"base": BASE, "axes": {"activity.k_t1": [0.0, 50.0]}, "replicas": 6,
+                                    "overrides": [{"when": "activity.k_t1 > 0", "set": {"activity.profile": "constant"}}],
+                                    "constraints": ["activity.k_t1 > 0 or replica == 0"]}))
+    full = expand_sweep(*load_sweep(path))
+    assert len(full) == 1 + 6
+    for n in (1, 3, 6, 8):
+        part = expand_sweep(*load_sweep(path, replicas=n))
+        assert [(r.run_id, r.replica) for r in part if r.replica < 6] == \
+            [(r.run_id, r.replica) for r in full if r.replica < n]
+        assert len(part) == 1 + n
+    assert {r.spec.seed for r in expand_sweep(*load_sweep(path, replicas=2))} == {replica_seed(0, 0), replica_seed(0, 1)}
+    with pytest.raises(SpecError, match=r"^--replicas 0: .*replicas"):
+        load_sweep(path, replicas=0)
