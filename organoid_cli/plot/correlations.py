@@ -14,7 +14,7 @@ from .options import Options
 from .selection import catalog_rows, mode_label, need_physical_check, select, select_points, with_keys
 from .style import KT1, MAX_PANELS, NC, OKABE_ITO, SYMBOLS, check_output, fmt, hide_unused, new_figure, panel_grid, save
 
-CORR_OPTIONS = ("alpha", "beta", "k_t1", "n_cells", "points", "d_max", "include_nonphysical")
+CORR_OPTIONS = ("alpha", "beta", "k_t1", "n_cells", "dt", "points", "d_max", "include_nonphysical")
 
 
 def plot_defect_correlations(path: Path, out: Path, options: dict) -> Path:

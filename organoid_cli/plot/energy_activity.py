@@ -12,7 +12,7 @@ from .options import Options
 from .selection import catalog_rows, need_physical_check, select, with_keys
 from .style import E_UNIT, KT1, NC, OKABE_ITO, RATE_UNIT, SYMBOLS, check_output, fmt, n_runs, new_figure, save
 
-ENERGY_OPTIONS = ("alpha", "beta", "n_cells", "include_nonphysical")
+ENERGY_OPTIONS = ("alpha", "beta", "n_cells", "dt", "include_nonphysical")
 
 
 def plot_energy_activity(path: Path, out: Path, options: dict) -> Path:

@@ -23,7 +23,7 @@ from .options import Options
 from .selection import catalog_rows, select, select_points, with_keys
 from .style import KT1, NC, OKABE_ITO, SYMBOLS, check_output, fmt, n_runs, new_figure, outside_legend, save
 
-GROWTH_OPTIONS = ("alpha", "beta", "k_t1", "points", "include_nonphysical")
+GROWTH_OPTIONS = ("alpha", "beta", "k_t1", "dt", "points", "include_nonphysical")
 #: curve colours, in the order of the (alpha, beta, k) groups
 COLORS = (OKABE_ITO["sky"], OKABE_ITO["green"], OKABE_ITO["orange"], OKABE_ITO["vermillion"], OKABE_ITO["blue"],
           OKABE_ITO["purple"], OKABE_ITO["yellow"], OKABE_ITO["black"])

@@ -17,7 +17,7 @@ from .plane import HATCH_ABOVE, plane_axes, plane_steps, squares
 from .selection import ATOL, catalog_rows, describe, mode_label, point_table, select, with_keys
 from .style import UNSTABLE, check_output, fmt, label_color, label_handles, label_key, new_figure, outside_legend, save
 
-PHASE_OPTIONS = ("k_t1", "n_cells", "hatch_above", "thumbnails", "thumbnail_cut", "include_nonphysical", "unstable")
+PHASE_OPTIONS = ("k_t1", "n_cells", "dt", "hatch_above", "thumbnails", "thumbnail_cut", "include_nonphysical", "unstable")
 
 
 def plot_phase_diagram(path: Path, out: Path, options: dict) -> Path:
@@ -34,7 +34,7 @@ def plot_phase_diagram(path: Path, out: Path, options: dict) -> Path:
     df = catalog_rows(path, opts, what, default_nonphysical=True,
                       statuses=(*SHAPE_STATUSES, "unstable") if show_unstable else SHAPE_STATUSES)
     require(df[df["status"].isin(SHAPE_STATUSES)], ["label"], what)
-    df = with_keys(select(df, opts, what, keys=("k_t1", "n_cells"), single=("k_t1", "n_cells")))
+    df = with_keys(select(df, opts, what, keys=("k_t1", "n_cells"), single=("k_t1", "n_cells"), pools=False))
     df.loc[df["status"] == "unstable", "label"] = UNSTABLE
     unlabelled = int(df["label"].isna().sum())
     df = df[df["label"].notna()]

@@ -21,10 +21,10 @@ from .style import (KT1, MAX_PANELS, NC, SYMBOLS, fmt, hide_unused, label_color,
 K_MARKERS = ("o", "^", "s", "D", "v", "P", "X", "*")
 
 RV_MODES = {
-    "scatter": ("k_t1", "n_cells", "alpha", "beta", "v_mid", "include_nonphysical"),
-    "histograms": ("k_t1", "n_cells", "alpha", "beta", "points", "bins", "include_nonphysical"),
-    "mean": ("k_t1", "n_cells", "hatch_above", "include_nonphysical"),
-    "std": ("k_t1", "n_cells", "hatch_above", "include_nonphysical"),
+    "scatter": ("k_t1", "n_cells", "dt", "alpha", "beta", "v_mid", "include_nonphysical"),
+    "histograms": ("k_t1", "n_cells", "dt", "alpha", "beta", "points", "bins", "include_nonphysical"),
+    "mean": ("k_t1", "n_cells", "dt", "hatch_above", "include_nonphysical"),
+    "std": ("k_t1", "n_cells", "dt", "hatch_above", "include_nonphysical"),
 }
 
 

@@ -1,6 +1,6 @@
 """Which runs a diagram shows and how replicas are summarised: the catalog rows chosen
 by the selection options (``alpha``, ``beta``, ``k_t1``, ``n_cells``, ``points``, matched
-to ATOL), rounded grouping keys, one summary row per (alpha, beta) point (the most
+to ATOL; one time step ``dt``), rounded grouping keys, one summary row per (alpha, beta) point (the most
 frequent label, ties to a physical label, then to LABEL_ORDER), and the per-cell
 arrays of /analysis that some diagrams read from the run files."""
 from __future__ import annotations
@@ -50,9 +50,12 @@ def column_values(df, key: str) -> list[float]:
     return sorted({round(float(v), 6) for v in col if np.isfinite(v)})
 
 
-def select(df, opts: Options, what: str, keys: Iterable[str] = SELECT_KEYS, single: Iterable[str] = ()):
+def select(df, opts: Options, what: str, keys: Iterable[str] = SELECT_KEYS, single: Iterable[str] = (),
+           pools: bool = True):
     """Rows matching the options ``keys``; for each column in ``single`` one value is
-    required (an error lists the values when the data holds several)."""
+    required (an error lists the values when the data holds several); the rows of one
+    time step (:func:`one_time_step`; ``pools`` False for a figure that shows every run
+    on its own, never a mean or a distribution over runs)."""
     single = set(single)
     for key in keys:
         if key not in df:
@@ -69,7 +72,30 @@ def select(df, opts: Options, what: str, keys: Iterable[str] = SELECT_KEYS, sing
                             f"choose one with --set {key}=VALUE")
     if df.empty:
         raise PlotError(f"{what}: the selection is empty")
-    return df.reset_index(drop=True)
+    return one_time_step(df, opts, what, pools).reset_index(drop=True)
+
+
+def one_time_step(df, opts: Options, what: str, pools: bool = True):
+    """The rows of the time step ``dt`` (the spec's, not a retry's ``dt_used``) given as
+    an option.  Without it, a figure that ``pools`` runs (means, spreads, fits,
+    distributions over replicas) needs the rows to have one dt: a catalog merged from an
+    Euler and a lumen-implicit arm holds two discretisations of the same points, which
+    are not pooled (PlotError listing the values).  A figure of single runs (the phase
+    diagram: a point rerun at a smaller dt after an instability) keeps them all.  Rows
+    without a dt column pass as they are."""
+    if "dt" not in df:
+        return df
+    want = opts.float("dt")
+    have = column_values(df, "dt")
+    if want is not None:
+        df = df[np.isclose(df["dt"].astype(float), want, rtol=1e-9, atol=0.0)]
+        if df.empty:
+            raise PlotError(f"{what}: no runs with dt = {want:g}; the data has dt in "
+                            f"{{{', '.join(f'{v:g}' for v in have)}}}")
+    elif pools and len(have) > 1:
+        raise PlotError(f"{what}: the data has several dt values ({', '.join(f'{v:g}' for v in have)}: "
+                        f"runs of different time steps are not pooled); choose one with --set dt=VALUE")
+    return df
 
 
 def select_points(df, opts: Options, what: str, key: str = "points"):

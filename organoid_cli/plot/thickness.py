@@ -18,15 +18,14 @@ from .style import (C_UNIT, K_UNIT, KT1, L_UNIT, MORPHOLOGY_COLORS, NC, OKABE_IT
                     new_figure, save)
 
 THICKNESS_MODES = {
-    "portrait": ("run", "alpha", "beta", "k_t1", "n_cells", "include_nonphysical"),
+    "portrait": ("run", "alpha", "beta", "k_t1", "n_cells", "dt", "include_nonphysical"),
     "delta-map": ("k_t1", "n_cells", "dt", "hatch_above", "include_nonphysical"),
     "collapse": ("k_t1", "n_cells", "dt", "tension_max", "include_nonphysical"),
     "fits": ("k_t1", "n_cells", "dt", "tension_max", "include_nonphysical"),
 }
 
-#: one value of each is drawn: a catalog merged from campaigns of several rates, cell
-#: numbers or time steps (an Euler and a lumen-implicit arm) must choose
-PLANE_KEYS = ("k_t1", "n_cells", "dt")
+#: one value of each is drawn (and one dt: selection.one_time_step)
+PLANE_KEYS = ("k_t1", "n_cells")
 
 
 def plot_thickness(path: Path, out: Path, options: dict) -> Path:

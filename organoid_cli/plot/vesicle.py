@@ -11,7 +11,7 @@ from .options import Options
 from .selection import catalog_rows, select, v_column, with_keys
 from .style import C_UNIT, KT1, NC, SYMBOLS, check_output, fmt, label_color, label_handles, label_key, new_figure, save
 
-VESICLE_OPTIONS = ("k_t1", "n_cells", "include_nonphysical")
+VESICLE_OPTIONS = ("k_t1", "n_cells", "dt", "include_nonphysical")
 
 
 def plot_vesicle_plane(path: Path, out: Path, options: dict) -> Path:
@@ -26,7 +26,7 @@ def plot_vesicle_plane(path: Path, out: Path, options: dict) -> Path:
     df = catalog_rows(path, opts, what)
     vcol = v_column(df, what)
     require(df, ["label"], what)
-    df = with_keys(select(df, opts, what, keys=("k_t1", "n_cells"), single=("n_cells",)))
+    df = with_keys(select(df, opts, what, keys=("k_t1", "n_cells"), single=("n_cells",), pools=False))
     ks = sorted(df["_k"].unique())
     if len(ks) > 4:
         raise PlotError(f"{what}: {len(ks)} k_t1 values ({', '.join(fmt(k) for k in ks)}); choose one with "

@@ -106,16 +106,22 @@ def test_the_fits_figure_draws_our_slope_law_beside_the_papers(cat, tmp_path, mo
 
 
 def test_the_thickness_views_draw_one_time_step(tmp_path, monkeypatch):
-    """A catalog merged from an Euler and a lumen-implicit arm: the fits ask for one dt
-    and draw the chosen arm's shapes only."""
-    header = "run_id,status,index,n_cells,alpha,beta,k_t1,dt,fit_n,fit_k,delta,label,self_overlap,nonphysical"
-    rows = [f"r{i},finished,{i},300,{a},{b},200,{dt},1.3,{k},0.1,budded,False,False"
+    """A catalog merged from an Euler and a lumen-implicit arm: every figure asks for one
+    dt (selection.one_time_step) and draws the chosen arm's shapes only."""
+    header = ("run_id,status,index,n_cells,alpha,beta,k_t1,dt,energy,shape_reduced_volume,midplane_volume,fit_n,fit_k,"
+              "delta,label,self_overlap,nonphysical")
+    rows = [f"r{i},finished,{i},300,{a},{b},200,{dt},900,0.8,1500,1.3,{k},0.1,budded,False,False"
             for i, (a, b, dt, k) in enumerate([(0.7, 0.5, 1e-4, 0.1), (0.5, 0.7, 1e-4, -0.1),
                                                (0.9, 0.5, 1e-4, 0.2), (0.7, 0.5, 5e-4, 3.0)])]
     path = tmp_path / "arms.csv"
     path.write_text("\n".join([header, *rows]) + "\n")
-    with pytest.raises(PlotError, match=r"several dt values .* --set dt=VALUE"):
-        kinds()["thickness"](path, tmp_path / "fig.png", {"mode": "fits"})
+    assert kinds()["phase-diagram"](path, tmp_path / "fig.png", {}).is_file()  # single runs: both arms drawn
+    for kind, opts in (("thickness", {"mode": "fits"}), ("reduced-volume", {}),
+                       ("energy-activity", {}), ("thickness", {"mode": "delta-map"})):
+        with pytest.raises(PlotError, match=r"several dt values \(0.0001, 0.0005: .* --set dt=VALUE"):
+            kinds()[kind](path, tmp_path / "fig.png", opts)
+    with pytest.raises(PlotError, match=r"no runs with dt = 0.001; the data has dt in \{0.0001, 0.0005\}"):
+        kinds()["thickness"](path, tmp_path / "fig.png", {"mode": "fits", "dt": "1e-3"})
     import organoid_cli.plot.thickness as thickness
 
     figures = []
