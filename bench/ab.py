@@ -2,6 +2,7 @@
 
     python bench/ab.py [--rounds 8] [--nc 300] [--steps 2000] [--repeats 9] [--k-t1 200]
                        [--json] REV [REV ...]
+    python bench/ab.py --instructions [--counts 200 2200] [--nc 300] [--k-t1 200] REV [REV ...]
 
 Each REV is a git revision of this repository (a commit, a tag, ``HEAD~3``) or ``.`` for
 the working tree as it is.  A revision is checked out once into its own git worktree
@@ -20,6 +21,16 @@ active T1s): the median over the rounds of the per-process median us/step, its r
 the best process, steps/s of the median, and against the first version the median of
 the per-round ratios and the ratio of the best processes.  The machine is shared and
 noisy: compare medians of several rounds, never single processes.
+
+``--instructions`` counts instead of timing, which no other process disturbs: machine
+instructions per step, from ``valgrind --tool=callgrind`` of one process per version
+advancing the benchmark shell (after 2000 steps of relaxation) by ``--counts`` N1 and
+N2 steps; per step = (I(N2) - I(N1)) / (N2 - N1), so start-up and loading cancel.
+valgrind cannot run AVX-512 code, so the kernels are compiled for a fixed Haswell
+target (AVX2, FMA: HASWELL_ENV, a cache of their own beside the native one); the
+counts compare versions, not this machine's native speed.  Instructions are not time:
+cache misses and branch mispredicts are not in them (docs/performance.md).  Each
+process runs 5-10 minutes under valgrind.
 """
 from __future__ import annotations
 
@@ -91,6 +102,61 @@ def bench_once(tree: Path, nc: int, steps: int, repeats: int, k_t1: float) -> li
     return json.loads(done.stdout)
 
 
+#: a fixed x86-64 target that valgrind runs (no AVX-512): Numba compiles for it instead
+#: of the host CPU, and caches it under its own key
+HASWELL_ENV = {
+    "NUMBA_CPU_NAME": "haswell",
+    "NUMBA_CPU_FEATURES": "+64bit,+avx,+avx2,+bmi,+bmi2,+cmov,+cx16,+cx8,+f16c,+fma,+fxsr,+lzcnt,+mmx,+movbe,"
+                          "+pclmul,+popcnt,+sahf,+sse,+sse2,+sse3,+sse4.1,+sse4.2,+ssse3,+xsave",
+    "PYTHONHASHSEED": "0", "OMP_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1",
+}
+
+#: the counted process: the benchmark shell, relaxed, then advanced argv[2] steps
+COUNTED = (
+    "import sys\n"
+    "from organoid_cli import bench\n"
+    "integ = bench.bench_integrator(int(sys.argv[1]), k_t1=float(sys.argv[3]))\n"
+    "bench.relax(integ, 2000)\n"
+    "code, done = integ.advance(int(sys.argv[2]))\n"
+    "assert code == 0 and done == int(sys.argv[2]), (code, done)\n"
+)
+
+
+def instructions_once(tree: Path, nc: int, steps: int, k_t1: float) -> int:
+    """Instructions that valgrind counts in one process of the version in ``tree``
+    advancing the relaxed benchmark shell ``steps`` steps (HASWELL_ENV)."""
+    import re
+
+    env = dict(os.environ, PYTHONPATH=str(tree), **HASWELL_ENV)
+    cmd = ["valgrind", "--tool=callgrind", "--callgrind-out-file=/dev/null", sys.executable, "-c", COUNTED,
+           str(nc), str(steps), repr(k_t1)]
+    done = subprocess.run(cmd, cwd=tree, env=env, capture_output=True, text=True)
+    found = re.search(r"Collected\s*:\s*(\d+)", done.stderr)
+    if done.returncode != 0 or not found:
+        tail = (done.stderr.strip().splitlines() or ["(no message)"])[-1]
+        raise RuntimeError(f"valgrind of the benchmark failed in {tree}: {tail}")
+    return int(found.group(1))
+
+
+def count_instructions(versions: list[tuple[str, Path]], nc: int, counts: tuple[int, int], k_t1: float) -> str:
+    """Markdown table of instructions per step for each version (:func:`instructions_once`
+    at both counts), against the first version."""
+    lo, hi = counts
+    rows, first = [], None
+    for label, tree in versions:
+        warm = [sys.executable, "-m", "organoid_cli.cli", "bench", "--nc", "32", "--steps", "10", "--repeats", "1"]
+        subprocess.run(warm, cwd=tree, env=dict(os.environ, PYTHONPATH=str(tree), **HASWELL_ENV), check=True,
+                       capture_output=True)  # compile for the Haswell target once, in its warm-up helper
+        per_step = (instructions_once(tree, nc, hi, k_t1) - instructions_once(tree, nc, lo, k_t1)) / (hi - lo)
+        first = per_step if first is None else first
+        rows.append(f"| {label} | {per_step:,.0f} | {per_step / first:.3f} |")
+        print(f"ab.py: {label} counted", file=sys.stderr)
+    t1 = "no T1s" if k_t1 == 0 else f"k_T1 = {k_t1:g}"
+    head = [f"N_c = {nc}, {t1}, instructions per step ((I({hi}) - I({lo})) / {hi - lo}, valgrind callgrind, "
+            f"Haswell target)\n", "| version | instructions per step | this / first |", "|---|---|---|"]
+    return "\n".join(head + rows)
+
+
 def summarise(samples: dict[str, dict[float, list[float]]]) -> list[dict]:
     """One record per (version, k_T1 row) from ``samples[label][k_t1]`` = the us/step of
     each round's process (same round order for every version).  The ratios compare each
@@ -132,6 +198,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--k-t1", type=float, default=0.0, help="also time the row with T1s at this active rate")
     p.add_argument("--worktrees", type=Path, default=Path(tempfile.gettempdir()) / "organoid-ab")
     p.add_argument("--json", action="store_true", help="print the records as JSON instead of a table")
+    p.add_argument("--instructions", action="store_true",
+                   help="count instructions per step under valgrind instead of timing (a loaded machine)")
+    p.add_argument("--counts", type=int, nargs=2, default=(200, 2200), metavar=("N1", "N2"),
+                   help="the two step counts of --instructions")
     a = p.parse_args(argv)
     if a.rounds < 1 or a.steps < 1 or a.repeats < 1:
         print("ab.py: --rounds, --steps and --repeats must be at least 1", file=sys.stderr)
@@ -144,6 +214,16 @@ def main(argv: list[str] | None = None) -> int:
     if len({label for label, _ in versions}) != len(versions):
         print("ab.py: the same version is named twice", file=sys.stderr)
         return 2
+    if a.instructions:
+        if not 0 <= a.counts[0] < a.counts[1]:
+            print("ab.py: --counts N1 N2 needs 0 <= N1 < N2", file=sys.stderr)
+            return 2
+        try:
+            print(count_instructions(versions, a.nc, tuple(a.counts), a.k_t1))
+        except (RuntimeError, subprocess.CalledProcessError, FileNotFoundError) as e:
+            print(f"ab.py: {e}", file=sys.stderr)
+            return 1
+        return 0
     samples: dict[str, dict[float, list[float]]] = {label: {} for label, _ in versions}
     try:
         for label, tree in versions:  # warm: compile or load, untimed

@@ -60,3 +60,28 @@ def test_one_round_on_the_working_tree(capsys):
     r = records[0]
     assert r["version"] == "working tree" and r["k_t1"] == 0.0 and r["processes"] == 1
     assert 0 < r["us_median"] < 1e5 and r["ratio_median"] == 1.0
+
+
+def test_instructions_per_step_is_the_difference_over_the_extra_steps(monkeypatch):
+    """--instructions: start-up and loading cancel in (I(N2) - I(N1)) / (N2 - N1); the
+    table gives each version against the first (valgrind itself replaced here: one real
+    count takes minutes, docs/performance.md has them)."""
+    start = {"a": 9_000_000_000, "b": 9_500_000_000}
+    per = {"a": 500_000, "b": 450_000}
+    calls = []
+
+    def fake(tree, nc, steps, k_t1):
+        calls.append((tree.name, nc, steps, k_t1))
+        return start[tree.name] + steps * per[tree.name]
+
+    monkeypatch.setattr(ab, "instructions_once", fake)
+    monkeypatch.setattr(ab.subprocess, "run", lambda *args, **kw: None)  # the Haswell warm-up
+    text = ab.count_instructions([("a", Path("a")), ("b", Path("b"))], 300, (200, 2200), 0.0)
+    assert "| a | 500,000 | 1.000 |" in text and "| b | 450,000 | 0.900 |" in text
+    assert sorted(calls) == [("a", 300, 200, 0.0), ("a", 300, 2200, 0.0), ("b", 300, 200, 0.0), ("b", 300, 2200, 0.0)]
+    assert "(I(2200) - I(200)) / 2000" in text and "no T1s" in text
+
+
+def test_instructions_counts_must_grow(capsys):
+    assert ab.main(["--instructions", "--counts", "500", "500", "."]) == 2
+    assert "--counts N1 N2 needs 0 <= N1 < N2" in capsys.readouterr().err
