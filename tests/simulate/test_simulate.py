@@ -29,6 +29,9 @@ def _spec(**changes):
         "output": {"trace_dt": TRACE_DT},
     }
     for key, value in changes.items():
+        if "__" not in key:  # a top-level field (seed)
+            data[key] = value
+            continue
         section, name = key.split("__")
         data.setdefault(section, {})[name] = value
     return spec_from_dict(data)
@@ -95,6 +98,20 @@ def test_same_spec_is_bit_identical(relaxed_run):
     assert list(again.trace) == list(relaxed_run.trace)
     for c in again.trace:
         assert np.array_equal(again.trace[c], relaxed_run.trace[c]), c
+
+
+def test_without_activity_the_seed_changes_nothing(relaxed_run):
+    """Fig. 2b: "at k_T1^(0) = 0 the mechanics is completely deterministic and the width
+    of the error bar vanishes".  The replicas of a sweep differ only in their seed,
+    which drives the active T1s (and the optional position noise); the initial shell
+    comes from initial.shell_seed.  Without activity another seed gives the same bits;
+    with activity it gives another run."""
+    other = simulate(_spec(seed=987654321))
+    for name in ("apical", "basal", "cell_ptr", "cell_verts"):
+        assert np.array_equal(getattr(other, name), getattr(relaxed_run, name)), name
+    active = {"activity__k_t1": 200.0, "activity__profile": "constant"}
+    a, b = simulate(_spec(**active)), simulate(_spec(seed=987654321, **active))
+    assert a.trace["t1_active"][-1] > 0 and not np.array_equal(a.apical, b.apical)
 
 
 def test_unstable_run_is_reported():
