@@ -1,12 +1,13 @@
-"""The phase diagram of a results directory as a Markdown grid, for docs/validation.
+"""The phase diagram of a results directory or a catalog CSV as a Markdown grid, for docs/validation.
 
-    python bench/phase_table.py results/NAME [--k-t1 K] [--level L] [--against OTHER.csv]
+    python bench/phase_table.py results/NAME|CATALOG.csv [--k-t1 K] [--level L] [--against OTHER.csv]
 
 Rows: beta (largest first); columns: alpha; each cell the run's label (the most common
 over replicas) and its reduced volume, or the status of a run without a shape
 (unstable, pending); with ``--level`` only the points of that refinement level
-(catalog column refine_level, a refined sweep).  Reads the catalog the way `organoid plot phase-diagram` does
-(organoid_cli.plot.data.load_catalog, non-physical shapes kept and labelled so).
+(catalog column refine_level, a refined sweep).  A results directory's catalog is
+rebuilt from its run files (campaign.catalog.build_results_catalog); a CSV, such as a
+committed catalog, is read as it is.  Non-physical shapes are kept and labelled so.
 
 With ``--against`` a catalog CSV of another campaign over the same plane (e.g. the same
 diagram with another time step; columns alpha, beta, status, label,
@@ -92,12 +93,20 @@ def main(argv=None) -> None:
     ap.add_argument("--level", type=int, default=None)
     ap.add_argument("--against", default=None, help="catalog CSV of another campaign: a side-by-side table")
     args = ap.parse_args(argv)
-    df = build_results_catalog(args.results)
+    from pathlib import Path
+
+    import pandas as pd
+
+    source = Path(args.results)
+    if not source.exists():
+        import sys
+
+        print(f"phase_table.py: {source}: no such results directory or catalog CSV", file=sys.stderr)
+        raise SystemExit(2)
+    df = pd.read_csv(source) if source.is_file() else build_results_catalog(source)
     print(grid(df, args.k_t1, args.level))
     print()
     if args.against:
-        import pandas as pd
-
         print(against(df, pd.read_csv(args.against), args.k_t1, args.level))
         print()
     print("labels: " + ", ".join(f"{SHORT.get(k, k)} = {k}" for k in SHORT))

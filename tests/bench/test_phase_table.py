@@ -63,3 +63,23 @@ def test_against_lists_the_shared_points_side_by_side():
     assert text[3] == "| 0.5 | 0.9 | unstable |  | sto 0.70 | 910.000 | no |"
     assert text[4] == "| 0.9 | 0.9 | pending |  | sph 0.99 | 990.000 | - |"  # nothing to compare yet
     assert len(text) == 5  # (0.9, 0.5) is not in the other catalog
+
+
+def test_main_reads_a_catalog_csv_and_refuses_a_missing_path(tmp_path, capsys):
+    """A committed catalog draws the same grid as its results directory would; a path
+    that is neither is one line and exit 2."""
+    import pytest
+
+    rows = [dict(alpha=0.5, beta=0.5, status="finished", label="branched", shape_reduced_volume=0.51, k_t1=200.0,
+                 refine_level=0),
+            dict(alpha=0.7, beta=0.5, status="pending", label=None, shape_reduced_volume=None, k_t1=200.0,
+                 refine_level=0)]
+    path = tmp_path / "cat.csv"
+    pd.DataFrame(rows).to_csv(path, index=False)
+    phase_table.main([str(path), "--level", "0"])
+    out = capsys.readouterr().out.splitlines()
+    assert out[0] == "| beta \\ alpha | 0.5 | 0.7 |" and out[2] == "| 0.5 | bra 0.51 | pending |"
+    with pytest.raises(SystemExit) as exit_info:
+        phase_table.main([str(tmp_path / "missing")])
+    assert exit_info.value.code == 2
+    assert capsys.readouterr().err.strip() == f"phase_table.py: {tmp_path / 'missing'}: no such results directory or catalog CSV"
