@@ -379,7 +379,9 @@ def run_steps(st, n_steps):
             for e in range(n_junctions):
                 if in_rosette[e] != 0:
                     continue
-                la2, lb2 = kt.junction_squared_lengths(pos, n_verts, junctions[e, 0], junctions[e, 1])
+                la2 = lb2 = 0.0
+                if edge_on or length_mode != LENGTH_MIDPLANE:  # the midplane length needs neither edge
+                    la2, lb2 = kt.junction_squared_lengths(pos, n_verts, junctions[e, 0], junctions[e, 1])
                 fire = False
                 if edge_on:  # the per-edge trigger first: an apical or basal edge shorter than t1.edge_trigger
                     if edge_exempt[e] != 0:
