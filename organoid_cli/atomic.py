@@ -95,6 +95,15 @@ def temp_path_for(path: str | Path, suffix: str = "") -> Path:
     raise FileExistsError(f"{path}: no free temporary name")  # pragma: no cover - 2^64 names
 
 
+def temp_files_of(path: str | Path, host: str, pid: Any) -> list[Path]:
+    """The temporary names of ``path`` (:func:`temp_path_for`) reserved by process ``pid``
+    of ``host``: what that writer left if it was killed while writing ``path``."""
+    from glob import escape
+
+    path = Path(path)
+    return sorted(path.parent.glob(f".{escape(path.name)}{TEMP_MARK}{escape(str(host))}-{pid}-*"))
+
+
 def stale_temp_files(directory: str | Path) -> list[Path]:
     """Temporary files in ``directory`` left by a writer that died: written on this host by
     a process that no longer exists.  Files of live writers, or of other hosts, are kept."""
@@ -156,7 +165,7 @@ class DiskImage:
         return self._fh.tell() if size is None else size
 
     def flush(self) -> None:
-        pass  # unbuffered: every write is already the system's
+        """Nothing to do: the file is unbuffered, so every write has reached the system."""
 
     def sync_and_close(self) -> None:
         """fsync (a failure of it counts as a failed write), then close."""

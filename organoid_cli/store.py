@@ -30,7 +30,7 @@ import numpy as np
 
 from ._version import full_version
 from .atomic import (TEMP_MARK, AtomicHDF5, first_line, fsync_path, local_writer_dead,  # noqa: F401
-                     stale_temp_files, temp_path_for, this_host, write_error)
+                     stale_temp_files, temp_files_of, temp_path_for, this_host, write_error)
 from .model import protocol as _protocol
 from .model import spec as _spec
 

@@ -21,7 +21,7 @@ import os
 from pathlib import Path
 from typing import Any
 
-from ..store import TEMP_MARK, local_writer_dead, this_host
+from ..store import local_writer_dead, temp_files_of, this_host
 
 CLAIM_SUFFIX = ".claim"
 #: An unreadable claim file (its writer died between creating and filling it) is stale
@@ -162,13 +162,10 @@ def holder_temp_files(run_file: str | Path, holder: dict[str, Any]) -> list[Path
     (``.<name>.tmp-<host>-<pid>-*``): the partial run file a killed holder left, since
     the run file is streamed to its temporary name while the run goes.  Nothing for a
     holder without host and pid, or for this very process."""
-    from glob import escape
-
-    run_file = Path(run_file)
     host, pid = str(holder.get("host", "")), str(holder.get("pid", ""))
     if not host or not pid.isdigit() or (host == this_host() and int(pid) == os.getpid()):
         return []
-    return sorted(run_file.parent.glob(f".{escape(run_file.name)}{TEMP_MARK}{escape(host)}-{pid}-*"))
+    return temp_files_of(run_file, host, pid)
 
 
 def take_claim(run_file: str | Path, owner: str | None = None) -> bool:

@@ -24,9 +24,6 @@ THICKNESS_MODES = {
     "fits": ("k_t1", "n_cells", "dt", "tension_max", "include_nonphysical"),
 }
 
-#: one value of each is drawn (and one dt: selection.one_time_step)
-PLANE_KEYS = ("k_t1", "n_cells")
-
 
 def plot_thickness(path: Path, out: Path, options: dict) -> Path:
     """Thickness-curvature coupling: portrait, delta map, collapse, fits (Fig. 3, Supp. Fig. 10)."""
@@ -38,10 +35,10 @@ def plot_thickness(path: Path, out: Path, options: dict) -> Path:
     df = catalog_rows(path, opts, what, default_nonphysical=(mode == "delta-map"))
     if mode == "delta-map":
         require(df, ["delta"], what)
-        df = with_keys(select(df, opts, what, keys=PLANE_KEYS, single=PLANE_KEYS))
+        df = with_keys(select(df, opts, what, keys=("k_t1", "n_cells"), single=("k_t1", "n_cells")))
         return _delta_map(df, opts, out, what)
     need_physical_check(df, opts, what)
-    df = with_keys(select(df, opts, what, keys=PLANE_KEYS, single=PLANE_KEYS))
+    df = with_keys(select(df, opts, what, keys=("k_t1", "n_cells"), single=("k_t1", "n_cells")))
     if mode == "collapse":
         return _collapse(df, opts, out, what)
     require(df, ["fit_n", "fit_k"], what)
