@@ -51,7 +51,12 @@ ANALYSIS_SKIP = ("analysis_version", "thresholds")
 #: pair correlations g_gamma(d) of /analysis/shape/correlations written as one column
 #: each (:func:`profile_text`), after the analysis sections' columns
 CORRELATION_COLUMNS = ("g5", "g7")
-#: significant digits of the values of a profile column (g5, g7)
+#: v(N_c) of a growing run (analysis.growth.growth_profile: entry N_c is the reduced
+#: volume of the last main-phase trace row with N_c cells, nan where there is none), one
+#: profile column after the correlations; Fig. 4a draws from it without the run files
+GROWTH_COLUMN = "v_by_n_cells"
+PROFILE_COLUMNS = (*CORRELATION_COLUMNS, GROWTH_COLUMN)
+#: significant digits of the values of a profile column (g5, g7, v_by_n_cells)
 PROFILE_DIGITS = 6
 
 
@@ -85,11 +90,13 @@ def shape_digest(shape: dict) -> str:
     return h.hexdigest()[:16]
 
 
-def _file_columns(path: Path) -> dict[str, Any]:
-    """final_digest (of /final) and the CORRELATION_COLUMNS (of an analysed file) of one
-    readable run file; what it lacks is left out."""
+def _file_columns(path: Path, grows: bool) -> dict[str, Any]:
+    """final_digest (of /final), the CORRELATION_COLUMNS (of an analysed file) and, for
+    a growing run (``grows``), the GROWTH_COLUMN of one readable run file; what it lacks
+    is left out."""
     import h5py
 
+    from ..analysis.growth import growth_profile
     from ..store import SHAPE_KEYS
 
     out: dict[str, Any] = {}
@@ -101,6 +108,11 @@ def _file_columns(path: Path) -> dict[str, Any]:
             for name in CORRELATION_COLUMNS:
                 if corr is not None and name in corr:
                     out[name] = profile_text(corr[name][()])
+            trace = f.get("trace")
+            if grows and trace is not None and all(k in trace for k in ("phase", "n_cells", "reduced_volume")):
+                profile = growth_profile({k: trace[k][()] for k in ("phase", "n_cells", "reduced_volume")})
+                if profile.size:
+                    out[GROWTH_COLUMN] = profile_text(profile)
     except (OSError, KeyError, ValueError, TypeError):
         return out
     return out
@@ -127,9 +139,9 @@ def build_catalog(files: Iterable[str | Path], manifest: dict | None = None, roo
     classes), dt_used, steps, final_digest (:func:`shape_digest` of /final, every file with
     a shape), wall_s, version, created, file (relative to ``root`` if given, else as
     given); then the scalar attributes of the analysis sections (ANALYSIS_SECTIONS) of
-    the files that have them, and the pair correlations g5, g7 of the analysed files
+    the files that have them, the pair correlations g5, g7 of the analysed files
     (:func:`profile_text` of /analysis/shape/correlations: g_gamma(d) at d = 0, 1, ...,
-    analysis.shape.D_MAX)."""
+    analysis.shape.D_MAX) and v(N_c) of the growing runs (GROWTH_COLUMN)."""
     import pandas as pd
 
     from .expressions import lookup
@@ -192,9 +204,9 @@ def build_catalog(files: Iterable[str | Path], manifest: dict | None = None, roo
                 if col not in extra:
                     extra.append(col)
                 row[col] = value
-        found_columns = _file_columns(path)
+        found_columns = _file_columns(path, bool(s["spec"].get("growth", {}).get("enabled", False)))
         row.update(found_columns)
-        for col in CORRELATION_COLUMNS:
+        for col in PROFILE_COLUMNS:
             if col in found_columns and col not in extra:
                 extra.append(col)
         rows.append(row)

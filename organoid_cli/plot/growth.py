@@ -3,11 +3,12 @@
 replicas with a band of +-1 s.d., from each run file's trace (columns ``n_cells`` and
 ``reduced_volume``, the midplane reduced volume of the trace rows).
 
-A run's value at a cell count is its last main-phase trace row with that N_c (the
-shape just before the next division, the most relaxed one at that count); the mean and
-s.d. at a count are over the replicas whose trace has a row at it (two divisions within
-one trace_dt leave a count out of a trace), the s.d. (ddof = 1) only where 2 or more do.
+A run's value at a cell count is its last main-phase trace row with that N_c
+(analysis.growth.reduced_volume_by_count); the mean and s.d. at a count are over the
+replicas whose trace has a row at it, the s.d. (ddof = 1) only where 2 or more do.
 Runs without growth (catalog column ``growth``) are left out; none left is a PlotError.
+The values come from the run files' traces; without them (a catalog CSV) from the
+catalog column ``v_by_n_cells`` (campaign.catalog.GROWTH_COLUMN, 6 significant digits).
 Options: ``alpha``, ``beta``, ``k_t1``, ``points``, ``include_nonphysical`` (with the
 overlap analysis, runs whose final shape is non-physical are left out by default;
 without it every run counts)."""
@@ -15,9 +16,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
-
-from ..store import PHASE_MAIN
+from ..analysis.growth import counts_of_profile, growth_curve, reduced_volume_by_count
+from ..campaign.catalog import GROWTH_COLUMN, parse_profile
 from .data import PlotError, need_run_files, read_run_file
 from .options import Options
 from .selection import catalog_rows, select, select_points, with_keys
@@ -29,32 +29,26 @@ COLORS = (OKABE_ITO["sky"], OKABE_ITO["green"], OKABE_ITO["orange"], OKABE_ITO["
           OKABE_ITO["purple"], OKABE_ITO["yellow"], OKABE_ITO["black"])
 
 
-def reduced_volume_by_count(trace: dict) -> dict[int, float]:
-    """N_c -> reduced volume of the last main-phase trace row with that N_c."""
-    phase = np.asarray(trace["phase"])
-    n = np.asarray(trace["n_cells"])[phase == PHASE_MAIN]
-    v = np.asarray(trace["reduced_volume"], dtype=float)[phase == PHASE_MAIN]
-    return {int(c): float(v[i]) for i, c in enumerate(n)}  # later rows overwrite earlier ones
-
-
-def growth_curve(traces: list[dict]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(counts, mean, s.d., runs per count) over the traces of the replicas of one point."""
-    per_run = [reduced_volume_by_count(t) for t in traces]
-    counts = np.array(sorted(set().union(*per_run)), dtype=np.int64)
-    mean, sd, runs = [], [], []
-    for c in counts:
-        v = np.array([r[c] for r in per_run if c in r])
-        mean.append(v.mean())
-        sd.append(v.std(ddof=1) if v.size > 1 else np.nan)
-        runs.append(v.size)
-    return counts, np.array(mean), np.array(sd), np.array(runs)
-
-
-def _read_trace(path: str, what: str) -> dict:
+def _read_counts(path: str, what: str) -> dict[int, float]:
     trace = read_run_file(path)["trace"]
     if "n_cells" not in trace or "reduced_volume" not in trace:
         raise PlotError(f"{what}: {path} has no trace column n_cells (a run file from before growth was built)")
-    return trace
+    return reduced_volume_by_count(trace)
+
+
+def _profile_counts(cell, what: str) -> dict[int, float]:
+    try:
+        profile = parse_profile(cell)
+    except ValueError:
+        profile = None
+    if profile is None:
+        raise PlotError(f"{what}: a growing run's {GROWTH_COLUMN} cell is empty or unreadable (rebuild the "
+                        f"catalog with organoid catalog build)")
+    return counts_of_profile(profile)
+
+
+def _has_profiles(df) -> bool:
+    return GROWTH_COLUMN in df and df[GROWTH_COLUMN].map(lambda c: isinstance(c, str) and bool(c.strip())).all()
 
 
 def plot_growth(path: Path, out: Path, options: dict) -> Path:
@@ -62,7 +56,6 @@ def plot_growth(path: Path, out: Path, options: dict) -> Path:
     what = "growth"
     opts = Options(what, options, GROWTH_OPTIONS)
     out = check_output(out)
-    need_run_files(path, what)  # the traces
     df = catalog_rows(path, opts, what)
     grows = df["growth"].fillna(False).astype(bool) if "growth" in df else None
     if grows is None or not grows.any():
@@ -71,10 +64,16 @@ def plot_growth(path: Path, out: Path, options: dict) -> Path:
     df = select_points(select(df[grows.to_numpy()].reset_index(drop=True), opts, what,
                               keys=("alpha", "beta", "k_t1")), opts, what)
     df = with_keys(df)
+    # the traces of the run files where they are (every digit), else the catalog's v(N_c)
+    from_catalog = df["path"].isna().any() and _has_profiles(df)
+    if not from_catalog:
+        need_run_files(path, what)
     fig, ax = new_figure(6.6, 4.2, layout="constrained")
     handles, nmin, nmax = [], 10 ** 9, 0
     for i, ((a, b, k), g) in enumerate(df.groupby(["_a", "_b", "_k"], sort=True)):
-        counts, mean, sd, runs = growth_curve([_read_trace(p, what) for p in g["path"]])
+        per_run = ([_profile_counts(c, what) for c in g[GROWTH_COLUMN]] if from_catalog
+                   else [_read_counts(p, what) for p in g["path"]])
+        counts, mean, sd, runs = growth_curve(per_run)
         color = COLORS[i % len(COLORS)]
         label = rf"$\alpha$ = {fmt(a)}, $\beta$ = {fmt(b)}" + (f", {KT1} = {fmt(k)}" if k > 0 else "") \
             + f" ({len(g)} run{'s' if len(g) > 1 else ''})"

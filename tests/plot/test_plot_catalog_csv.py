@@ -67,7 +67,7 @@ def test_kinds_that_draw_no_shapes_draw_from_a_csv(cat, tmp_path, kind, opts):
 
 
 @pytest.mark.parametrize("kind, opts", [
-    ("shape", {}), ("gallery", {}), ("movie", {}), ("growth", {}), ("thickness", {"mode": "portrait"}),
+    ("shape", {}), ("gallery", {}), ("movie", {}), ("thickness", {"mode": "portrait"}),
     ("thickness", {"mode": "collapse"}), ("phase-diagram", {"thumbnails": "0.5,0.5"}),
 ])
 def test_kinds_that_draw_shapes_say_so_in_one_line(cat, tmp_path, kind, opts):
@@ -75,6 +75,34 @@ def test_kinds_that_draw_shapes_say_so_in_one_line(cat, tmp_path, kind, opts):
     with pytest.raises(PlotError, match="draws from the run files .* not from the catalog") as err:
         kinds()[kind](cat, out, opts)
     assert "\n" not in str(err.value) and not out.exists()
+
+
+def test_growth_draws_from_the_v_by_n_cells_column_and_else_asks_for_the_run_files(tmp_path, monkeypatch):
+    """v(N_c) profiles (index = N_c, nan below the start) of two replicas at one point: the
+    curve is their mean at each count; a growing row without the column needs run files."""
+    import organoid_cli.plot.growth as growth
+
+    nan = float("nan")
+    v0 = [nan] * 3 + [0.9, 0.8, 0.7]
+    v1 = [nan] * 3 + [0.9, 0.6, nan, 0.5]
+    header = "run_id,status,index,n_cells,alpha,beta,k_t1,growth,energy,label,v_by_n_cells"
+    rows = [f"g{i},finished,{i},3,0.7,0.5,0,True,900,hybrid,{profile_text(v)}" for i, v in enumerate((v0, v1))]
+    path = tmp_path / "growth.csv"
+    path.write_text("\n".join([header, *rows]) + "\n")
+    seen = []
+    real = growth.growth_curve
+    monkeypatch.setattr(growth, "growth_curve", lambda per_run: seen.append(per_run) or real(per_run))
+    out = kinds()["growth"](path, tmp_path / "g.png", {})
+    assert out.is_file() and out.stat().st_size > 1000
+    assert seen == [[{3: 0.9, 4: 0.8, 5: 0.7}, {3: 0.9, 4: 0.6, 6: 0.5}]]
+    counts, mean, sd, runs = real(seen[0])
+    assert counts.tolist() == [3, 4, 5, 6] and runs.tolist() == [2, 2, 1, 1]
+    np.testing.assert_allclose(mean, [0.9, 0.7, 0.7, 0.5]) and np.testing.assert_allclose(sd[:2], [0, np.std([0.8, 0.6], ddof=1)])
+    old = tmp_path / "old.csv"
+    old.write_text("\n".join([header.rsplit(",", 1)[0], *[r.rsplit(",", 1)[0] for r in rows]]) + "\n")
+    with pytest.raises(PlotError, match="draws from the run files .* not from the catalog") as err:
+        kinds()["growth"](old, tmp_path / "x.png", {})
+    assert "\n" not in str(err.value) and not (tmp_path / "x.png").exists()
 
 
 def test_a_run_made_twice_under_two_run_ids_is_one_row(tmp_path):

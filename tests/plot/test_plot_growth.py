@@ -90,6 +90,30 @@ def test_growth_curves_are_the_replica_means_at_each_cell_count(growing_results,
     assert seen == set(want)
 
 
+def test_the_catalog_carries_v_by_n_cells_and_draws_the_same_curves(growing_results, tmp_path, figures):
+    """catalog.build_catalog writes each growing run's v(N_c) profile; the growth figure
+    drawn from the catalog CSV alone has the curves of the one drawn from the run files."""
+    from organoid_cli.campaign.catalog import GROWTH_COLUMN, build_catalog, parse_profile
+
+    files = sorted((growing_results / "runs").glob("*.h5"))
+    df = build_catalog(files, root=growing_results, named_by_id=True)
+    for f, cell in zip(files, df.set_index("run_id").loc[[f.stem for f in files], GROWTH_COLUMN]):
+        tr = read_run(f)["trace"]
+        want = {int(n): float(v) for p, n, v in zip(tr["phase"], tr["n_cells"], tr["reduced_volume"]) if p == 1}
+        profile = parse_profile(cell)
+        got = {c: profile[c] for c in range(profile.size) if np.isfinite(profile[c])}
+        assert set(got) == set(want) and all(abs(got[c] - want[c]) <= 1e-5 * abs(want[c]) for c in want)
+    csv = tmp_path / "catalog.csv"
+    df.to_csv(csv, index=False)
+    KINDS["growth"](growing_results, tmp_path / "files.png", {})
+    KINDS["growth"](csv, tmp_path / "csv.png", {})
+    a, b = (fig.axes[0].get_lines() for fig in figures)
+    assert [line.get_label() for line in a] == [line.get_label() for line in b]
+    for la, lb in zip(a, b):
+        np.testing.assert_array_equal(la.get_xdata(), lb.get_xdata())
+        np.testing.assert_allclose(la.get_ydata(), lb.get_ydata(), rtol=1e-5)
+
+
 def test_growth_selects_a_point(growing_results, tmp_path, figures):
     KINDS["growth"](growing_results, tmp_path / "one.png", {"alpha": "0.7", "beta": "0.5"})
     assert len(figures[0].axes[0].get_lines()) == 1
