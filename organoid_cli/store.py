@@ -33,6 +33,7 @@ from .atomic import (TEMP_MARK, AtomicHDF5, first_line, fsync_path, local_writer
                      stale_temp_files, temp_files_of, temp_path_for, this_host, write_error)
 from .model import protocol as _protocol
 from .model import spec as _spec
+from .model import stored as _stored
 
 #: Value of the root attribute ``format``; read_run refuses files without it.
 FORMAT = "organoid-run"
@@ -370,9 +371,14 @@ def _attrs(f: h5py.File, path: Path) -> dict[str, Any]:
             raise StoreError(f"{path}: incomplete run file (attribute {key} is not JSON)") from None
         if not isinstance(raw[key], dict):
             raise StoreError(f"{path}: damaged run file (attribute {key} is not a JSON mapping)")
-    for key, kind in (("run_id", str), ("status", str), ("message", str), ("steps", int)):
+    for key, kind in (("run_id", str), ("status", str), ("message", str), ("version", str), ("created", str),
+                      ("steps", int), ("seed", int), ("wall_s", (int, float))):
         if not isinstance(raw[key], kind) or isinstance(raw[key], bool):
-            raise StoreError(f"{path}: damaged run file (attribute {key} is not a {kind.__name__})")
+            raise StoreError(f"{path}: damaged run file (attribute {key} is not a "
+                             f"{'number' if key == 'wall_s' else kind.__name__})")
+    why = _stored.stored_spec_problem(raw["spec"]) or _stored.stored_rules_problem(raw["rules"])
+    if why:
+        raise StoreError(f"{path}: damaged run file ({why})")
     return raw
 
 
@@ -428,6 +434,8 @@ def check_layout(f: h5py.File, path: Path, spec: dict) -> None:
             if isinstance(item, h5py.Group):
                 walk(item, at, depth + 1)
                 continue
+            if not isinstance(item, h5py.Dataset):  # a committed datatype, ...
+                raise bad(f"{at} is a {type(item).__name__}, not a group or a dataset")
             if item.is_virtual or item.external:
                 raise bad(f"{at} is stored outside the file ({'virtual' if item.is_virtual else 'external'})")
             if item.dtype.kind not in "biufS":
@@ -459,8 +467,12 @@ def check_layout(f: h5py.File, path: Path, spec: dict) -> None:
                       f"(at most {cells} cells)")
     if "trace" in f:
         for name, ds in f["trace"].items():
+            if not isinstance(ds, h5py.Dataset):
+                raise bad(f"/trace/{name} is a group, not a column")
             if ds.ndim != 1 or ds.shape[0] > rows:
                 raise bad(f"/trace/{name}: shape {ds.shape}, at most {rows} rows for its spec")
+            if ds.dtype.kind not in "biuf":
+                raise bad(f"/trace/{name} has dtype {ds.dtype}, not a number column")
 
 
 def check_shape_values(shape: dict[str, np.ndarray], where: str, path: Path) -> None:
@@ -500,7 +512,8 @@ def _checked(path: Path, read) -> dict[str, Any]:
             read(f, run)
         except StoreError:
             raise
-        except (OSError, KeyError, RuntimeError, ValueError, TypeError, IndexError, RecursionError) as err:
+        except (OSError, KeyError, RuntimeError, ValueError, TypeError, IndexError, AttributeError,
+                RecursionError) as err:
             raise StoreError(f"{path}: damaged run file ({first_line(err)})") from None
     run["path"] = str(path)
     return run

@@ -108,6 +108,45 @@ def _string_dataset(f, victim):
     _replace(f, "final/cell_ptr", data=np.array([b"x"] * f["final/cell_ptr"].shape[0]))
 
 
+def _edit_spec(f, edit) -> None:
+    spec = json.loads(f.attrs["spec"])
+    edit(spec)
+    f.attrs["spec"] = json.dumps(spec)
+
+
+def _spec_section_list(f, victim):
+    """A stored spec whose model section is a list (the spec itself a mapping)."""
+    _edit_spec(f, lambda s: s.update(model=[1, 2, 3]))
+
+
+def _spec_no_model(f, victim):
+    _edit_spec(f, lambda s: s.pop("model"))
+
+
+def _spec_text_number(f, victim):
+    """activity.k_t1 as text: every consumer that multiplies or formats it raised."""
+    _edit_spec(f, lambda s: s["activity"].update(k_t1="fast"))
+
+
+def _committed_datatype(f, victim):
+    """A named (committed) datatype among the datasets: neither a group nor a dataset."""
+    f["final/kind"] = np.dtype("f8")
+
+
+def _text_trace(f, victim):
+    name = next(iter(f["trace"]))
+    rows = f["trace"][name].shape[0]
+    _replace(f, f"trace/{name}", data=np.array([b"x"] * rows))
+
+
+def _rules_dt_used(f, victim):
+    f.attrs["rules"] = json.dumps({**json.loads(f.attrs["rules"]), "dt_used": "small"})
+
+
+def _wall_text(f, victim):
+    f.attrs["wall_s"] = "long"
+
+
 def _truncated(f, victim):
     """Stand-in: replaced by truncating the file (see damage_file)."""
 
@@ -117,6 +156,9 @@ DAMAGES = {
     "huge_trace": _huge_trace, "long_trace": _long_trace, "nan": _nan, "inf_snapshot": _inf_snapshot, "wrong_shape": _wrong_shape,
     "index_out_of_range": _index_out_of_range, "bad_cell_ptr": _bad_cell_ptr, "spec_list": _spec_list,
     "analysis_dataset": _analysis_dataset, "string_dataset": _string_dataset, "truncated": _truncated,
+    "spec_section_list": _spec_section_list, "spec_no_model": _spec_no_model, "spec_text_number": _spec_text_number,
+    "committed_datatype": _committed_datatype, "text_trace": _text_trace, "rules_dt_used": _rules_dt_used,
+    "wall_text": _wall_text,
 }
 
 

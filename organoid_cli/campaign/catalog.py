@@ -174,8 +174,9 @@ def build_catalog(files: Iterable[str | Path], manifest: dict | None = None, roo
                 row[col] = lookup(s["spec"], dotted)
             except KeyError:
                 row[col] = None
-        activity = s["spec"].get("activity", {})
-        row["k_t1_effective"] = (activity.get("k_t1", 0.0) * ActivityParams.model_validate(activity)
+        activity = s["spec"].get("activity", {})  # its known fields checked by the reader (model.stored)
+        known = {k: v for k, v in activity.items() if k in ActivityParams.model_fields}
+        row["k_t1_effective"] = (activity.get("k_t1", 0.0) * ActivityParams.model_validate(known)
                                  .rate_scale(s["spec"]["model"]["n_cells"])) if activity else None
         dt_used = (s.get("rules") or {}).get("dt_used")  # a file from before the retries: the spec's dt
         row["dt_used"] = float(dt_used) if dt_used is not None else row["dt"]

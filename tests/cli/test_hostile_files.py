@@ -13,7 +13,7 @@ from hostile_fixtures import DAMAGES, VICTIM, hostile_results, make_victim
 from test_cli import TINY, _assert_bad_input, invoke, outdir, tiny  # noqa: F401 (fixtures)
 
 #: The damage kinds in batches that fit the 12 runs of the plot fixture (2 kept good).
-BATCHES = [sorted(DAMAGES)[:7], sorted(DAMAGES)[7:]]
+BATCHES = [sorted(DAMAGES)[i:i + 7] for i in range(0, len(DAMAGES), 7)]
 
 
 def _no_traceback(res):

@@ -14,7 +14,7 @@ import tempfile
 from pathlib import Path
 
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 from hostile_fixtures import DAMAGES, VICTIM, damage_file, make_victim
 
@@ -71,6 +71,7 @@ def _results(good: Path, out: Path, damage: list[list[str]], manifest: str, extr
 @settings(max_examples=3, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(damage=st.lists(st.lists(st.sampled_from(sorted(DAMAGES)), max_size=2), min_size=2, max_size=5),
        manifest=MANIFESTS, extras=EXTRAS)
+@example(damage=[[], ["huge_trace"], ["huge_trace"]], manifest="keep", extras=[])  # 7.3 GB in report, 2.5 in analyze
 def test_reading_commands_survive_any_results_directory(plot_results_raw, damage, manifest, extras):
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)

@@ -23,7 +23,8 @@ from organoid_cli.store import StoreError, read_run, read_summary
 
 #: Kinds whose damage is in the metadata: read_summary (catalog, status, resume) sees them too.
 LAYOUT_KINDS = ("external_storage", "external_link", "virtual", "huge_trace", "long_trace", "wrong_shape", "spec_list",
-                "analysis_dataset", "string_dataset", "truncated")
+                "analysis_dataset", "string_dataset", "truncated", "spec_section_list", "spec_no_model",
+                "spec_text_number", "committed_datatype", "text_trace", "rules_dt_used", "wall_text")
 
 
 @pytest.fixture
@@ -62,7 +63,10 @@ def test_refusal_names_why(good_run, tmp_path):
     cases = {"external_storage": "stored outside the file", "external_link": "ExternalLink",
              "virtual": "virtual", "huge_trace": "declares more than", "long_trace": "rows for its spec", "nan": "not finite",
              "index_out_of_range": "out of range", "bad_cell_ptr": "cell_ptr", "spec_list": "spec",
-             "analysis_dataset": "/analysis is not a group", "wrong_shape": "(V, 3)"}
+             "analysis_dataset": "/analysis is not a group", "wrong_shape": "(V, 3)",
+             "spec_section_list": "spec model is a list", "spec_no_model": "spec has no model section",
+             "spec_text_number": "spec activity.k_t1", "committed_datatype": "Datatype, not a group or a dataset",
+             "text_trace": "not a number column", "rules_dt_used": "rules dt_used", "wall_text": "wall_s is not a number"}
     for kind, needle in cases.items():
         path = Path(shutil.copy(good_run, tmp_path / f"{kind}.h5"))
         damage_file(path, kind, victim)
