@@ -137,8 +137,12 @@ def _create(path: Path, owner: str | None = None) -> bool:
     holder = {"host": this_host(), "pid": os.getpid(), "pid_start": process_start(os.getpid()), "started": started}
     if owner is not None:
         holder["owner"] = owner
-    with os.fdopen(fd, "w") as fh:
-        fh.write(json.dumps(holder))
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(json.dumps(holder))
+    except OSError:  # a full disk: no empty claim left behind
+        path.unlink(missing_ok=True)
+        raise
     return True
 
 

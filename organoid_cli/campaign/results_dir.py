@@ -190,9 +190,11 @@ def _replace_atomically(path: Path, write) -> Path:
         write(tmp)
         fsync_path(tmp)
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as err:
         if tmp is not None:
             tmp.unlink(missing_ok=True)
+        if isinstance(err, OSError) and err.errno is not None:  # named by the file meant, not its temporary name
+            raise OSError(err.errno, err.strerror or str(err), str(path)) from None
         raise
     fsync_path(path.parent)
     return path

@@ -57,10 +57,27 @@ class OneLineErrors(TyperGroup):
         except typer.Abort:
             error_line("aborted")
             rv = EXIT_INTERRUPTED
+        except OSError as err:  # a full disk met by a write no command catches itself (a manifest, a catalog)
+            line = disk_full_line(err)
+            if line is None:
+                raise
+            error_line(line)
+            rv = EXIT_FAILED
         code = rv if isinstance(rv, int) else EXIT_OK
         if not standalone_mode:
             return code
         sys.exit(code)
+
+
+def disk_full_line(err: OSError) -> str | None:
+    """The one line of a write that failed for want of space (ENOSPC, EDQUOT, or the
+    file-size limit EFBIG: atomic.write_error), naming the file written; None for any
+    other OSError.  The atomic writers have removed their temporary file by then."""
+    from ..atomic import write_error
+
+    if write_error(err) != "disk full":
+        return None
+    return f"{err.filename or 'a file'}: cannot write (disk full)"
 
 
 class KindsCommand(TyperCommand):

@@ -6,7 +6,11 @@ duplicate keys and impossible initial shells are one line."""
 from __future__ import annotations
 
 import json
+import os
 import shutil
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
 from hostile_fixtures import DAMAGES, VICTIM, hostile_results, make_victim
@@ -14,6 +18,9 @@ from test_cli import TINY, _assert_bad_input, invoke, outdir, tiny  # noqa: F401
 
 #: The damage kinds in batches that fit the 12 runs of the plot fixture (2 kept good).
 BATCHES = [sorted(DAMAGES)[i:i + 7] for i in range(0, len(DAMAGES), 7)]
+
+
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def _no_traceback(res):
@@ -179,3 +186,47 @@ def test_sweep_refuses_a_crafted_sweep_json(tmp_path):
     res = invoke("sweep", sweep, "-o", out, "--dry-run")
     _no_traceback(res)
     assert res.exit_code == 2 and "no sweep manifest" in res.stderr and len(res.stderr.strip().splitlines()) == 1
+
+
+# ------------------------------------------------------------------ a full disk
+
+
+def _with_file_size_limit(limit: int, *args, cwd: Path) -> subprocess.CompletedProcess:
+    """``organoid ARGS`` in a process whose files may not grow past ``limit`` bytes
+    (ulimit -f: every write beyond it fails with EFBIG, as on a full disk)."""
+    code = ("import resource, sys\n"
+            "from organoid_cli.cli.app import app\n"
+            "resource.setrlimit(resource.RLIMIT_FSIZE, (int(sys.argv[1]), int(sys.argv[1])))\n"
+            "sys.argv = ['organoid', *sys.argv[2:]]\n"
+            "app()\n")
+    return subprocess.run([sys.executable, "-c", code, str(limit), *map(str, args)], capture_output=True, text=True,
+                          cwd=cwd, timeout=600, env={**os.environ, "PYTHONPATH": str(ROOT)})
+
+
+def _one_disk_full_line(proc, name: str) -> None:
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 1, (proc.returncode, proc.stderr[-3000:])
+    assert len(lines) == 1 and "disk full" in lines[0] and name in lines[0], proc.stderr[-3000:]
+    assert "Traceback" not in proc.stderr
+
+
+def test_a_full_disk_is_one_line_for_run_sweep_and_catalog(plot_results_raw, tmp_path):
+    """`run` whose file does not fit (it crashed with rc 139 and 99 lines of HDF5 errors);
+    `sweep` that cannot write its manifest and `catalog` that cannot write catalog.csv
+    (both ended in an OSError traceback): one 'disk full' line naming the file, exit 1,
+    no temporary file left."""
+    (tmp_path / "tiny.yaml").write_text(TINY + "  snapshot_dt: 0.01\n")
+    (tmp_path / "sweep.yaml").write_text("name: s\nbase: tiny.yaml\naxes:\n  model.alpha: [1.0]\n")
+    out = tmp_path / "out"
+    out.mkdir()
+    _one_disk_full_line(_with_file_size_limit(20_000, "run", "tiny.yaml", "-o", out / "r.h5", "-q", cwd=tmp_path),
+                        "r.h5")
+    assert list(out.iterdir()) == []
+    _one_disk_full_line(_with_file_size_limit(0, "sweep", "sweep.yaml", "-o", out / "res", "-q", "-j", "1",
+                                              cwd=tmp_path), "sweep.json")
+    assert sorted(p.relative_to(out).as_posix() for p in out.rglob("*")) == ["res", "res/runs"]
+    results = tmp_path / "results"
+    shutil.copytree(plot_results_raw, results)
+    (results / "catalog.csv").unlink(missing_ok=True)
+    _one_disk_full_line(_with_file_size_limit(0, "catalog", results, "-q", cwd=tmp_path), "catalog.csv")
+    assert not (results / "catalog.csv").exists() and not list(results.glob(".*.tmp-*"))
