@@ -153,6 +153,8 @@ def test_a_crafted_sweep_json_is_not_trusted(plot_results_raw, tmp_path, doc):
     ('seed: !!int "0xZZ"\n', "cannot be converted"),
     ("model:\n  alpha: 1.0\n  beta: 1.0\n  alpha: 2.0\n", "duplicate key 'alpha' on line 4"),
     ("initial:\n  min_junction: 0.5\n", "initial.min_junction"),
+    # snapshot_dt = dt over a long run: about 45 GB of snapshots, refused before it starts
+    ("protocol:\n  t_max: 100.0\n  dt: 1.0e-4\noutput:\n  snapshot_dt: 1.0e-4\n", "above limits.max_file_bytes"),
 ])
 def test_bad_spec_values_are_one_line(tmp_path, outdir, text, needle):
     spec = tmp_path / "bad.yaml"
@@ -230,3 +232,115 @@ def test_a_full_disk_is_one_line_for_run_sweep_and_catalog(plot_results_raw, tmp
     (results / "catalog.csv").unlink(missing_ok=True)
     _one_disk_full_line(_with_file_size_limit(0, "catalog", results, "-q", cwd=tmp_path), "catalog.csv")
     assert not (results / "catalog.csv").exists() and not list(results.glob(".*.tmp-*"))
+
+
+# ------------------------------------------------------------------ every atomic write
+
+
+def test_no_atomic_write_goes_through_a_planted_link(tmp_path, monkeypatch):
+    """Links to a file outside the results, planted at every temporary name a writer could
+    use for each file it writes -- the fixed names of before (``.NAME.tmp``, ``NAME.tmp``)
+    and the reserved name it will try first (store.temp_path_for, its random part made
+    predictable here) --: run files (sweep), the manifest and the catalog, the analysis
+    update (analyze), a figure (plot), a VTK export, report pages, VTK files, assets and
+    report.json.  Every target stays as it was; every file is written, and is no link."""
+    pytest.importorskip("plotly")
+    from organoid_cli import atomic
+    from organoid_cli.campaign import sweep as sw
+    from organoid_cli.campaign.sweepspec import SweepSpec
+    from organoid_cli.report.assets import ASSETS_DIR, CSS_NAME, LOADER_NAME, PLOTLY_GZ_NAME
+    from organoid_cli.report.runpage import page_path, vtk_path
+    from organoid_cli.store import TEMP_MARK, this_host
+
+    victim = make_victim(tmp_path / "outside")
+    real, skipped = atomic.secrets.token_hex, set()
+
+    def token_hex(n):  # zeros at the first try of each temp_path_for call; note the names it had to skip
+        frame = sys._getframe(1)
+        if frame.f_code is not atomic.temp_path_for.__code__:  # secrets.token_hex of someone else
+            return real(n)
+        if frame.f_locals["_"] == 0:
+            return "0" * 2 * n
+        skipped.add(Path(frame.f_locals["path"]))
+        return real(n)
+
+    monkeypatch.setattr(atomic.secrets, "token_hex", token_hex)
+    (tmp_path / "tiny.yaml").write_text(TINY)
+    (tmp_path / "sweep.yaml").write_text("name: s\nbase: tiny.yaml\naxes:\n  model.alpha: [0.9, 1.1]\n")
+    res = tmp_path / "res"
+    plan = sw.plan_sweep(SweepSpec.model_validate({"name": "s", "base": str(tmp_path / "tiny.yaml"),
+                                                   "axes": {"model.alpha": [0.9, 1.1]}}), tmp_path, res)
+    rids = [p.run.run_id for p in plan.planned]
+    report = res / "report"
+    targets = [res / "sweep.json", res / "catalog.csv", *(p.path for p in plan.planned), tmp_path / "s.png",
+               tmp_path / "s.vtu", report / "index.html", report / "report.json",
+               *(report / ASSETS_DIR / n for n in (PLOTLY_GZ_NAME, LOADER_NAME, CSS_NAME)),
+               *(page_path(report, r) for r in rids), *(vtk_path(report, r) for r in rids)]
+    planted = []
+    for target in targets:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        suffix = target.suffix if target.suffix in (".png", ".vtu") else ""  # figures and VTK keep theirs last
+        for name in (f".{target.name}.tmp", f"{target.name}.tmp",
+                     f".{target.name}{TEMP_MARK}{this_host()}-{os.getpid()}-{'0' * 16}{suffix}"):
+            (target.parent / name).symlink_to(victim)
+            planted.append(target.parent / name)
+    (report / "report.json").unlink(missing_ok=True)
+    for args in (("sweep", "sweep.yaml", "-o", res, "-q", "-j", "1"), ("analyze", res, "-j", "1", "-q"),
+                 ("plot", "shape", plan.planned[0].path, "-o", tmp_path / "s.png"),
+                 ("export", plan.planned[0].path, "--vtk", tmp_path / "s.vtu"), ("report", res)):
+        monkeypatch.chdir(tmp_path)
+        result = invoke(*args)
+        _no_traceback(result)
+        assert result.exit_code == 0, (args, result.stderr)
+    assert victim.read_bytes() == VICTIM
+    assert all(p.is_symlink() and p.resolve() == victim.resolve() for p in planted)
+    written = [t for t in targets if t.exists()]
+    assert all(not t.is_symlink() for t in written)
+    must = {res / "sweep.json", res / "catalog.csv", tmp_path / "s.png", tmp_path / "s.vtu", report / "index.html",
+            report / "report.json", *(p.path for p in plan.planned)}
+    assert must <= set(written)
+    assert set(written) <= skipped, set(written) - skipped  # each writer met its planted link and went round it
+
+
+# ------------------------------------------------------------------ busy and foreign files
+
+
+def test_the_sweep_leaves_a_busy_file_and_keeps_a_foreign_one_and_says_so(tmp_path):
+    """A run file another process holds open (HDF5 lock) read as damaged and was rerun and
+    replaced, its analysis lost; another run's file under a run's name was overwritten.
+    Now the sweep leaves the busy file as it is, keeps the foreign one as
+    <name>.foreign-1, runs that run again, and says both in a note line each."""
+    from organoid_cli.store import read_summary
+
+    (tmp_path / "tiny.yaml").write_text(TINY)
+    (tmp_path / "sweep.yaml").write_text("name: s\nbase: tiny.yaml\naxes:\n  model.alpha: [0.8, 1.0, 1.2]\n")
+    res = tmp_path / "res"
+    monkey_cwd = os.getcwd()
+    os.chdir(tmp_path)
+    try:
+        assert invoke("sweep", "sweep.yaml", "-o", res, "-q", "-j", "1").exit_code == 0
+        busy, other, foreign = sorted((res / "runs").glob("*.h5"))
+        shutil.copyfile(other, foreign)  # another run's file under this run's name
+        before = (busy.stat().st_ino, read_summary(busy)["created"], busy.stat().st_size)
+        holder = subprocess.Popen([sys.executable, "-c", "import h5py, sys, time; f = h5py.File(sys.argv[1], 'r+'); "
+                                   "print('open', flush=True); time.sleep(120)", str(busy)],
+                                  stdout=subprocess.PIPE, text=True)
+        try:
+            assert holder.stdout.readline().strip() == "open"
+            result = invoke("sweep", "sweep.yaml", "-o", res, "-j", "1")
+        finally:
+            holder.kill()
+            holder.wait()
+    finally:
+        os.chdir(monkey_cwd)
+    _no_traceback(result)
+    assert result.exit_code == 0, result.stderr
+    notes = [line for line in result.stderr.splitlines() if line.startswith("organoid: note:")]
+    assert "organoid: note: 1 run file(s) are held open by another process: left as they are, not rerun" in notes
+    assert "organoid: note: 1 run file(s) hold another run under this run's name: kept as <name>.foreign-N, " \
+           "run again" in notes
+    # the same file (a rerun renames a new one into place), the same run (the holder's r+ flips
+    # a status byte of the superblock, so the bytes are not compared)
+    assert (busy.stat().st_ino, read_summary(busy)["created"], busy.stat().st_size) == before
+    kept = foreign.with_name(foreign.name + ".foreign-1")
+    assert read_summary(kept)["run_id"] == other.stem and read_summary(foreign)["run_id"] == foreign.stem

@@ -159,8 +159,10 @@ def test_full_disk_is_one_line_and_leaves_no_temporary_file(good_run, tmp_path):
     assert list(out.iterdir()) == []
 
 
-def test_sigterm_during_the_write_leaves_no_temporary_file(tmp_path):
-    """SIGTERM (or Ctrl-C) while `organoid run` writes its file: one line, no temporary file."""
+@pytest.mark.parametrize("signame, rc, words", [("SIGTERM", 143, "SIGTERM"), ("SIGINT", 130, "interrupted")])
+def test_sigterm_during_the_write_leaves_no_temporary_file(tmp_path, signame, rc, words):
+    """SIGTERM or Ctrl-C (SIGINT) while `organoid run` writes its file (it used to exit with
+    no message, SIGTERM leaving the temporary file): one line, no temporary file."""
     spec = tmp_path / "s.yaml"
     spec.write_text("name: w\nmodel:\n  n_cells: 32\n  lumen_rescaling: true\n  v_lumen: null\n"
                     "protocol:\n  t_pre: 0.0\n  t_max: 0.01\n  dt: 1.0e-4\noutput:\n  trace_dt: 1.0e-4\n"
@@ -169,11 +171,12 @@ def test_sigterm_during_the_write_leaves_no_temporary_file(tmp_path):
     out.mkdir()
     code = (
         "import os, signal, sys\n"
+        "signal.signal(signal.SIGINT, signal.default_int_handler)  # as at a terminal (not ignored)\n"
         "import organoid_cli.store as st\n"
         "orig = st._write_final\n"
         "def slow(f, final):\n"
         "    orig(f, final)\n"
-        "    os.kill(os.getpid(), signal.SIGTERM)\n"
+        f"    os.kill(os.getpid(), signal.{signame})\n"
         "    import time; time.sleep(5)\n"
         "st._write_final = slow\n"
         "from organoid_cli.cli.app import app\n"
@@ -181,7 +184,7 @@ def test_sigterm_during_the_write_leaves_no_temporary_file(tmp_path):
         "app()\n")
     proc = subprocess.run([sys.executable, "-c", code, str(spec), str(out / "r.h5")], capture_output=True,
                           text=True, timeout=300)
-    assert proc.returncode == 143, (proc.returncode, proc.stderr[-2000:])
+    assert proc.returncode == rc, (proc.returncode, proc.stderr[-2000:])
     lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1 and "SIGTERM" in lines[0] and "Traceback" not in proc.stderr, proc.stderr
+    assert len(lines) == 1 and words in lines[0] and "Traceback" not in proc.stderr, proc.stderr
     assert list(out.iterdir()) == []
