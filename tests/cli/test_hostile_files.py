@@ -54,15 +54,16 @@ def test_report_json_keys_never_reach_outside_the_report(plot_results, tmp_path)
     assert all(p.read_text() == "keep me" for p in outside.iterdir())
 
 
-def test_report_into_a_directory_of_someone_else_is_refused(plot_results, tmp_path):
+@pytest.mark.parametrize("name", ["index.html", "report.json"])
+def test_report_into_a_directory_of_someone_else_is_refused(plot_results, tmp_path, name):
     pytest.importorskip("plotly")
     theirs = tmp_path / "site"
     theirs.mkdir()
-    (theirs / "index.html").write_text("their page")
+    (theirs / name).write_text("their page")
     res = invoke("report", plot_results, "-o", theirs)
     assert res.exit_code == 2 and len(res.stderr.strip().splitlines()) == 1, res.stderr
-    assert "no report manifest" in res.stderr
-    assert (theirs / "index.html").read_text() == "their page" and sorted(p.name for p in theirs.iterdir()) == ["index.html"]
+    assert "no report manifest" in res.stderr and name in res.stderr
+    assert (theirs / name).read_text() == "their page" and sorted(p.name for p in theirs.iterdir()) == [name]
 
 
 @pytest.mark.parametrize("name", ["catalog.csv", "sweep.json"])
