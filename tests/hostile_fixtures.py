@@ -39,7 +39,7 @@ def _external_link(f, victim):
 
 def _virtual(f, victim):
     other = Path(victim).with_suffix(".vds.h5")
-    n = f["trace/t"].shape[0]
+    n = min(f["trace/t"].shape[0], 10_000)  # (after huge_trace: not 2.4 GB of data)
     with h5py.File(other, "w") as g:
         g["data"] = np.arange(n, dtype="f8")
     layout = h5py.VirtualLayout(shape=(n,), dtype="f8")
@@ -110,8 +110,9 @@ def _string_dataset(f, victim):
 
 def _edit_spec(f, edit) -> None:
     spec = json.loads(f.attrs["spec"])
-    edit(spec)
-    f.attrs["spec"] = json.dumps(spec)
+    if isinstance(spec, dict) and isinstance(spec.get("activity"), dict):  # else damaged already (spec_list)
+        edit(spec)
+        f.attrs["spec"] = json.dumps(spec)
 
 
 def _spec_section_list(f, victim):
@@ -135,7 +136,7 @@ def _committed_datatype(f, victim):
 
 def _text_trace(f, victim):
     name = next(iter(f["trace"]))
-    rows = f["trace"][name].shape[0]
+    rows = min(f["trace"][name].shape[0], 10_000)  # (after huge_trace: not 300 million)
     _replace(f, f"trace/{name}", data=np.array([b"x"] * rows))
 
 
