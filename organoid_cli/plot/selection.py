@@ -148,9 +148,18 @@ def describe(df) -> str:
 
 
 def analysis_arrays(path: str, names: Iterable[str], what: str, group: str = "shape/cells") -> dict[str, np.ndarray]:
-    """Datasets /analysis/<group>/<name> of one run file (h5py; a PlotError when absent)."""
+    """Datasets /analysis/<group>/<name> of one run file, read after the run-file reader's
+    checks (store.read_summary: no links, external storage or oversized data); a PlotError
+    (one line) when the file is damaged, has not been analysed, or holds something other
+    than an array of numbers under one of the names."""
     import h5py
 
+    from ..store import StoreError, read_summary
+
+    try:
+        read_summary(path)
+    except StoreError as err:
+        raise PlotError(str(err)) from None
     try:
         with h5py.File(path, "r") as f:
             out = {}
@@ -159,10 +168,15 @@ def analysis_arrays(path: str, names: Iterable[str], what: str, group: str = "sh
                 if key not in f:
                     raise PlotError(f"{what} needs /analysis/{group}/{name} of {path}: "
                                     f"run `organoid analyze` on it first")
-                out[name] = np.asarray(f[key][()])
+                item = f[key]
+                if not isinstance(item, h5py.Dataset) or item.dtype.kind not in "biuf":
+                    raise PlotError(f"{path}: damaged run file (/{key} is not an array of numbers)")
+                out[name] = np.asarray(item[()])
             return out
-    except OSError as err:
-        raise PlotError(f"{path}: cannot read run file ({str(err).splitlines()[0]})") from None
+    except PlotError:
+        raise
+    except (OSError, KeyError, ValueError, TypeError) as err:
+        raise PlotError(f"{path}: cannot read run file ({str(err).splitlines()[0] if str(err) else err!r})") from None
 
 
 def point_table(df, value: Callable | None = None):

@@ -345,3 +345,31 @@ def test_the_sweep_leaves_a_busy_file_and_keeps_a_foreign_one_and_says_so(tmp_pa
     assert (busy.stat().st_ino, read_summary(busy)["created"], busy.stat().st_size) == before
     kept = foreign.with_name(foreign.name + ".foreign-1")
     assert read_summary(kept)["run_id"] == other.stem and read_summary(foreign)["run_id"] == foreign.stem
+
+
+@pytest.mark.parametrize("damage", ["group", "text", "external"])
+def test_crafted_analysis_arrays_are_one_line_in_plot_thickness(plot_results, tmp_path, damage):
+    """/analysis/shape/cells/height as a group or as text, read by plot.selection.analysis_arrays
+    with h5py past the validating reader, raised a TypeError or ValueError traceback in
+    `plot thickness`; now one line, exit 2, no figure (stored outside the file: refused by
+    the reader's layout check, as before)."""
+    import h5py
+    import numpy as np
+
+    victim = make_victim(tmp_path / "outside")
+    run = Path(shutil.copy(sorted((plot_results / "runs").glob("*.h5"))[0], tmp_path / "run.h5"))
+    assert invoke("plot", "thickness", run, "-o", tmp_path / "ok.png").exit_code == 0
+    with h5py.File(run, "r+") as f:
+        n = f["analysis/shape/cells/height"].shape[0]
+        del f["analysis/shape/cells/height"]
+        cells = f["analysis/shape/cells"]
+        if damage == "group":
+            cells.create_group("height")
+        elif damage == "text":
+            cells["height"] = np.array([b"tall"] * n)
+        else:
+            cells.create_dataset("height", shape=(n,), dtype="f8", external=[(str(victim), 0, h5py.h5f.UNLIMITED)])
+    res = invoke("plot", "thickness", run, "-o", tmp_path / "t.png")
+    _no_traceback(res)
+    assert res.exit_code == 2 and len(res.stderr.strip().splitlines()) == 1, res.stderr
+    assert "damaged run file" in res.stderr and not (tmp_path / "t.png").exists()
