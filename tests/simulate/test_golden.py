@@ -6,10 +6,14 @@ host CPU (Numba's default target), so vector width (AVX2, AVX-512) and fused mul
 change the rounding of reductions; numpy, Numba, llvmlite and Python versions change the
 generated code.  So:
 
-* where the CPU features (avx2, avx512f, fma of /proc/cpuinfo) and those four versions are
-  the recorded ones, the SHA-256 of the final state (apical, basal, cell_ptr, cell_verts
-  as little-endian bytes) of both golden runs must be the recorded one, and their final
-  energies equal to 1e-12 (relative);
+* where Numba compiles for a target that is known to give the recorded bits (the LLVM CPU
+  name and which of avx2, avx512f, fma its features enable: ``codegen_target()``; the one
+  the file was checked on, or one of ``targets`` with ``same_bits``) and the four versions
+  are the recorded ones, the SHA-256 of the final state (apical, basal, cell_ptr,
+  cell_verts as little-endian bytes) of both golden runs must be the recorded one, and
+  their final energies equal to 1e-12 (relative).  The /proc/cpuinfo flags alone do not
+  decide it: LLVM's skylake-avx512 target has all three but prefers 256-bit vectors and
+  gives other bits (golden.json ``targets``);
 * elsewhere the deterministic k_T1 = 0 run (a relaxation to the same local minimum) must
   end within ENERGY_RTOL of the recorded energy, and the active run (a random sequence of
   T1s, chaotic: one differently rounded step sends it elsewhere) must only be sane:
@@ -73,9 +77,34 @@ def environment() -> dict:
                 model = line.split(":", 1)[1].strip()
     except OSError:
         pass
-    return {"cpu_flags": {f: f in flags for f in CPU_FLAGS}, "cpu_model": model,
+    return {"cpu_flags": {f: f in flags for f in CPU_FLAGS}, "cpu_model": model, "codegen": codegen_target(),
             "versions": {"numpy": numpy.__version__, "numba": numba.__version__,
                          "llvmlite": llvmlite.__version__, "python": sys.version.split()[0]}}
+
+
+def codegen_target() -> dict:
+    """The target Numba compiles the kernels for in this process: the LLVM CPU name and
+    which of CPU_FLAGS its features enable (the host's, unless NUMBA_CPU_NAME and
+    NUMBA_CPU_FEATURES say otherwise)."""
+    from numba.core.registry import cpu_target
+
+    _, name, features = cpu_target.target_context.codegen().magic_tuple()
+    on = {f[1:] for f in features.split(",") if f.startswith("+")}
+    return {"cpu": name, **{f: f in on for f in CPU_FLAGS}}
+
+
+def bit_for_bit_here(golden: dict, target: dict, versions: dict) -> bool:
+    """Whether the golden bits are promised for a process compiling for ``target`` with the
+    library ``versions``: the recorded versions, and the recorded target or one of the
+    ``targets`` checked to give the same bits.  A golden file without a codegen record
+    falls back to the /proc/cpuinfo flags."""
+    env = golden["environment"]
+    if versions != env["versions"]:
+        return False
+    if "codegen" not in env:
+        return environment()["cpu_flags"] == env["cpu_flags"]
+    same = [env["codegen"], *(t["target"] for t in golden.get("targets", []) if t.get("same_bits"))]
+    return target in same
 
 
 def golden_runs() -> dict:
@@ -103,25 +132,24 @@ def golden_runs() -> dict:
     return out
 
 
-def _fresh_process_runs() -> dict:
+def _fresh_process_runs() -> tuple[dict, dict, dict]:
+    """(runs, codegen target, versions) of both golden runs made in a fresh process."""
     proc = subprocess.run([sys.executable, __file__, "--print"], capture_output=True, text=True, cwd=ROOT,
                           timeout=1200)
     assert proc.returncode == 0, proc.stderr[-3000:]
-    return json.loads(proc.stdout.strip().splitlines()[-1])
+    doc = json.loads(proc.stdout.strip().splitlines()[-1])
+    return doc["runs"], doc["target"], doc["versions"]
 
 
 @pytest.mark.slow
 def test_golden_results():
-    """Bit for bit where the CPU features and versions are the recorded ones; statistically
-    elsewhere (see the module docstring)."""
+    """Bit for bit where the codegen target and versions are known to give the recorded
+    bits; statistically elsewhere (see the module docstring)."""
     golden = json.loads(GOLDEN.read_text())
-    got = _fresh_process_runs()
+    got, target, versions = _fresh_process_runs()
     for name in RUNS:
         assert got[name]["run_id"] == golden["runs"][name]["run_id"], "the golden specs changed: regenerate"
-    env = environment()
-    same = env["cpu_flags"] == golden["environment"]["cpu_flags"] and \
-        env["versions"] == golden["environment"]["versions"]
-    if same:
+    if bit_for_bit_here(golden, target, versions):
         for name in RUNS:
             want, have = golden["runs"][name], got[name]
             assert have["sha256"] == want["sha256"], (name, have, want)
@@ -140,16 +168,31 @@ def test_golden_file_records_its_environment():
     env = golden["environment"]
     assert set(env["cpu_flags"]) == set(CPU_FLAGS) and set(env["versions"]) == {"numpy", "numba", "llvmlite",
                                                                                "python"}
+    assert set(env["codegen"]) == {"cpu", *CPU_FLAGS}
     for run in golden["runs"].values():
         assert len(run["sha256"]) == 64 and run["steps"] == 20_000 and run["status"] == "finished"
+    for checked in golden["targets"]:  # other targets the runs were made with, and what they gave
+        assert set(checked["target"]) == {"cpu", *CPU_FLAGS} and isinstance(checked["same_bits"], bool)
+        assert checked["how"] and all(abs(r) < ENERGY_RTOL for r in checked["energy_rel_diff"].values())
+
+
+def test_a_target_with_the_same_cpuinfo_flags_is_not_promised_the_same_bits():
+    """skylake-avx512 has avx2, avx512f and fma, as the recorded CPU, but gave other bits
+    (golden.json targets): the promise follows the codegen target, not the flags."""
+    golden = json.loads(GOLDEN.read_text())
+    env = golden["environment"]
+    skx = next(t for t in golden["targets"] if t["target"]["cpu"] == "skylake-avx512")
+    assert {f: skx["target"][f] for f in CPU_FLAGS} == env["cpu_flags"] and not skx["same_bits"]
+    assert not bit_for_bit_here(golden, skx["target"], env["versions"])
+    assert bit_for_bit_here(golden, env["codegen"], env["versions"])
 
 
 if __name__ == "__main__":
     if "--print" in sys.argv:
-        print(json.dumps(golden_runs()))
+        print(json.dumps({"runs": golden_runs(), "target": codegen_target(), "versions": environment()["versions"]}))
     elif "--regenerate" in sys.argv:
         runs = golden_runs()
-        GOLDEN.write_text(json.dumps({"environment": environment(), "runs": runs,
+        GOLDEN.write_text(json.dumps({"environment": environment(), "runs": runs, "targets": [],
                                       "note": "made by: PYTHONPATH=. python tests/simulate/test_golden.py "
                                               "--regenerate (kernels loaded from the warm cache)"},
                                      indent=1, sort_keys=True) + "\n")
