@@ -23,7 +23,8 @@ from organoid_cli.store import StoreError, read_run, read_summary
 
 #: Kinds whose damage is in the metadata: read_summary (catalog, status, resume) sees them too.
 LAYOUT_KINDS = ("external_storage", "external_link", "virtual", "huge_trace", "long_trace", "wrong_shape", "spec_list",
-                "analysis_dataset", "string_dataset", "truncated")
+                "analysis_dataset", "string_dataset", "truncated", "spec_section_list", "spec_no_model",
+                "spec_text_number", "committed_datatype", "text_trace", "rules_dt_used", "wall_text")
 
 
 @pytest.fixture
@@ -62,7 +63,10 @@ def test_refusal_names_why(good_run, tmp_path):
     cases = {"external_storage": "stored outside the file", "external_link": "ExternalLink",
              "virtual": "virtual", "huge_trace": "declares more than", "long_trace": "rows for its spec", "nan": "not finite",
              "index_out_of_range": "out of range", "bad_cell_ptr": "cell_ptr", "spec_list": "spec",
-             "analysis_dataset": "/analysis is not a group", "wrong_shape": "(V, 3)"}
+             "analysis_dataset": "/analysis is not a group", "wrong_shape": "(V, 3)",
+             "spec_section_list": "spec model is a list", "spec_no_model": "spec has no model section",
+             "spec_text_number": "spec activity.k_t1", "committed_datatype": "Datatype, not a group or a dataset",
+             "text_trace": "not a number column", "rules_dt_used": "rules dt_used", "wall_text": "wall_s is not a number"}
     for kind, needle in cases.items():
         path = Path(shutil.copy(good_run, tmp_path / f"{kind}.h5"))
         damage_file(path, kind, victim)
@@ -155,8 +159,10 @@ def test_full_disk_is_one_line_and_leaves_no_temporary_file(good_run, tmp_path):
     assert list(out.iterdir()) == []
 
 
-def test_sigterm_during_the_write_leaves_no_temporary_file(tmp_path):
-    """SIGTERM (or Ctrl-C) while `organoid run` writes its file: one line, no temporary file."""
+@pytest.mark.parametrize("signame, rc, words", [("SIGTERM", 143, "SIGTERM"), ("SIGINT", 130, "interrupted")])
+def test_sigterm_during_the_write_leaves_no_temporary_file(tmp_path, signame, rc, words):
+    """SIGTERM or Ctrl-C (SIGINT) while `organoid run` writes its file (it used to exit with
+    no message, SIGTERM leaving the temporary file): one line, no temporary file."""
     spec = tmp_path / "s.yaml"
     spec.write_text("name: w\nmodel:\n  n_cells: 32\n  lumen_rescaling: true\n  v_lumen: null\n"
                     "protocol:\n  t_pre: 0.0\n  t_max: 0.01\n  dt: 1.0e-4\noutput:\n  trace_dt: 1.0e-4\n"
@@ -165,11 +171,12 @@ def test_sigterm_during_the_write_leaves_no_temporary_file(tmp_path):
     out.mkdir()
     code = (
         "import os, signal, sys\n"
+        "signal.signal(signal.SIGINT, signal.default_int_handler)  # as at a terminal (not ignored)\n"
         "import organoid_cli.store as st\n"
         "orig = st._write_final\n"
         "def slow(f, final):\n"
         "    orig(f, final)\n"
-        "    os.kill(os.getpid(), signal.SIGTERM)\n"
+        f"    os.kill(os.getpid(), signal.{signame})\n"
         "    import time; time.sleep(5)\n"
         "st._write_final = slow\n"
         "from organoid_cli.cli.app import app\n"
@@ -177,7 +184,7 @@ def test_sigterm_during_the_write_leaves_no_temporary_file(tmp_path):
         "app()\n")
     proc = subprocess.run([sys.executable, "-c", code, str(spec), str(out / "r.h5")], capture_output=True,
                           text=True, timeout=300)
-    assert proc.returncode == 143, (proc.returncode, proc.stderr[-2000:])
+    assert proc.returncode == rc, (proc.returncode, proc.stderr[-2000:])
     lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1 and "SIGTERM" in lines[0] and "Traceback" not in proc.stderr, proc.stderr
+    assert len(lines) == 1 and words in lines[0] and "Traceback" not in proc.stderr, proc.stderr
     assert list(out.iterdir()) == []
