@@ -115,12 +115,15 @@ def run_benchmarks(n_cells: list[int], steps: int = 2000, repeats: int = 7, k_t1
         med = float(np.median(times))
         t1 = integ.t1_counts()
         n_t1 = (t1["t1_active"] + t1["t1_passive"]) - (c["t1_start"]["t1_active"] + c["t1_start"]["t1_passive"])
+        n_rebuilds = t1["face_rebuilds"] - c["t1_start"]["face_rebuilds"]  # the face batches' slack ran out
         rows.append(dict(n_cells=c["n_cells"], k_t1=c["k_t1"], n_vertices=integ.tissue.pos.shape[0],
                          n_junctions=integ.tissue.n_junctions, steps=steps, repeats=repeats,
                          scheme=scheme, dt=dt, compile_s=c["compile_s"], steps_per_s=steps / med,
                          time_per_s=steps / med * dt, us_per_step=med / steps * 1e6,
                          best_us_per_step=min(times) / steps * 1e6,
-                         t1_per_1000_steps=1000.0 * n_t1 / (steps * repeats), growth_tau_d=c["growth_tau_d"],
+                         t1_per_1000_steps=1000.0 * n_t1 / (steps * repeats),
+                         face_rebuilds_per_1000_steps=1000.0 * n_rebuilds / (steps * repeats),
+                         growth_tau_d=c["growth_tau_d"],
                          ou_sigma=c["ou_sigma"], ou_dt=ou_dt if c["ou_sigma"] > 0 else 0.0,
                          divisions=integ.growth_counts()["divisions"] - c["div_start"],
                          n_cells_end=integ.tissue.n_cells, face_centre=face_centre))

@@ -59,7 +59,13 @@ One call advances ``n_steps`` steps without returning to Python.  Each step
    shorter than dl, by the passive threshold's length measure, is dropped
    (``counts[C_ACTIVE_SHORT]``), so that only junctions at least dl long flip actively,
    each with probability k_T1 dt / E, as the Methods state;
-6. after any topology change the face list is rebuilt (no allocation);
+6. after every topology change (each T1 start, rosette resolution or revert, force trial)
+   the faces it touches are updated in place in the batches
+   (``face_update.refresh_faces``: the polygons of its four cells and the lateral faces of
+   the junctions at its two vertices, moved between dead lanes); only when a group has no
+   dead lane left or a row no room are the batches rebuilt, counted in
+   ``counts[C_FACE_REBUILDS]`` (no allocation either way); the plain face list (fptr,
+   fidx, fown) is rebuilt once at the end of a call that changed the topology;
 7. growth (``ipar[I_GROWTH]``, MODEL.md "Growth and division"): the V0 of every cell in
    the growing list rises by dt/tau_g (to 2 at most; the step that brings it within half
    an increment of 2 sets it to 2), and the energy the rise test compares the next step
@@ -86,12 +92,13 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from . import face_update as ku
 from . import faces as kf
 from . import mechanics as mk
 from . import rng
 from . import t1 as kt
 from .params import (
-    ACTIVE_ON_LONGER, ACTIVITY_OU, COLLAPSE_BOTH, I_COLLAPSE, C_ACTIVE, C_ACTIVE_LOST, C_ACTIVE_SHORT, C_DIVIDE_CELL, C_HELD, C_N_FACES, C_N_GROWING, C_N_ROSETTES, C_ONSETS,
+    ACTIVE_ON_LONGER, ACTIVITY_OU, COLLAPSE_BOTH, I_COLLAPSE, C_ACTIVE, C_ACTIVE_LOST, C_ACTIVE_SHORT, C_DIVIDE_CELL, C_FACE_REBUILDS, C_HELD, C_N_FACES, C_N_GROWING, C_N_ROSETTES, C_ONSETS,
     C_PASSIVE, C_REFUSED, C_REVERTED, D_ENERGY, D_GROW_LAMBDA, D_GROW_TAU, D_LAMBDA, D_RISING,
     D_STEPS, D_T, D_T1_RATE, D_TAU, EXEMPT, FLIP_BACK_HYSTERESIS, FLIP_BACK_REFRACTORY, F_ALPHA,
     F_BETA, F_DL, F_DT, F_K0, F_K_CELL, F_K_LUMEN, F_MAX_STEP, F_REFRACTORY, F_RISE_WINDOW,
@@ -340,6 +347,7 @@ def run_steps(st, n_steps):
     recheck = np.full(n_junctions, -1.0) if passive else np.empty(0)
     status = mk.STEP_OK
     done = 0
+    list_stale = False  # the plain face list lags the batches (rebuilt at the end of the call)
     for s in range(n_steps):
         if ou and t >= -0.5 * dt:  # the line tensions of the main phase (zero before it)
             if ou_next == np.inf:  # its start: the stationary law at sigma(0)
@@ -425,8 +433,12 @@ def run_steps(st, n_steps):
                 if edge_on:  # the junction this rosette leaves: exempt until both edges were once longer
                     edge_exempt[ros_e[r]] = 1
                 e = ros_e[r]
+                for q in range(4):  # the rosette's row is overwritten by resolve_rosette
+                    trial.cells[q] = ros_cells[r, q]
                 resolve_rosette(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, cell_ros,
                                 ros_e, ros_cells, ros_t, counts, r, split, work, prev_len, fresh, collapse_basal)
+                ku.refresh_faces(n_verts, rings, n_sides, junctions, alias, in_rosette, collapse_basal, trial.cells,
+                                 junctions[e, 0], junctions[e, 1], fptr, fidx, fown, batches)
                 if skipping:
                     _recheck_incident(junctions, recheck, junctions[e, 0], junctions[e, 1])
             else:
@@ -485,6 +497,8 @@ def run_steps(st, n_steps):
                                      cell_ros, ros_e, ros_cells, ros_t, counts, e,
                                      t + rosette_time, ROSETTE_PASSIVE, collapse_basal) == kt.T1_OK:
                         counts[C_PASSIVE] += 1
+                        ku.refresh_faces(n_verts, rings, n_sides, junctions, alias, in_rosette, collapse_basal,
+                                         ros_cells[counts[C_N_ROSETTES] - 1], j, k, fptr, fidx, fown, batches)
                         changed = True
                         if skipping:  # also the ones after e in this scan
                             _recheck_incident(junctions, recheck, j, k)
@@ -507,6 +521,8 @@ def run_steps(st, n_steps):
                                  cell_ros, ros_e, ros_cells, ros_t, counts, e, t + rosette_time,
                                  ROSETTE_ACTIVE, collapse_basal) == kt.T1_OK:
                     counts[C_ACTIVE] += 1
+                    ku.refresh_faces(n_verts, rings, n_sides, junctions, alias, in_rosette, collapse_basal,
+                                     ros_cells[counts[C_N_ROSETTES] - 1], j, k, fptr, fidx, fown, batches)
                     changed = True
                     if skipping:
                         _recheck_incident(junctions, recheck, j, k)
@@ -543,10 +559,8 @@ def run_steps(st, n_steps):
         t1_now = counts[C_PASSIVE] + counts[C_ACTIVE]
         t1_rate = t1_rate * leak + (t1_now - t1_before)
         t1_before = t1_now
-        if changed:
-            counts[C_N_FACES] = kf.build_faces(n_verts, rings, n_sides, junctions, n_junctions, alias,
-                                               in_rosette, fptr, fidx, fown, collapse_basal)
-            kf.build_face_batches(n_cells, counts[C_N_FACES], fptr, fidx, fown, batches)
+        if changed:  # the batches are up to date (face_update.refresh_faces after each change)
+            list_stale = True
             if ou:
                 kf.set_line_tensions(batches, n_cells, gamma, in_rosette)
             # the rise test skips the next comparison (a T1 may raise the energy); an
@@ -566,6 +580,11 @@ def run_steps(st, n_steps):
                 counts[C_DIVIDE_CELL] = ready
                 status = mk.STEP_DIVIDE
                 break
+    if list_stale:
+        counts[C_N_FACES] = kf.build_faces(n_verts, rings, n_sides, junctions, n_junctions, alias, in_rosette,
+                                           fptr, fidx, fown, collapse_basal)
+    counts[C_FACE_REBUILDS] += batches.meta[kf.META_REBUILDS]
+    batches.meta[kf.META_REBUILDS] = 0
     dstate[D_T] = t
     dstate[D_ENERGY] = w_prev
     dstate[D_RISING] = rising

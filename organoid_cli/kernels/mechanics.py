@@ -87,7 +87,7 @@ def energy_gradient(pos, n_cells, alpha, beta, k_cell, v0_cell, k_lumen, v_lumen
         if kind == 0:
             pc += p_lumen
         pcoef[f] = pc / 6.0
-        hgam[f] = ha if kind == 0 else (hb if kind == 1 else 0.5)
+        hgam[f] = ha if kind == 0 else (hb if kind == 1 else (0.5 if kind == 2 else 0.0))  # a dead lane: none
     _every_gradient(fb, fb.meta[META_LINE] != 0)
     w_line = _line_energy(fb) if fb.meta[META_LINE] != 0 else 0.0
     force2 = row_sums(grad, fb)
@@ -100,7 +100,7 @@ def energy_gradient(pos, n_cells, alpha, beta, k_cell, v0_cell, k_lumen, v_lumen
             area_a += area2[f]
         elif kind == 1:
             area_b += area2[f]
-        else:
+        elif kind == 2:  # not a dead lane (kernels.faces.KIND_DEAD)
             area_l += area2[f]
     terms[T_APICAL] = 0.5 * alpha * area_a
     terms[T_BASAL] = 0.5 * beta * area_b
@@ -119,7 +119,8 @@ def lumen_volume_gradient(fb, n_verts):
     """Gradient of the lumen volume, a = dV_lumen/dr, into ``fb.lumen_grad`` (2V, 3).
 
     Call after :func:`face_volumes` (it uses the gathered positions, the centres c and
-    S of pass 1).  V_lumen = sum over apical faces of c . S / 6 with c the vertex mean
+    S of pass 1), over the lanes of each group below ``fb.g_apend`` (kernels.faces.FaceBatches:
+    every apical face is there).  V_lumen = sum over apical faces of c . S / 6 with c the vertex mean
     of the m ring vertices, so ring vertex j of a face gets
     a_j = (S / m + c x (p_{j-1} - p_{j+1})) / 6 [V_cell^(2/3)]; only apical rows
     (r < ``n_verts``) are non-zero.  A collapsed partner row (no slot) stays 0.  With
@@ -142,10 +143,10 @@ def lumen_volume_gradient(fb, n_verts):
         s0 = fb.g_slot0[g]
         f0 = fb.g_face0[g]
         inv = 1.0 / m
-        for i in range(nf):
+        for i in range(fb.g_apend[g]):  # the apical faces are in the lanes below g_apend (first after a rebuild)
             f = f0 + i
             if fb.face_kind[f] != 0:
-                break  # lanes keep face-list order, apical faces first: the rest is basal or lateral
+                continue
             ccx = fb.cx[f] * sixth
             ccy = fb.cy[f] * sixth
             ccz = fb.cz[f] * sixth

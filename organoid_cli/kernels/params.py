@@ -68,4 +68,6 @@ C_PASSIVE, C_ACTIVE, C_REFUSED, C_N_ROSETTES, C_N_FACES, C_ACTIVE_LOST, C_HELD, 
 C_N_GROWING, C_ONSETS, C_DIVIDE_CELL, C_DIVISIONS, C_DIVISION_WAITS = 8, 9, 10, 11, 12
 # active T1 events dropped because their junction was shorter than dl (ipar[I_ACTIVE_ON] = ACTIVE_ON_LONGER)
 C_ACTIVE_SHORT = 13
-N_COUNTS = 14
+# full rebuilds of the face batches because a group ran out of dead lanes or a row of room (face_update.refresh_faces)
+C_FACE_REBUILDS = 14
+N_COUNTS = 15

@@ -68,19 +68,22 @@ def face_volumes(pos, n_cells, fb, cell_vol):
 def row_sums(grad, fb):
     """(Inlined into :func:`energy_gradient`.)  The gradient of every row of ``pos``,
     grad_r = sum of the slot gradients ``fb.ax``, ``ay``, ``az`` of its slots
-    (``fb.row_ptr``, ``fb.row_slots``), into ``grad`` (2V, 3): a reduction per row, no
-    scattered read-modify-write.  Returns the largest squared row gradient."""
+    (the ``fb.row_cnt[r]`` entries of ``fb.row_slots`` from ``fb.row_ptr[r]``), into
+    ``grad`` (2V, 3): a reduction per row, no scattered read-modify-write.  Returns the
+    largest squared row gradient."""
     ax = fb.ax
     ay = fb.ay
     az = fb.az
     ptr = fb.row_ptr
+    cnt = fb.row_cnt
     slots = fb.row_slots
     force2 = 0.0
     for r in range(grad.shape[0]):
         gx = 0.0
         gy = 0.0
         gz = 0.0
-        for q in range(ptr[r], ptr[r + 1]):
+        q0 = ptr[r]
+        for q in range(q0, q0 + cnt[r]):
             s = slots[q]
             gx += ax[s]
             gy += ay[s]

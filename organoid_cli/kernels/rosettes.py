@@ -11,7 +11,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from . import faces as kf
+from . import face_update as ku
 from . import mechanics as mk
 from . import t1 as kt
 from .params import C_N_ROSETTES, F_ALPHA, F_BETA, F_K_CELL, F_K_LUMEN, F_V_LUMEN, ROSETTE_ACTIVE
@@ -146,16 +146,16 @@ def opening_rate(pos, n_verts, j, k, grad, layers=2):
 
 @njit(cache=True, inline="always")
 def _trial_opening(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, v0_cell, j, k, left, right,
-                   split, work, fptr, fidx, fown, batches, grad, cell_vol, terms, fpar, layers):
+                   cells, split, work, fptr, fidx, fown, batches, grad, cell_vol, terms, fpar, layers):
     """Split the un-aliased pair (j, k) with L = ``left`` keeping j (``layers`` 2: both
-    pairs; 1: the apical pair only), rebuild the faces, and return the opening rate of the
+    pairs; 1: the apical pair only), update the faces of the four ``cells`` and of the
+    junctions at j and k (face_update.refresh_faces), and return the opening rate of the
     split junction (:func:`opening_rate`)."""
+    ku.refresh_faces(n_verts, rings, n_sides, junctions, alias, in_rosette, layers == 2, cells, j, k,
+                     fptr, fidx, fown, batches)
     if kt.ring_position(rings, n_sides, left, j) < 0:
         j, k = k, j
     kt.split_pair(pos, n_verts, rings, n_sides, j, k, left, right, split, work, layers)
-    n_faces = kf.build_faces(n_verts, rings, n_sides, junctions, junctions.shape[0], alias, in_rosette,
-                             fptr, fidx, fown)
-    kf.build_face_batches(n_sides.shape[0], n_faces, fptr, fidx, fown, batches)
     mk.energy_gradient(pos, n_sides.shape[0], fpar[F_ALPHA], fpar[F_BETA], fpar[F_K_CELL], v0_cell,
                        fpar[F_K_LUMEN], fpar[F_V_LUMEN], grad, cell_vol, terms, batches)
     return opening_rate(pos, n_verts, j, k, grad, layers)
@@ -209,7 +209,8 @@ def rosette_decision(pos, n_verts, rings, n_sides, junctions, alias, in_rosette,
     With ``layers`` = 1 (``t1.collapse: apical``: a four-fold apical vertex over a basal
     network that was only reconnected) only the apical pair is split and weighed, in
     either topology.  Everything is restored (topology, positions,
-    alias, rosette flag); the face list is left to be rebuilt by the caller.
+    alias, rosette flag, and the face batches, by local updates: face_update.refresh_faces);
+    the plain face list is left to be rebuilt by the caller.
     """
     e = ros_e[r]
     j = junctions[e, 0]
@@ -222,18 +223,20 @@ def rosette_decision(pos, n_verts, rings, n_sides, junctions, alias, in_rosette,
     kind = in_rosette[e]
     in_rosette[e] = 0
     rate_new = _trial_opening(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, v0_cell, j, k,
-                              ros_cells[r, 0], ros_cells[r, 1], split, work, fptr, fidx, fown, batches, grad,
-                              cell_vol, terms, fpar, layers)
+                              ros_cells[r, 0], ros_cells[r, 1], ros_cells[r], split, work, fptr, fidx, fown,
+                              batches, grad, cell_vol, terms, fpar, layers)
     _pair_rows(pos, n_verts, j, k, trial.pos, True)
     rate_old = np.inf
     if kt.t1_swap(rings, n_sides, junctions, junctions.shape[0], e, trial.cells) == kt.T1_OK:
         rate_old = _trial_opening(pos, n_verts, rings, n_sides, junctions, alias, in_rosette, v0_cell, j, k,
-                                  trial.cells[0], trial.cells[1], split, work, fptr, fidx, fown, batches,
-                                  grad, cell_vol, terms, fpar, layers)
+                                  trial.cells[0], trial.cells[1], trial.cells, split, work, fptr, fidx, fown,
+                                  batches, grad, cell_vol, terms, fpar, layers)
     _copy_topology(trial.rings, trial.n_sides, trial.junctions, rings, n_sides, junctions)
     _pair_rows(pos, n_verts, j, k, trial.pos, True)
     alias[k] = j
     in_rosette[e] = kind
+    ku.refresh_faces(n_verts, rings, n_sides, junctions, alias, in_rosette, layers == 2, ros_cells[r], j, k,
+                     fptr, fidx, fown, batches)
     if rate_new < 0.0 and (not fastest or rate_new <= rate_old):
         return DECIDE_SPLIT
     if rate_old < 0.0:

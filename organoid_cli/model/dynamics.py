@@ -446,7 +446,8 @@ class Integrator:
         return {"t1_passive": int(c[kp.C_PASSIVE]), "t1_active": int(c[kp.C_ACTIVE]),
                 "t1_refused": int(c[kp.C_REFUSED]), "t1_active_lost": int(c[kp.C_ACTIVE_LOST]),
                 "n_rosettes": int(c[kp.C_N_ROSETTES]), "t1_held": int(c[kp.C_HELD]),
-                "t1_reverted": int(c[kp.C_REVERTED]), "t1_active_short": int(c[kp.C_ACTIVE_SHORT])}
+                "t1_reverted": int(c[kp.C_REVERTED]), "t1_active_short": int(c[kp.C_ACTIVE_SHORT]),
+                "face_rebuilds": int(c[kp.C_FACE_REBUILDS])}
 
     def growth_counts(self) -> dict[str, int]:
         c = self.counts

@@ -151,7 +151,8 @@ class Tissue:
             b["n_faces"] = kf.build_faces(self.n_verts, self.rings, self.n_sides, self.junctions,
                                           self.n_junctions, self.alias, self.in_rosette,
                                           b["fptr"], b["fidx"], b["fown"], self.collapses_basal)
-            kf.build_face_batches(self.n_cells, b["n_faces"], b["fptr"], b["fidx"], b["fown"], b["batches"])
+            kf.build_face_batches(self.n_cells, b["n_faces"], b["fptr"], b["fidx"], b["fown"], self.in_rosette,
+                                  self.collapses_basal, b["batches"])
             b["faces_stale"] = False
         self.scratch["batches"].meta[kf.META_CENTRE] = kf.CENTRE_CODES[self.face_centre]
         return self.scratch

@@ -998,17 +998,20 @@ def test_simulate_active_run_trace_and_final_state(active_run):
 
 def test_face_batches_are_the_face_list_regrouped(open_rosettes):
     """The energy kernel's batches (kernels.faces.FaceBatches) hold every face of the
-    face list once, with its ring in order and its owners, grouped by ring size; every
-    slot is listed under its row once; the collapsed partners of the open rosettes have
-    no slot.  Checked on a tissue with three open rosettes (faces of 3 to 7+ vertices)."""
+    face list once, with its ring in order and its owners, grouped by ring size, then
+    the group's dead lanes (``g_ndead``: none at a first build; no owner, slots in no row); every live slot is
+    listed under its row once; the collapsed partners of the open rosettes have no slot.
+    Checked on a tissue with three open rosettes (faces of 3 to 7+ vertices)."""
     tis, pairs = open_rosettes
     b = tis.buffers()
     fb = b["batches"]
     fptr, fidx, fown = b["fptr"], b["fidx"], b["fown"]
     n_faces, nc = b["n_faces"], tis.n_cells
     n_groups, n_slots = int(fb.meta[0]), int(fb.meta[1])
-    assert int(fb.meta[2]) == n_faces and n_slots == int(fptr[n_faces])
     sizes = [int(m) for m in fb.g_size[:n_groups]]
+    dead = [int(d) for d in fb.g_ndead[:n_groups]]
+    assert int(fb.meta[2]) == n_faces + sum(dead)
+    assert n_slots == int(fptr[n_faces]) + sum(d * m for d, m in zip(dead, sizes))
     assert sizes == sorted(set(np.diff(fptr[: n_faces + 1]).astype(int)))
     seen = set()
     for g in range(n_groups):
@@ -1016,6 +1019,9 @@ def test_face_batches_are_the_face_list_regrouped(open_rosettes):
         for lane in range(nf):
             ring = tuple(int(fb.slot_row[s0 + k * nf + lane]) for k in range(m))
             kind, plus, minus = int(fb.face_kind[f0 + lane]), int(fb.face_plus[f0 + lane]), int(fb.face_minus[f0 + lane])
+            if lane >= nf - dead[g]:
+                assert (kind, plus, minus) == (kf.KIND_DEAD, nc, nc)
+                continue
             seen.add((ring, kind, plus, minus))
     listed = set()
     for f in range(n_faces):
@@ -1025,12 +1031,16 @@ def test_face_batches_are_the_face_list_regrouped(open_rosettes):
         listed.add((ring, kind, *((nc, o0) if kind == 0 else ((o0, nc) if kind == 1 else (o0, o1)))))
     assert seen == listed and len(seen) == n_faces
     ptr = fb.row_ptr.astype(np.int64)
-    slots = fb.row_slots[:n_slots].astype(np.int64)
-    assert np.array_equal(np.sort(slots), np.arange(n_slots))
+    cnt = fb.row_cnt.astype(np.int64)
+    rows = [fb.row_slots[ptr[r]: ptr[r] + cnt[r]].astype(np.int64) for r in range(tis.pos.shape[0])]
+    live = [int(fb.g_slot0[g] + k * fb.g_nface[g] + lane) for g in range(n_groups) for k in range(int(fb.g_size[g]))
+            for lane in range(int(fb.g_nface[g]) - dead[g])]
+    assert np.array_equal(np.sort(np.concatenate(rows)), np.sort(live))
     for r in range(tis.pos.shape[0]):
-        assert np.all(fb.slot_row[slots[ptr[r]: ptr[r + 1]]] == r)
+        assert np.all(fb.slot_row[rows[r]] == r) and np.all(np.diff(rows[r]) > 0)
+        assert ptr[r] + cnt[r] <= ptr[r + 1]
     for _, k in pairs:
-        assert ptr[k + 1] == ptr[k] and ptr[k + tis.n_verts + 1] == ptr[k + tis.n_verts]
+        assert cnt[k] == 0 and cnt[k + tis.n_verts] == 0
     # volumes from the batches against the divergence theorem on the plain face list
     vol_c, lumen = cell_volumes(tis)
     ref = np.zeros(nc)
