@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .faces import KIND_DEAD, MAX_SLACK, META_REBUILDS, NONE, NO_ROW, U0, U1, build_face_batches, build_faces
+from .faces import KIND_DEAD, MAX_SLACK, META_REBUILDS, NONE, SLACK_STEP, NO_ROW, U0, U1, build_face_batches, build_faces
 
 
 @njit(cache=True, inline="always")
@@ -203,7 +203,7 @@ def update_faces(n_verts, rings, n_sides, junctions, alias, in_rosette, collapse
         else:
             g = g_of_size[m]
             if g == NONE or g_ndead[g] == U0:  # more slack for this size at the rebuild
-                fb.size_slack[m] = min(max(fb.size_slack[m] * np.uint64(2), np.uint64(2)), np.uint64(MAX_SLACK))
+                fb.size_slack[m] = min(fb.size_slack[m] + np.uint64(SLACK_STEP), np.uint64(MAX_SLACK))
                 return False
             nd = g_ndead[g] - U1
             g_ndead[g] = nd

@@ -121,9 +121,9 @@ class FaceBatches(NamedTuple):
     either side (pcoef 0), no lumen share, no line tension, and its slots are in no row;
     its slots hold valid rows (those of the group's lane 0 at a rebuild, or of the face
     that left the lane).  A rebuild gives the group of ring size m ``size_slack[m]`` of
-    them at its end (DEAD_LANES at first; doubled, up to MAX_SLACK, for a size whose
-    group ran out, so that the slack follows what a run's topology changes need and a
-    run without them has none); a face that leaves a group turns its lane dead, a face
+    them at its end (DEAD_LANES at first; SLACK_STEP more, up to MAX_SLACK, for a size
+    whose group ran out, so that the slack follows what a run's topology changes need
+    and a run without them has none); a face that leaves a group turns its lane dead, a face
     that enters one takes a dead lane (``g_dead``, a stack per group).  Faces have stable ids: the apical polygon of
     cell c is c, its basal polygon Nc + c, the lateral face of junction e is 2 Nc + e
     (absent while e is collapsed in a rosette); ``face_at`` and ``lane_face`` map ids and
@@ -201,8 +201,12 @@ KIND_DEAD = 3
 NONE = np.uint64(0xFFFFFFFFFFFFFFFF)
 #: dead lanes at the end of every group at the first build (FaceBatches.size_slack) ...
 DEAD_LANES = 0
-#: ... and at most, after the group of a ring size ran out of them
-MAX_SLACK = 32
+#: ... SLACK_STEP more for a ring size whose group ran out of them, at most MAX_SLACK: a dead
+#: slot costs about as much per step as a live one (~70 instructions), a rebuild about as
+#: much as 6,000 of them, and these values minimise the sum on the bench shell with T1s
+#: (docs/performance.md "Topology changes")
+SLACK_STEP = 2
+MAX_SLACK = 8
 #: room of a row at a full rebuild: max(its slots, ROW_BASE) + ROW_SLACK (a 3-fold vertex has
 #: 6 slots, the 4-fold vertex of a rosette 8, or 9 on the apical row with t1.collapse: apical)
 ROW_BASE = 6

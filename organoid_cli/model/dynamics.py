@@ -385,7 +385,12 @@ class Integrator:
         self.divide_at = np.append(self.divide_at, np.inf)
         self.divide_at[c] = np.inf
         self.tissue = new
+        slack = self.buf["batches"].size_slack.copy()  # the dead lanes the run's topology changes needed
         self.buf = new.buffers()
+        if not np.array_equal(self.buf["batches"].size_slack, slack):
+            self.buf["batches"].size_slack[:] = slack
+            new.topology_changed()
+            self.buf = new.buffers()
         self.counts[kp.C_N_FACES] = self.buf["n_faces"]
         self.trial = kr.new_rosette_trial(new.rings, new.n_sides, new.junctions)
         self.dstate[kp.D_ENERGY] = np.inf  # the energy jumps at a division: no rise comparison
