@@ -44,12 +44,12 @@ TRACE_COLUMNS = (
     "t", "phase", "energy", "force_max", *ENERGY_COLUMNS, "v_lumen", "cell_volume_mean", "cell_volume_std",
     "reduced_volume",
     "k_t1", "sigma", "gamma_sd", "t1_passive", "t1_active", "t1_refused", "t1_active_lost", "t1_active_short",
-    "n_rosettes", "t1_held", "t1_reverted",
+    "n_rosettes", "t1_held", "t1_reverted", "face_rebuilds",
     "n_cells", *[f"cells_n{n}" for n in SIDE_CLASSES], "cells_n13plus",
 )
 INT_COLUMNS = ("phase", "t1_passive", "t1_active", "t1_refused", "t1_active_lost", "t1_active_short", "n_rosettes",
                "t1_held",
-               "t1_reverted", "n_cells",
+               "t1_reverted", "face_rebuilds", "n_cells",
                *[f"cells_n{n}" for n in SIDE_CLASSES], "cells_n13plus")
 
 
@@ -257,7 +257,8 @@ class _Recorder:
                           0.0 if ou else rule.level(t), rule.level(t) if ou else 0.0,
                           float(integrator.gamma[tissue.in_rosette == 0].std()) if ou else 0.0,
                           c["t1_passive"], c["t1_active"], c["t1_refused"], c["t1_active_lost"], c["t1_active_short"],
-                          c["n_rosettes"], c["t1_held"], c["t1_reverted"], tissue.n_cells, *census.values()))
+                          c["n_rosettes"], c["t1_held"], c["t1_reverted"], c["face_rebuilds"], tissue.n_cells,
+                          *census.values()))
         return w
 
     def snapshot(self, t: float, integrator) -> None:
