@@ -174,6 +174,9 @@ def test_golden_file_records_its_environment():
     for checked in golden["targets"]:  # other targets the runs were made with, and what they gave
         assert set(checked["target"]) == {"cpu", *CPU_FLAGS} and isinstance(checked["same_bits"], bool)
         assert checked["how"] and all(abs(r) < ENERGY_RTOL for r in checked["energy_rel_diff"].values())
+        # measured with these kernels: a regenerated file (another kernel) must check its targets again
+        same = all(checked["sha256"][name] == golden["runs"][name]["sha256"] for name in RUNS)
+        assert same == checked["same_bits"], (checked["target"], "targets measured with other kernels")
 
 
 def test_a_target_with_the_same_cpuinfo_flags_is_not_promised_the_same_bits():
