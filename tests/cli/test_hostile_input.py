@@ -249,8 +249,11 @@ def test_bounded_expressions(text, needle):
 
 def test_unreachable_scheduler_refused_before_writing(tmp_path, outdir):
     """Item 7: a bad or unreachable --scheduler was a traceback (exit 1) after the results
-    directory was written; it is checked first now."""
+    directory was written; it is checked first now.  The dask client is imported first,
+    so that the bound times the refusal, not a one-off import (12 s once under load)."""
     import socket
+
+    import distributed  # noqa: F401  (the import the --backend dask path makes)
 
     with socket.socket() as s:  # a port nobody listens on
         s.bind(("127.0.0.1", 0))
