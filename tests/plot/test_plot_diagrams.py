@@ -69,7 +69,8 @@ def figures(monkeypatch):
 
 
 def test_kinds_registered():
-    assert set(KINDS) == DIAGRAM_KINDS | {"shape", "gallery", "movie", "growth"}  # growth: test_plot_growth.py
+    # growth: test_plot_growth.py; size-series: test_plot_size_series.py
+    assert set(KINDS) == DIAGRAM_KINDS | {"shape", "gallery", "movie", "growth", "size-series"}
     for fn in KINDS.values():
         assert fn.__doc__ and fn.__doc__.strip().splitlines()[0]
 
