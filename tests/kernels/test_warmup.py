@@ -102,17 +102,29 @@ def test_the_tiny_runs_take_every_path_through_the_kernels():
     assert seen["warm-growth"]["n_cells"] > 32  # divisions
 
 
+# One run of a small active organoid (T1 starts, resolutions, both layers), printed as the
+# bytes of its final shape; the process's arrays lie elsewhere in memory for each argv[1].
+RUN = """
+import sys
+import numpy as np
+from organoid_cli.model.spec import spec_from_dict
+from organoid_cli.simulate import simulate
+junk = [np.zeros(int(sys.argv[1]) + k) for k in range(7)]  # another heap layout in each process
+data = {"model": {"n_cells": 100, "alpha": 0.7, "beta": 0.5, "lumen_rescaling": True, "v_lumen": None},
+        "protocol": {"t_pre": 0.2, "t_max": 0.4, "dt": 1e-4}, "activity": {"profile": "linear", "k_t1": 100.0},
+        "output": {"trace_dt": 0.2}}
+res = simulate(spec_from_dict(data))
+shape = np.vstack([res.apical, res.basal]).tobytes().hex()
+"""
+
+COMPILE_HERE = RUN + "print(shape)\n"
+
 CHECK = textwrap.dedent("""\
     import json, sys
     import numba
     from organoid_cli.model import warmup
     warm = warmup.ensure_warm()
-    from organoid_cli.simulate import simulate
-    from organoid_cli.model.spec import RunSpec
-    spec = RunSpec.model_validate(dict(model=dict(n_cells=40, lumen_rescaling=True, v_lumen=None, alpha=0.9),
-                                       protocol=dict(t_pre=0.01, t_max=0.05),
-                                       activity=dict(profile="linear", k_t1=300.0), output=dict(trace_dt=0.01)))
-    status = simulate(spec).status
+""") + RUN + textwrap.dedent("""\
     compiled, loaded = [], []
     for name, mod in list(sys.modules.items()):
         if name.startswith("organoid_cli"):
@@ -120,21 +132,38 @@ CHECK = textwrap.dedent("""\
                 if isinstance(obj, numba.core.registry.CPUDispatcher):
                     compiled += [obj.py_func.__qualname__] * sum(obj.stats.cache_misses.values())
                     loaded += [obj.py_func.__qualname__] * sum(obj.stats.cache_hits.values())
-    print(json.dumps(dict(warm=warm, status=status, compiled=compiled, loaded=loaded)))
+    print(json.dumps(dict(warm=warm, status=res.status, shape=shape, compiled=compiled, loaded=loaded)))
 """)
 
 
 @pytest.mark.slow
-def test_after_the_warm_up_a_run_compiles_nothing_itself(tmp_path):
-    """A fresh Numba cache: ensure_warm's child compiles everything, then the run in this
-    process only loads from the cache (no kernel compiled here, run_steps loaded)."""
+def test_a_cold_cache_compiles_once_and_every_process_gives_the_same_bits(tmp_path):
+    """One fresh Numba cache (a cold compile costs minutes, so one test makes it), two
+    processes with their arrays elsewhere in memory:
+
+    1. with the warm-up off, a run compiles its kernels itself and prints its final shape;
+    2. ensure_warm finds no marker, so its child compiles what the warm-up runs need and
+       writes the marker; the same run in this process then compiles nothing itself (every
+       kernel, run_steps included, is loaded from the cache) and gives the same shape to
+       the bit.
+
+    Measured: group kernels with contraction and reassociation (kernels/mechanics.
+    EXACT_LANES keeps them off) differed by 8e-15 between heap layouts; a version that
+    called the inlined run-time-size pass from the literal-size one differed between the
+    compiling and the loading process (caught by CI's dask test on a cold cache)."""
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba"), ORGANOID_CACHE=str(tmp_path / "thomson"))
+    # the bounds only guard against a hang: the cold compile took 8 min on the 2-core AMD
+    # machine of 2026-12-21 with a second test session on the cores
+    first = subprocess.run([sys.executable, "-c", COMPILE_HERE, "1"], env={**env, warmup.ENV_SWITCH: "0"}, cwd=ROOT,
+                           capture_output=True, text=True, timeout=1800)
+    assert first.returncode == 0, first.stderr[-3000:]
     env.pop(warmup.ENV_SWITCH, None)
-    done = subprocess.run([sys.executable, "-c", CHECK], env=env, cwd=ROOT, capture_output=True, text=True,
-                          timeout=900)
-    assert done.returncode == 0, done.stderr
+    done = subprocess.run([sys.executable, "-c", CHECK, "3"], env=env, cwd=ROOT, capture_output=True, text=True,
+                          timeout=1800)
+    assert done.returncode == 0, done.stderr[-3000:]
     out = json.loads(done.stdout.strip().splitlines()[-1])
     assert out["warm"] and out["status"] == "finished"
+    assert out["shape"] and out["shape"] == first.stdout.strip().splitlines()[-1]
     assert out["compiled"] == []
     assert "run_steps" in out["loaded"] and "build_faces" in out["loaded"]
     assert "organoid: compiling the kernels in a helper process" in done.stderr

@@ -222,40 +222,6 @@ def test_a_converged_shell_is_not_flagged_unstable():
     assert abs(e[-1] - e[-6]) < 1e-6 * abs(e[-1])  # converged: the last 5 time units are flat
 
 
-_SUBPROCESS_RUN = """
-import sys
-import numpy as np
-from organoid_cli.model.spec import spec_from_dict
-from organoid_cli.simulate import simulate
-junk = [np.zeros(int(sys.argv[1]) + k) for k in range(7)]  # another heap layout in each process
-data = {"model": {"n_cells": 100, "alpha": 0.7, "beta": 0.5, "lumen_rescaling": True, "v_lumen": None},
-        "protocol": {"t_pre": 0.2, "t_max": 0.4, "dt": 1e-4}, "activity": {"profile": "linear", "k_t1": 100.0},
-        "output": {"trace_dt": 0.2}}
-r = simulate(spec_from_dict(data))
-print(np.vstack([r.apical, r.basal]).tobytes().hex())
-"""
-
-
-@pytest.mark.slow
-def test_same_spec_is_bit_identical_in_another_process(tmp_path):
-    """A process that compiles the kernels and one that loads them from its cache, with
-    their arrays elsewhere in memory, give the same final shape to the bit.  Measured:
-    group kernels with contraction and reassociation (kernels/mechanics.EXACT_LANES
-    keeps them off) differed by 8e-15 between heap layouts; a version that called the
-    inlined run-time-size pass from the literal-size one differed between the compiling
-    and the loading process (caught by CI's dask test on a cold cache)."""
-    import os
-    import subprocess
-    import sys
-
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba")}
-    # the bound only guards against a hang: the cold compile took 8 min on the 2-core AMD
-    # machine of 2026-12-21 with a second test session on the cores (600 s was exceeded)
-    out = [subprocess.run([sys.executable, "-c", _SUBPROCESS_RUN, str(n)], capture_output=True, text=True,
-                          timeout=1800, check=True, env=env).stdout for n in (1, 3)]
-    assert out[0] and out[0] == out[1]
-
-
 def _lumen_gradient_fd(a, b, ptr, verts, v_lumen, h=1e-6):
     """dV_lumen/dr by central differences of the energy kernel's lumen volume (2V, 3)."""
     x = np.vstack([a, b])
