@@ -67,14 +67,23 @@ def test_readme_costs_are_the_presets():
         assert re.search(rf"[(:] ?{re.escape(cost)} core-hours", line), (preset, cost, line)
 
 
+def test_every_readme_command_is_a_tutorial_command_in_the_same_order():
+    """The README's commands are a subsequence of the tutorial's, so the run below, of the
+    tutorial as written, runs each README command as written and after what it needs."""
+    readme, tutorial = console_commands(README), console_commands(TUTORIAL)
+    steps = iter(tutorial)
+    missing = [c for c in readme if not any(c == t for t in steps)]
+    assert not missing, f"README commands not in the tutorial (in this order): {missing}"
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("text", [README, TUTORIAL], ids=["README", "tutorial"])
-def test_readme_commands_run_as_written(tmp_path, text):
+def test_tutorial_commands_run_as_written(tmp_path):
     """From a fresh directory with the repository's configs/: the first run, the h5py
-    one-liner, the smoke sweep, status, analyze, classify, plot, report."""
+    one-liner, analyze, plot, export, the smoke sweep, status, analyze, classify, catalog,
+    plot, report (the README's commands among them)."""
     (tmp_path / "configs").symlink_to(ROOT / "configs")
     env = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
-    commands = console_commands(text)
+    commands = console_commands(TUTORIAL)
     assert commands[0].startswith("organoid run") and any(c.startswith("organoid report") for c in commands)
     for command in commands:
         args = shlex.split(command)
