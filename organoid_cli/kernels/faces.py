@@ -217,39 +217,19 @@ ROW_BASE = 6
 ROW_SLACK = 3
 
 
-#: byte offsets, modulo a 4 KiB page, between consecutive arrays of one family of
-#: :func:`new_face_batches`: the slot arrays (read and written at the same index in the
-#: gather and the passes) 9 cache lines apart, the lane arrays 4 apart, so that no two of
-#: them fall into the same first-level cache sets or alias in the low 12 address bits
-#: (which the allocator's placement would otherwise decide: docs/performance.md
-#: "Topology changes")
-SLOT_SPACING = 576
-LANE_SPACING = 256
-PAGE = 4096
-
-
-def _staggered(n, dtypes, spacing):
-    """Zeroed 1-D arrays of ``n`` entries of the 8-byte ``dtypes``, views into one
-    page-aligned block, array i starting at i (ceil(8n / PAGE) PAGE + ``spacing``) bytes."""
-    stride = -(-8 * n // PAGE) * PAGE + spacing
-    raw = np.zeros(stride * len(dtypes) + PAGE, dtype=np.uint8)
-    start = -raw.ctypes.data % PAGE
-    return [raw[start + i * stride: start + i * stride + 8 * n].view(dt) for i, dt in enumerate(dtypes)]
-
-
 def new_face_batches(n_faces: int, n_slots: int, n_cells: int, n_rows: int) -> FaceBatches:
     """Zeroed :class:`FaceBatches` for ``n_faces`` = 2 Nc + E stable face ids with at most
     ``n_slots`` ring vertices (8 E) on ``n_rows`` = 2V vertex rows, with room for the
-    dead lanes and the row room of :func:`build_face_batches`.  The slot arrays and the
-    lane arrays are laid out by :func:`_staggered` (SLOT_SPACING, LANE_SPACING)."""
+    dead lanes and the row room of :func:`build_face_batches`."""
     lanes = n_faces + MAX_SLACK * (MAX_RING + 1)
     slots = n_slots + MAX_SLACK * (MAX_RING + 1) * MAX_RING
     room = n_slots + (ROW_BASE + ROW_SLACK) * n_rows
     groups = [np.zeros(MAX_RING + 1, dtype=np.uint64) for _ in range(6)]
-    slot_row, *slots_f = _staggered(slots, [np.uint64] + [np.float64] * 6, SLOT_SPACING)
-    slots_u = [slot_row, np.zeros(n_rows + 1, dtype=np.uint64), np.zeros(room, dtype=np.uint64)]
-    lane_arrays = _staggered(lanes, [np.int64, np.uint64, np.uint64] + [np.float64] * 12, LANE_SPACING)
-    faces_i, faces_f = lane_arrays[:3], lane_arrays[3:]
+    slots_u = [np.zeros(slots, dtype=np.uint64), np.zeros(n_rows + 1, dtype=np.uint64),
+               np.zeros(room, dtype=np.uint64)]
+    faces_i = [np.zeros(lanes, dtype=np.int64)] + [np.zeros(lanes, dtype=np.uint64) for _ in range(2)]
+    slots_f = [np.zeros(slots) for _ in range(6)]
+    faces_f = [np.zeros(lanes) for _ in range(12)]
     return FaceBatches(np.zeros(6, dtype=np.int64), *groups, *slots_u, *faces_i,
                        np.full(n_faces, NONE, dtype=np.uint64), *slots_f, *faces_f,
                        np.zeros(n_cells + 1), np.zeros((n_rows, 3)), np.zeros(n_rows, dtype=np.uint64),
