@@ -117,12 +117,11 @@ class FaceBatches(NamedTuple):
 
     The last lanes of a group may be *dead* (face kind KIND_DEAD): the slack that lets a
     face move to another group without regrouping the rest.  The live lanes of group g
-    are its first ``g_nlive[g]``; the geometry pass runs over those only (slot stride
-    ``g_nface[g]``).  The gradient pass (kernels.gradient_pass._group_gradient, for the
-    vectorisation) and the flat loops over all slots (the gather) and all lanes
-    (volumes, pressures, area sums) run over the dead ones too, which add exact zeros:
-    no cell on either side, no tension, no lumen share, and their slots are in no row;
-    their slots hold valid rows (those of
+    are its first ``g_nlive[g]``; the geometry and gradient passes run over those only,
+    with the slot stride ``g_nface[g]``, so a dead lane costs nothing there.  The flat
+    loops over all slots (the gather) and all lanes (volumes, pressures, area sums) do
+    run over the dead ones, which add nothing: no cell on either side, no tension, no
+    lumen share, and their slots are in no row; their slots hold valid rows (those of
     the group's lane 0 at a rebuild, row 0 in a group without faces, or those of the
     face that last lived in the lane).  A rebuild gives the group of ring size m
     ``size_slack[m]`` of them (DEAD_LANES at first; SLACK_STEP more, up to MAX_SLACK,
@@ -207,10 +206,11 @@ NONE = np.uint64(0xFFFFFFFFFFFFFFFF)
 #: dead lanes at the end of every group at the first build (FaceBatches.size_slack) ...
 DEAD_LANES = 0
 #: ... SLACK_STEP more for a ring size whose group ran out of them, at most MAX_SLACK.  A dead
-#: slot costs the gradient pass and the gather, about half a live slot (some 3 ns a step
-#: at N_c = 300), a rebuild some 40 us (docs/performance.md "Topology changes")
-SLACK_STEP = 4
-MAX_SLACK = 16
+#: lane costs only the flat loops (the gather of its slots, the per-lane sums: a few
+#: nanoseconds a step), a rebuild some tens of microseconds (docs/performance.md
+#: "Topology changes")
+SLACK_STEP = 8
+MAX_SLACK = 64
 #: room of a row at a full rebuild: max(its slots, ROW_BASE) + ROW_SLACK (a 3-fold vertex has
 #: 6 slots, the 4-fold vertex of a rosette 8, or 9 on the apical row with t1.collapse: apical)
 ROW_BASE = 6

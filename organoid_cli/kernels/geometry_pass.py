@@ -146,7 +146,7 @@ def _geometry_perimeter(m, nf, nl, s0, f0, fb, line):
 
 def _over_groups(fixed, any_size, quads_line, perimeter):
     """A loop over every group of the batches, inlined into its caller, that runs one pass
-    per group, given its lanes (``g_nface``, the slot stride) and live lanes (``g_nlive``): ``fixed`` (m a literal) on the ring sizes 4, 5, 6 and 7, ``any_size`` on
+    over the live lanes of each group (``g_nlive``; the slot stride is ``g_nface``): ``fixed`` (m a literal) on the ring sizes 4, 5, 6 and 7, ``any_size`` on
     the others, and ``quads_line`` instead of ``fixed`` on the quad group when its
     argument ``line`` is true (the OU line tensions, ``fb.meta[META_LINE]``); with the
     perimeter-weighted centre (``fb.meta[META_CENTRE]``) ``perimeter`` on every group."""

@@ -119,15 +119,8 @@ def _quad_line_tension(nf, s0, i, xs, ys, zs, g, dx, dy, dz):
 @njit(cache=True, fastmath=EXACT_LANES, error_model="numpy", inline="always")
 def _group_gradient(m, nf, nl, s0, f0, xs, ys, zs, cx, cy, cz, sx, sy, sz, hgam, pcoef, area2, dx, dy, dz,
                     line, fgam, eline):
-    """Twice the area and the gradient of the faces in the nf lanes of one group (slot
-    stride nf), slot by slot; ``nl`` (the live lanes) is not used.
-
-    The loop runs over every lane, the dead ones at the group's end too (they add exact
-    zeros: no tension, no pressure; their slots are in no row).  With the live lanes as
-    its trip count LLVM can no longer prove that the m slot streams of ``dx`` (written,
-    then read again for the centre's share) do not overlap, and the AVX-512 code of the
-    plain step was about 10 % slower (docs/performance.md "Topology changes"); with
-    the stride as the trip count it can.
+    """Twice the area and the gradient of the faces in the first nl lanes of one group
+    (slot stride nf), slot by slot.
 
     Per face :func:`_fan_triangles`; then every vertex gets (P S / 6 - sum of those) / m,
     its share of the vertex-mean centre.  The slot's total goes to ``dx``, ``dy``,
@@ -140,7 +133,7 @@ def _group_gradient(m, nf, nl, s0, f0, xs, ys, zs, cx, cy, cz, sx, sy, sz, hgam,
     """
     mu = np.uint64(m)  # unsigned index arithmetic throughout (no wrap-around checks)
     inv = 1.0 / m
-    for i in range(nf):
+    for i in range(nl):
         f = f0 + i
         w = pcoef[f]
         area, ox, oy, oz = _fan_triangles(mu, nf, s0, i, xs, ys, zs, cx[f], cy[f], cz[f], hgam[f], w, dx, dy, dz)
@@ -204,8 +197,7 @@ def _perimeter_edge(xs, ys, zs, a, b, ccx, ccy, ccz, gx, gy, gz, il):
 
 @njit(cache=True, fastmath=EXACT_LANES, error_model="numpy")
 def _gradient_perimeter(m, nf, nl, s0, f0, fb, line):
-    """Gradient pass on the nf lanes of one group (the dead ones too, as
-    :func:`_group_gradient`) with the perimeter-weighted centre (model.face_centre:
+    """Gradient pass on the nl live lanes of one group with the perimeter-weighted centre (model.face_centre:
     perimeter, :func:`_geometry_perimeter`), ring size m at run time, with the OU line
     tensions on the quad group when ``line``.
 
@@ -224,7 +216,7 @@ def _gradient_perimeter(m, nf, nl, s0, f0, fb, line):
     mu = np.uint64(m)
     inv = 1.0 / m
     quads_line = line and m == 4
-    for i in range(nf):
+    for i in range(nl):
         f = f0 + i
         ccx = fb.cx[f]
         ccy = fb.cy[f]
