@@ -3,14 +3,12 @@ kernels.faces.FaceBatches, the callers kernels.dynamics and kernels.rosettes).
 
 A T1 start, a rosette's resolution or revert, and a force trial change the faces of four
 cells and of the junctions at two vertices j, k, nothing else.  :func:`refresh_faces`
-updates those faces in place, on the dead lanes at the end of each group: a face whose
-ring or owners changed leaves its rows; if its ring size changed (or it disappeared:
-the lateral face of a junction that collapses into a rosette) it leaves its group, whose
-last live face moves into the freed lane so that the live lanes stay first, and it
-takes the first dead lane of the group of its new size.  Only when a group has no dead
-lane left (or lacks, or a row has no room) are the batches rebuilt from scratch, with
-fresh slack (``faces.build_face_batches``), and counted
-(``FaceBatches.meta[META_REBUILDS]``).
+updates those faces in place, on the dead lanes of the batches: a face whose ring or
+owners changed leaves its rows; if its ring size changed (or it disappeared: the
+lateral face of a junction that collapses into a rosette) its lane turns dead, and it
+takes a dead lane of the group of its new size.  Only when a group has no dead lane
+left (or lacks, or a row has no room) are the batches rebuilt from scratch, with fresh
+slack (``faces.build_face_batches``), and counted (``FaceBatches.meta[META_REBUILDS]``).
 The faces, owners and ring orders are then those of a full rebuild, in another order
 of lanes and of the slots within each row: the energy and gradient agree with a rebuild
 to rounding (tests/kernels/test_face_update.py).  Everything is deterministic, so a run
@@ -110,35 +108,16 @@ def _row_remove(row_ptr, row_cnt, row_slots, r, s):
     return True
 
 
-@njit(cache=True, inline="always")
-def _row_rename(row_ptr, row_cnt, row_slots, r, s, t):
-    """Slot s of row r becomes slot t, in its place; False if s is not there."""
-    p0 = row_ptr[r]
-    for x in range(row_cnt[r]):
-        if row_slots[p0 + x] == s:
-            row_slots[p0 + x] = t
-            return True
-    return False
-
-
-#: face kind of a lane whose face is out of its rows during a local update (its slots
-#: are rewritten and listed again before the update returns)
-KIND_PENDING = 4
-
-
 @njit(cache=True)
 def update_faces(n_verts, rings, n_sides, junctions, alias, in_rosette, collapse_basal, cells, j, k, fb):
     """Local update of the batches after a topology change around vertices j and k that
     touched the four ``cells`` (a T1 start, a rosette's resolution or revert, a force
     trial): the apical and basal polygons of those cells and the lateral faces of every
     junction at j or k (an O(E) scan).  Two phases, so that no row is ever fuller than
-    before and after.  Phase 1: every changed face leaves its rows; if its ring size
-    changed it leaves its group too: the group's last live face moves into its lane
-    (slots copied, renamed in their rows) and the last lane turns dead.  Phase 2: each
-    changed face takes its lane again (same size) or the first dead lane of its new
-    group, and joins the rows of its ring (at their ends).  Returns False when a group
-    has no dead lane or a row no room (the batches are then inconsistent: rebuild
-    them)."""
+    before and after: every changed face leaves its rows, and its lane turns dead if its
+    ring size changed; then each takes its lane again or a dead lane of its new group,
+    and joins the rows of its ring (at their ends).  Returns False when a group has no
+    dead lane or a row no room (the batches are then inconsistent: rebuild them)."""
     nc = n_sides.shape[0]
     nc_u = np.uint64(nc)
     g_size = fb.g_size
@@ -146,7 +125,8 @@ def update_faces(n_verts, rings, n_sides, junctions, alias, in_rosette, collapse
     g_nface = fb.g_nface
     g_slot0 = fb.g_slot0
     g_of_size = fb.g_of_size
-    g_nlive = fb.g_nlive
+    g_ndead = fb.g_ndead
+    g_dead = fb.g_dead
     g_apend = fb.g_apend
     slot_row = fb.slot_row
     row_ptr = fb.row_ptr
@@ -176,7 +156,7 @@ def update_faces(n_verts, rings, n_sides, junctions, alias, in_rosette, collapse
             todo[n] = 2 * nc + e
             n += 1
     put = 0
-    for i in range(n):  # phase 1: the changed faces out of their rows (and groups)
+    for i in range(n):  # phase 1: the changed faces out of their rows (and lanes)
         fid = todo[i]
         m = np.uint64(face_ring(fid, n_verts, rings, n_sides, junctions, alias, in_rosette, collapse_basal, tmp))
         bf = face_at[fid]
@@ -199,33 +179,15 @@ def update_faces(n_verts, rings, n_sides, junctions, alias, in_rosette, collapse
                 s = s0 + kk * nf + lane
                 if not _row_remove(row_ptr, row_cnt, row_slots, slot_row[s], s):
                     return False
-            if m == mg:
-                face_kind[bf] = KIND_PENDING  # back in its lane in phase 2
-            else:  # it leaves the group: the last live face moves into its lane, the last lane dies
-                last = g_nlive[g] - U1
-                bl = g_face0[g] + last
-                if last != lane:
-                    pending = face_kind[bl] == KIND_PENDING  # out of its rows: nothing to rename
-                    for kk in range(mg):
-                        sl = s0 + kk * nf + last
-                        s = s0 + kk * nf + lane
-                        r = slot_row[sl]
-                        slot_row[s] = r
-                        if not pending and not _row_rename(row_ptr, row_cnt, row_slots, r, sl, s):
-                            return False
-                    face_kind[bf] = face_kind[bl]
-                    face_plus[bf] = face_plus[bl]
-                    face_minus[bf] = face_minus[bl]
-                    fgam[bf] = fgam[bl]
-                    lane_face[bf] = lane_face[bl]
-                    face_at[lane_face[bl]] = bf
-                face_kind[bl] = KIND_DEAD
-                face_plus[bl] = nc_u
-                face_minus[bl] = nc_u
-                fgam[bl] = 0.0
-                lane_face[bl] = -1
-                g_nlive[g] = last
+            if m != mg:  # it leaves the group (or the batches): its lane turns dead, rows kept
+                face_kind[bf] = KIND_DEAD
+                face_plus[bf] = nc_u
+                face_minus[bf] = nc_u
+                fgam[bf] = 0.0
+                lane_face[bf] = -1
                 face_at[fid] = NONE
+                g_dead[g_face0[g] + g_ndead[g]] = lane
+                g_ndead[g] += U1
         if m > U0:
             todo[put] = fid
             todo_m[put] = m
@@ -235,16 +197,17 @@ def update_faces(n_verts, rings, n_sides, junctions, alias, in_rosette, collapse
         m = todo_m[i]
         face_ring(fid, n_verts, rings, n_sides, junctions, alias, in_rosette, collapse_basal, tmp)
         bf = face_at[fid]
-        if bf != NONE:  # the same ring size: its lane again (where the group's compaction put it)
+        if bf != NONE:  # the same ring size: its own lane again
             g = _group_of_lane(g_face0, g_nface, bf)
             lane = bf - g_face0[g]
         else:
             g = g_of_size[m]
-            if g == NONE or g_nlive[g] == g_nface[g]:  # more slack for this size at the rebuild
+            if g == NONE or g_ndead[g] == U0:  # more slack for this size at the rebuild
                 fb.size_slack[m] = min(fb.size_slack[m] + np.uint64(SLACK_STEP), np.uint64(MAX_SLACK))
                 return False
-            lane = g_nlive[g]
-            g_nlive[g] = lane + U1
+            nd = g_ndead[g] - U1
+            g_ndead[g] = nd
+            lane = g_dead[g_face0[g] + nd]
             bf = g_face0[g] + lane
             fgam[bf] = 0.0  # set_line_tensions hands it its junction's tension
         nf = g_nface[g]

@@ -115,21 +115,16 @@ class FaceBatches(NamedTuple):
     :func:`new_face_batches`, filled from the face list by :func:`build_face_batches`,
     kept up to date after a topology change by ``kernels.face_update.refresh_faces``.
 
-    The last lanes of a group may be *dead* (face kind KIND_DEAD): the slack that lets a
-    face move to another group without regrouping the rest.  The live lanes of group g
-    are its first ``g_nlive[g]``; the geometry and gradient passes run over those only,
-    with the slot stride ``g_nface[g]``, so a dead lane costs nothing there.  The flat
-    loops over all slots (the gather) and all lanes (volumes, pressures, area sums) do
-    run over the dead ones, which add nothing: no cell on either side, no tension, no
-    lumen share, and their slots are in no row; their slots hold valid rows (those of
-    the group's lane 0 at a rebuild, row 0 in a group without faces, or those of the
-    face that last lived in the lane).  A rebuild gives the group of ring size m
-    ``size_slack[m]`` of them (DEAD_LANES at first; SLACK_STEP more, up to MAX_SLACK,
-    for a size whose group ran out, so that the slack follows what a run's topology
-    changes need and a run without them has none); a size with slack keeps its group
-    when it has no face.  A face that leaves a group hands its lane to the group's last
-    live face (which moves down, its slots renamed in their rows) and the last lane turns
-    dead; a face that enters a group takes the first dead lane.  Faces have stable ids: the apical polygon of
+    Some lanes are *dead* (face kind KIND_DEAD): the slack that lets a face move to
+    another group without regrouping the rest.  A dead lane is computed like any other,
+    with no test in the loops, and adds exact zeros: no tension (hgam 0), no cell on
+    either side (pcoef 0), no lumen share, no line tension, and its slots are in no row;
+    its slots hold valid rows (those of the group's lane 0 at a rebuild, or of the face
+    that left the lane).  A rebuild gives the group of ring size m ``size_slack[m]`` of
+    them at its end (DEAD_LANES at first; SLACK_STEP more, up to MAX_SLACK, for a size
+    whose group ran out, so that the slack follows what a run's topology changes need
+    and a run without them has none); a face that leaves a group turns its lane dead, a face
+    that enters one takes a dead lane (``g_dead``, a stack per group).  Faces have stable ids: the apical polygon of
     cell c is c, its basal polygon Nc + c, the lateral face of junction e is 2 Nc + e
     (absent while e is collapsed in a rosette); ``face_at`` and ``lane_face`` map ids and
     lanes.  Each row r of ``pos`` lists its ``row_cnt[r]`` slots from ``row_ptr[r]`` in
@@ -174,7 +169,8 @@ class FaceBatches(NamedTuple):
     lumen_grad: np.ndarray  # (2V, 3) gradient of the lumen volume, dV_lumen/dr (apical rows; basal rows 0)
     row_cnt: np.ndarray     # (2V,) uint64: slots of row r
     lane_face: np.ndarray   # (lanes,) int64: stable id of the face in each lane (-1: dead)
-    g_nlive: np.ndarray     # (MAX_RING + 1,) uint64: live lanes of group g, its first ones (the rest are dead)
+    g_ndead: np.ndarray     # (MAX_RING + 1,) uint64: dead lanes of group g
+    g_dead: np.ndarray      # (lanes,) uint64: the dead lanes of group g, a stack in g_dead[g_face0[g]:][:g_ndead[g]]
     g_apend: np.ndarray     # (MAX_RING + 1,) uint64: every apical face of group g is in a lane below g_face0 + this
     ring_tmp: np.ndarray    # (MAX_RING + 2,) uint64: scratch ring of the local update
     todo: np.ndarray        # (64,) int64: scratch list of the faces a local update touches (stable ids)
@@ -205,12 +201,12 @@ KIND_DEAD = 3
 NONE = np.uint64(0xFFFFFFFFFFFFFFFF)
 #: dead lanes at the end of every group at the first build (FaceBatches.size_slack) ...
 DEAD_LANES = 0
-#: ... SLACK_STEP more for a ring size whose group ran out of them, at most MAX_SLACK.  A dead
-#: lane costs only the flat loops (the gather of its slots, the per-lane sums: a few
-#: nanoseconds a step), a rebuild some tens of microseconds (docs/performance.md
-#: "Topology changes")
-SLACK_STEP = 8
-MAX_SLACK = 64
+#: ... SLACK_STEP more for a ring size whose group ran out of them, at most MAX_SLACK: a dead
+#: slot costs about as much per step as a live one (~70 instructions), a rebuild about as
+#: much as 6,000 of them, and these values minimise the sum on the bench shell with T1s
+#: (docs/performance.md "Topology changes")
+SLACK_STEP = 2
+MAX_SLACK = 8
 #: room of a row at a full rebuild: max(its slots, ROW_BASE) + ROW_SLACK (a 3-fold vertex has
 #: 6 slots, the 4-fold vertex of a rosette 8, or 9 on the apical row with t1.collapse: apical)
 ROW_BASE = 6
@@ -234,7 +230,7 @@ def new_face_batches(n_faces: int, n_slots: int, n_cells: int, n_rows: int) -> F
                        np.full(n_faces, NONE, dtype=np.uint64), *slots_f, *faces_f,
                        np.zeros(n_cells + 1), np.zeros((n_rows, 3)), np.zeros(n_rows, dtype=np.uint64),
                        np.full(lanes, -1, dtype=np.int64), np.zeros(MAX_RING + 1, dtype=np.uint64),
-                       np.zeros(MAX_RING + 1, dtype=np.uint64),
+                       np.zeros(lanes, dtype=np.uint64), np.zeros(MAX_RING + 1, dtype=np.uint64),
                        np.zeros(MAX_RING + 2, dtype=np.uint64), np.zeros(64, dtype=np.int64),
                        np.zeros(64, dtype=np.uint64), np.full(MAX_RING + 1, DEAD_LANES, dtype=np.uint64))
 
@@ -244,9 +240,9 @@ def build_face_batches(n_cells, n_faces, fptr, fidx, fown, in_rosette, collapse_
     """Regroup the face list (``fptr``, ``fidx``, ``fown``; :func:`build_faces`, made with
     the same ``in_rosette`` and ``collapse_basal``) into ``fb``: the full rebuild.
 
-    Groups in increasing ring size, one per ring size present or with slack; within a
-    group the faces keep their face-list order (so the apical faces come first), then
-    ``size_slack[m]`` dead lanes (copies of lane 0's rows, :class:`FaceBatches`); each row's slots are in
+    Groups in increasing ring size, one per ring size present; within a group the faces
+    keep their face-list order (so the apical faces come first), then ``size_slack[m]``
+    dead lanes (copies of lane 0's rows, :class:`FaceBatches`); each row's slots are in
     increasing order, in a room of max(slots, ROW_BASE) + ROW_SLACK.  The live lanes,
     their slots and the rows' order of slots are those of a layout without dead lanes,
     so the sums of the kernel are the same to the bit.  Call after every
@@ -281,16 +277,18 @@ def build_face_batches(n_cells, n_faces, fptr, fidx, fown, in_rosette, collapse_
     for m in range(MAX_RING + 1):
         cnt = lane[m]
         lane[m] = U0
-        dead = fb.size_slack[m]
-        if cnt == U0 and dead == U0:
+        if cnt == U0:
             continue
+        dead = fb.size_slack[m]
         g_size[ng] = m
         g_face0[ng] = face0
         g_nface[ng] = cnt + dead
         g_slot0[ng] = slot0
         g_of_size[m] = ng
-        fb.g_nlive[ng] = cnt
+        fb.g_ndead[ng] = dead
         fb.g_apend[ng] = U0
+        for d in range(dead):  # the stack hands out the lowest dead lane first
+            fb.g_dead[face0 + d] = cnt + dead - U1 - d
         face0 += cnt + dead
         slot0 += (cnt + dead) * np.uint64(m)
         ng += 1
@@ -338,13 +336,13 @@ def build_face_batches(n_cells, n_faces, fptr, fidx, fown, in_rosette, collapse_
             e += 1
         lane_face[bf] = fid
         face_at[fid] = bf
-    for g in range(ng):  # the dead lanes: copies of lane 0's rows (row 0 without faces), no owner, no tension
+    for g in range(ng):  # the dead lanes: copies of lane 0's rows, no owner, no tension
         m = g_size[g]
         nf = g_nface[g]
-        for ln in range(fb.g_nlive[g], nf):
+        for ln in range(nf - fb.g_ndead[g], nf):
             bf = g_face0[g] + ln
             for k in range(m):
-                slot_row[g_slot0[g] + k * nf + ln] = slot_row[g_slot0[g] + k * nf] if fb.g_nlive[g] > U0 else U0
+                slot_row[g_slot0[g] + k * nf + ln] = slot_row[g_slot0[g] + k * nf]
             face_kind[bf] = KIND_DEAD
             face_plus[bf] = nc
             face_minus[bf] = nc
@@ -362,7 +360,7 @@ def build_face_batches(n_cells, n_faces, fptr, fidx, fown, in_rosette, collapse_
         nf = g_nface[g]
         for k in range(g_size[g]):
             base = g_slot0[g] + k * nf
-            for ln in range(fb.g_nlive[g]):
+            for ln in range(nf - fb.g_ndead[g]):
                 s = base + ln
                 r = slot_row[s]
                 row_slots[ptr[r] + cnt_r[r]] = s

@@ -26,9 +26,8 @@ EXACT_LANES = {"nsz", "arcp", "afn", "contract"}
 
 
 @njit(cache=True, fastmath=EXACT_LANES, error_model="numpy", inline="always")
-def _group_geometry(m, nf, nl, s0, f0, xs, ys, zs, cx, cy, cz, sx, sy, sz):
-    """Centre c = (1/m) sum_k p_k and S = sum_k p_k x p_{k+1} of the faces in the first nl
-    lanes of one group (slot stride nf).
+def _group_geometry(m, nf, s0, f0, xs, ys, zs, cx, cy, cz, sx, sy, sz):
+    """Centre c = (1/m) sum_k p_k and S = sum_k p_k x p_{k+1} of the nf faces of one group.
 
     Called with ``m`` a compile-time constant (:func:`_geometry_fixed`), the ring loop is
     unrolled, so the loop over the lanes is the innermost one, vectorised, with c and S
@@ -36,7 +35,7 @@ def _group_geometry(m, nf, nl, s0, f0, xs, ys, zs, cx, cy, cz, sx, sy, sz):
     """
     mu = np.uint64(m)  # unsigned index arithmetic throughout (no wrap-around checks)
     inv = 1.0 / m
-    for i in range(nl):
+    for i in range(nf):
         px = 0.0
         py = 0.0
         pz = 0.0
@@ -79,7 +78,7 @@ def _line_energy(fb):
     for g in range(fb.meta[0]):
         if fb.g_size[g] == 4:
             w = 0.0
-            for f in range(fb.g_face0[g], fb.g_face0[g] + fb.g_nlive[g]):
+            for f in range(fb.g_face0[g], fb.g_face0[g] + fb.g_nface[g]):
                 w += fb.eline[f]
             return w
     return 0.0
@@ -95,29 +94,29 @@ def _line_energy(fb):
 # caller, and the cold compile time grows with that depth.
 
 @njit(cache=True, fastmath=EXACT_LANES, error_model="numpy")
-def _geometry_fixed(m, nf, nl, s0, f0, fb):
-    """Geometry pass (:func:`_group_geometry`) on the nl live lanes of one group of ring size m, m a literal."""
+def _geometry_fixed(m, nf, s0, f0, fb):
+    """Geometry pass (:func:`_group_geometry`) on one group of ring size m, m a literal."""
     literally(m)
-    _group_geometry(m, nf, nl, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz)
+    _group_geometry(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz)
 
 
 @njit(cache=True, fastmath=EXACT_LANES, error_model="numpy")
-def _geometry_any(m, nf, nl, s0, f0, fb):
-    """Geometry pass on the nl live lanes of one group, ring size m at run time (the rare sizes)."""
-    _group_geometry(m, nf, nl, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz)
+def _geometry_any(m, nf, s0, f0, fb):
+    """Geometry pass on one group, ring size m at run time (the rare sizes)."""
+    _group_geometry(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz)
 
 
 @njit(cache=True, fastmath=EXACT_LANES, error_model="numpy")
-def _geometry_perimeter(m, nf, nl, s0, f0, fb, line):
-    """Geometry pass on the nl live lanes of one group with the perimeter-weighted centre (model.face_centre:
+def _geometry_perimeter(m, nf, s0, f0, fb, line):
+    """Geometry pass on one group with the perimeter-weighted centre (model.face_centre:
     perimeter), ring size m at run time; ``line`` is ignored.  After the vertex-mean pass
     (S, and c for a face of zero perimeter), c = sum_k l_k (p_k + p_{k+1}) / (2L),
     l_k = |p_{k+1} - p_k|, L = sum_k l_k into ``fb.perim``."""
-    _group_geometry(m, nf, nl, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz)
+    _group_geometry(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz)
     xs = fb.xs
     ys = fb.ys
     zs = fb.zs
-    for i in range(nl):
+    for i in range(nf):
         f = f0 + i
         wx = 0.0
         wy = 0.0
@@ -146,7 +145,7 @@ def _geometry_perimeter(m, nf, nl, s0, f0, fb, line):
 
 def _over_groups(fixed, any_size, quads_line, perimeter):
     """A loop over every group of the batches, inlined into its caller, that runs one pass
-    over the live lanes of each group (``g_nlive``; the slot stride is ``g_nface``): ``fixed`` (m a literal) on the ring sizes 4, 5, 6 and 7, ``any_size`` on
+    per group: ``fixed`` (m a literal) on the ring sizes 4, 5, 6 and 7, ``any_size`` on
     the others, and ``quads_line`` instead of ``fixed`` on the quad group when its
     argument ``line`` is true (the OU line tensions, ``fb.meta[META_LINE]``); with the
     perimeter-weighted centre (``fb.meta[META_CENTRE]``) ``perimeter`` on every group."""
@@ -155,27 +154,26 @@ def _over_groups(fixed, any_size, quads_line, perimeter):
     def over_groups(fb, line):
         if fb.meta[META_CENTRE] == CENTRE_PERIMETER:
             for g in range(fb.meta[0]):
-                perimeter(fb.g_size[g], fb.g_nface[g], fb.g_nlive[g], fb.g_slot0[g], fb.g_face0[g], fb, line)
+                perimeter(fb.g_size[g], fb.g_nface[g], fb.g_slot0[g], fb.g_face0[g], fb, line)
             return
         for g in range(fb.meta[0]):
             m = fb.g_size[g]
             nf = fb.g_nface[g]
-            nl = fb.g_nlive[g]
             s0 = fb.g_slot0[g]
             f0 = fb.g_face0[g]
             if m == 4:
                 if line:
-                    quads_line(4, nf, nl, s0, f0, fb)
+                    quads_line(4, nf, s0, f0, fb)
                 else:
-                    fixed(4, nf, nl, s0, f0, fb)
+                    fixed(4, nf, s0, f0, fb)
             elif m == 6:
-                fixed(6, nf, nl, s0, f0, fb)
+                fixed(6, nf, s0, f0, fb)
             elif m == 5:
-                fixed(5, nf, nl, s0, f0, fb)
+                fixed(5, nf, s0, f0, fb)
             elif m == 7:
-                fixed(7, nf, nl, s0, f0, fb)
+                fixed(7, nf, s0, f0, fb)
             else:
-                any_size(m, nf, nl, s0, f0, fb)
+                any_size(m, nf, s0, f0, fb)
 
     return over_groups
 

@@ -117,10 +117,9 @@ def _quad_line_tension(nf, s0, i, xs, ys, zs, g, dx, dy, dz):
 
 
 @njit(cache=True, fastmath=EXACT_LANES, error_model="numpy", inline="always")
-def _group_gradient(m, nf, nl, s0, f0, xs, ys, zs, cx, cy, cz, sx, sy, sz, hgam, pcoef, area2, dx, dy, dz,
+def _group_gradient(m, nf, s0, f0, xs, ys, zs, cx, cy, cz, sx, sy, sz, hgam, pcoef, area2, dx, dy, dz,
                     line, fgam, eline):
-    """Twice the area and the gradient of the faces in the first nl lanes of one group
-    (slot stride nf), slot by slot.
+    """Twice the area and the gradient of the nf faces of one group, slot by slot.
 
     Per face :func:`_fan_triangles`; then every vertex gets (P S / 6 - sum of those) / m,
     its share of the vertex-mean centre.  The slot's total goes to ``dx``, ``dy``,
@@ -133,7 +132,7 @@ def _group_gradient(m, nf, nl, s0, f0, xs, ys, zs, cx, cy, cz, sx, sy, sz, hgam,
     """
     mu = np.uint64(m)  # unsigned index arithmetic throughout (no wrap-around checks)
     inv = 1.0 / m
-    for i in range(nl):
+    for i in range(nf):
         f = f0 + i
         w = pcoef[f]
         area, ox, oy, oz = _fan_triangles(mu, nf, s0, i, xs, ys, zs, cx[f], cy[f], cz[f], hgam[f], w, dx, dy, dz)
@@ -153,27 +152,27 @@ def _group_gradient(m, nf, nl, s0, f0, xs, ys, zs, cx, cy, cz, sx, sy, sz, hgam,
 
 
 @njit(cache=True, fastmath=EXACT_LANES, error_model="numpy")
-def _gradient_fixed(m, nf, nl, s0, f0, fb):
+def _gradient_fixed(m, nf, s0, f0, fb):
     """Gradient pass (:func:`_group_gradient`, no line tensions) on one group of ring size
     m, m a literal."""
     literally(m)
-    _group_gradient(m, nf, nl, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz, fb.hgam,
+    _group_gradient(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz, fb.hgam,
                     fb.pcoef, fb.area2, fb.ax, fb.ay, fb.az, False, fb.fgam, fb.eline)
 
 
 @njit(cache=True, fastmath=EXACT_LANES, error_model="numpy")
-def _gradient_any(m, nf, nl, s0, f0, fb):
+def _gradient_any(m, nf, s0, f0, fb):
     """Gradient pass on one group, ring size m at run time (the rare sizes)."""
-    _group_gradient(m, nf, nl, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz, fb.hgam,
+    _group_gradient(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz, fb.hgam,
                     fb.pcoef, fb.area2, fb.ax, fb.ay, fb.az, False, fb.fgam, fb.eline)
 
 
 @njit(cache=True, fastmath=EXACT_LANES, error_model="numpy")
-def _gradient_line_quads(m, nf, nl, s0, f0, fb):
+def _gradient_line_quads(m, nf, s0, f0, fb):
     """Gradient pass with the OU line tensions on the quad group (m the literal 4: the
     lateral faces, ring (a_j, a_k, b_k, b_j))."""
     literally(m)
-    _group_gradient(m, nf, nl, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz, fb.hgam,
+    _group_gradient(m, nf, s0, f0, fb.xs, fb.ys, fb.zs, fb.cx, fb.cy, fb.cz, fb.sx, fb.sy, fb.sz, fb.hgam,
                     fb.pcoef, fb.area2, fb.ax, fb.ay, fb.az, True, fb.fgam, fb.eline)
 
 
@@ -196,8 +195,8 @@ def _perimeter_edge(xs, ys, zs, a, b, ccx, ccy, ccz, gx, gy, gz, il):
 
 
 @njit(cache=True, fastmath=EXACT_LANES, error_model="numpy")
-def _gradient_perimeter(m, nf, nl, s0, f0, fb, line):
-    """Gradient pass on the nl live lanes of one group with the perimeter-weighted centre (model.face_centre:
+def _gradient_perimeter(m, nf, s0, f0, fb, line):
+    """Gradient pass on one group with the perimeter-weighted centre (model.face_centre:
     perimeter, :func:`_geometry_perimeter`), ring size m at run time, with the OU line
     tensions on the quad group when ``line``.
 
@@ -216,7 +215,7 @@ def _gradient_perimeter(m, nf, nl, s0, f0, fb, line):
     mu = np.uint64(m)
     inv = 1.0 / m
     quads_line = line and m == 4
-    for i in range(nl):
+    for i in range(nf):
         f = f0 + i
         ccx = fb.cx[f]
         ccy = fb.cy[f]

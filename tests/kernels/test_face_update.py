@@ -6,7 +6,7 @@ whose new tissue builds its batches afresh) -- on a small shell, with the both-l
 the apical-only collapse and both face centres.  After each change the locally updated
 batches must hold the same faces (ring in order, kind, owners, by stable id) as a full
 rebuild and as the plain face list; every row must list exactly its live slots; every
-dead lane must be dead (no owner, after the group's live lanes, its slots in no row) and every
+dead lane must be dead (no owner, in the group's stack, its slots in no row) and every
 apical face below its group's ``g_apend``; and energy, gradient (with and without the
 OU line tensions) and the lumen-volume gradient must agree with the rebuild's to 1e-12
 relative.  The mesh invariants are checked on a copy after each change
@@ -47,21 +47,22 @@ def _integrator(collapse, face_centre="vertex_mean"):
 
 def _faces(fb, n_rows, n_cells):
     """{stable id: (ring, kind, plus, minus)} of the live lanes, after checking the layout:
-    the live lanes first in each group (``g_nlive``), the rest dead, face_at and
-    lane_face inverse, apical faces below g_apend, every row listing its live slots."""
+    dead lanes dead and stacked, face_at and lane_face inverse, apical faces below
+    g_apend, every row listing its live slots."""
     out = {}
     live_slots = []
     for g in range(int(fb.meta[0])):
         m, f0, nf, s0 = (int(x) for x in (fb.g_size[g], fb.g_face0[g], fb.g_nface[g], fb.g_slot0[g]))
-        nl = int(fb.g_nlive[g])
-        assert nl <= nf
+        nd = int(fb.g_ndead[g])
+        dead = {int(x) for x in fb.g_dead[f0: f0 + nd]}
+        assert len(dead) == nd
         for lane in range(nf):
             b = f0 + lane
-            if lane >= nl:  # the dead lanes: the group's last ones
-                assert fb.face_kind[b] == kf.KIND_DEAD and fb.lane_face[b] == -1
+            if fb.face_kind[b] == kf.KIND_DEAD:
+                assert lane in dead and fb.lane_face[b] == -1
                 assert fb.face_plus[b] == n_cells and fb.face_minus[b] == n_cells and fb.fgam[b] == 0.0
                 continue
-            assert fb.face_kind[b] in (0, 1, 2)
+            assert lane not in dead
             fid = int(fb.lane_face[b])
             assert fid >= 0 and int(fb.face_at[fid]) == b and fid not in out
             if fb.face_kind[b] == 0:

@@ -999,7 +999,7 @@ def test_simulate_active_run_trace_and_final_state(active_run):
 def test_face_batches_are_the_face_list_regrouped(open_rosettes):
     """The energy kernel's batches (kernels.faces.FaceBatches) hold every face of the
     face list once, with its ring in order and its owners, grouped by ring size, then
-    the group's dead lanes (after its ``g_nlive`` live ones; none at a first build; no owner, slots in no row); every live slot is
+    the group's dead lanes (``g_ndead``: none at a first build; no owner, slots in no row); every live slot is
     listed under its row once; the collapsed partners of the open rosettes have no slot.
     Checked on a tissue with three open rosettes (faces of 3 to 7+ vertices)."""
     tis, pairs = open_rosettes
@@ -1009,7 +1009,7 @@ def test_face_batches_are_the_face_list_regrouped(open_rosettes):
     n_faces, nc = b["n_faces"], tis.n_cells
     n_groups, n_slots = int(fb.meta[0]), int(fb.meta[1])
     sizes = [int(m) for m in fb.g_size[:n_groups]]
-    dead = [int(fb.g_nface[g] - fb.g_nlive[g]) for g in range(n_groups)]
+    dead = [int(d) for d in fb.g_ndead[:n_groups]]
     assert int(fb.meta[2]) == n_faces + sum(dead)
     assert n_slots == int(fptr[n_faces]) + sum(d * m for d, m in zip(dead, sizes))
     assert sizes == sorted(set(np.diff(fptr[: n_faces + 1]).astype(int)))
