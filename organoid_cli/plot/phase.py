@@ -15,7 +15,8 @@ from .mesh3d import CUTS
 from .options import Options
 from .plane import HATCH_ABOVE, plane_axes, plane_steps, squares
 from .selection import ATOL, catalog_rows, describe, mode_label, point_table, select, with_keys
-from .style import UNSTABLE, check_output, fmt, label_color, label_handles, label_key, new_figure, outside_legend, save
+from .style import (UNSTABLE, check_output, fmt, label_color, label_handles, label_key, new_figure, outside_legend,
+                    save, square_style)
 
 PHASE_OPTIONS = ("k_t1", "n_cells", "dt", "hatch_above", "thumbnails", "thumbnail_cut", "include_nonphysical", "unstable")
 
@@ -53,8 +54,7 @@ def plot_phase_diagram(path: Path, out: Path, options: dict) -> Path:
     counts = Counter(r["label"] for r in table)
     for lab in sorted(counts, key=label_key):
         pts = [(r["alpha"], r["beta"]) for r in table if r["label"] == lab]
-        style = dict(hatch="xxx", edgecolor="#8A8A8A") if lab == UNSTABLE else dict(edgecolor="white")
-        coll = squares(ax, pts, steps, facecolor=label_color(lab), linewidth=0.3, zorder=2, **style)
+        coll = squares(ax, pts, steps, facecolor=label_color(lab), linewidth=0.3, zorder=2, **square_style(lab))
         coll.set_label(lab)
         coll.set_gid(f"phase:{lab}")
     handles = label_handles(counts, counts)

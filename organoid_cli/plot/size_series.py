@@ -28,9 +28,10 @@ from ..analysis.runs import physical_only
 from ..store import SHAPE_STATUSES
 from .data import PlotError, require
 from .options import Options
+from .plane import squares
 from .selection import catalog_rows, mode_label, select, select_points, with_keys
 from .style import (NC, SYMBOLS, UNSTABLE, check_output, fmt, label_color, label_handles, n_runs,
-                    new_figure, outside_legend, save)
+                    new_figure, outside_legend, save, square_style)
 
 SIZE_OPTIONS = ("k_t1", "points", "dt", "include_nonphysical")
 #: markers of the pairs in the v panel, in the order of the pairs (the line has the colour
@@ -80,13 +81,15 @@ def plot_size_series(path: Path, out: Path, options: dict) -> Path:
     fig, (top, bottom) = new_figure(6.8, 2.2 + 0.45 * len(pairs) + 3.0, nrows=2, sharex=False,
                                     gridspec_kw={"height_ratios": [0.45 * len(pairs) + 0.6, 3.0]},
                                     layout="constrained")
-    counts = Counter()
+    def at(r):  # the square of a table row: column N_c, row its pair
+        return col[r["n_cells"]], pairs.index((r["alpha"], r["beta"]))
+
+    counts = Counter(r["label"] for r in table)
+    for lab in counts:  # one collection per label, as in the phase diagram
+        squares(top, [at(r) for r in table if r["label"] == lab], (1.0, 1.0), facecolor=label_color(lab),
+                linewidth=0.5, **square_style(lab))
     for r in table:
-        y = pairs.index((r["alpha"], r["beta"]))
-        x = col[r["n_cells"]]
-        top.add_patch(_square(x, y, r["label"]))
-        top.text(x, y, f"{r['with_label']}/{r['runs']}", ha="center", va="center", fontsize=7)
-        counts[r["label"]] += 1
+        top.text(*at(r), f"{r['with_label']}/{r['runs']}", ha="center", va="center", fontsize=7)
     top.set_xlim(-0.5, len(sizes) - 0.5)
     top.set_ylim(len(pairs) - 0.5, -0.5)
     top.set_xticks(range(len(sizes)), [str(n) for n in sizes])
@@ -118,14 +121,6 @@ def plot_size_series(path: Path, out: Path, options: dict) -> Path:
     if handles:
         outside_legend(bottom, handles, title=r"($\alpha$, $\beta$)")
     return save(fig, out)
-
-
-def _square(x: float, y: float, label: str):
-    """The square of one point, coloured by its label (unstable: cross-hatched, as in the phase diagram)."""
-    from matplotlib.patches import Rectangle
-
-    style = dict(hatch="xxx", edgecolor="#8A8A8A") if label == UNSTABLE else dict(edgecolor="white")
-    return Rectangle((x - 0.45, y - 0.42), 0.9, 0.84, facecolor=label_color(label), linewidth=0.5, **style)
 
 
 KINDS = {"size-series": plot_size_series}

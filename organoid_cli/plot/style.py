@@ -43,8 +43,9 @@ NC = r"$N_c$"
 #: the labels of MORPHOLOGY_COLORS in legend order; two of them are not morphologies
 LABEL_ORDER = list(MORPHOLOGY_COLORS)
 NONPHYSICAL = "non-physical"
-UNSTABLE = "unstable"  # phase diagram only: runs stopped as unstable (no final shape)
+UNSTABLE = "unstable"  # phase diagram and size series only: runs stopped as unstable (no final shape)
 UNKNOWN_COLOR = OKABE_ITO["black"]
+UNSTABLE_EDGE = "#8A8A8A"  # edge of the cross-hatched squares and legend patch of unstable runs
 
 #: most panels of a figure of several points (reduced-volume histograms, correlations)
 MAX_PANELS = 16
@@ -65,6 +66,12 @@ def label_color(label: str) -> str:
     return MORPHOLOGY_COLORS.get(label, UNKNOWN_COLOR)
 
 
+def square_style(label: str) -> dict:
+    """Edge and hatch of a diagram square of ``label``: an unstable run's square is
+    cross-hatched with a grey edge, every other one has a white edge."""
+    return dict(hatch="xxx", edgecolor=UNSTABLE_EDGE) if label == UNSTABLE else dict(edgecolor="white")
+
+
 def label_key(label: str) -> tuple:
     """Sort key of labels: LABEL_ORDER first, then any others by name."""
     return (LABEL_ORDER.index(label) if label in LABEL_ORDER else len(LABEL_ORDER), str(label))
@@ -78,7 +85,7 @@ def label_handles(labels: Iterable[str], counts: dict | None = None):
     for lab in sorted(set(labels), key=label_key):
         text = lab if counts is None else f"{lab} ({counts[lab]})"
         if lab == UNSTABLE:
-            out.append(Patch(facecolor=label_color(lab), edgecolor="#8A8A8A", hatch="xxx",
+            out.append(Patch(facecolor=label_color(lab), **square_style(lab),
                              label=text.replace(UNSTABLE, "unstable run (no shape)", 1)))
         else:
             out.append(Patch(facecolor=label_color(lab), edgecolor="none", label=text))
