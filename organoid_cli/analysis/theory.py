@@ -119,3 +119,32 @@ def fit_slope_law(differential, slope):
         se = np.sqrt(np.diag(cov))
     return {"lambda1": float(coef[0]), "lambda2": float(coef[1]), "se1": float(se[0]), "se2": float(se[1]),
             "rms": float(np.sqrt(np.mean(resid ** 2))), "n": int(x.size)}
+
+
+def collapse_statistics(x, y):
+    """How closely rescaled h(c) points follow the identity line of Fig. 3e.
+
+    Parameters
+    ----------
+    x : array_like
+        (lambda1 + lambda2 (alpha - beta)) c of each cell, in V_cell^(1/3).
+    y : array_like
+        h - h0(alpha + beta) of each cell, in V_cell^(1/3) (h0: :func:`flat_height`).
+
+    Returns
+    -------
+    dict
+        ``slope`` and ``offset`` of the least-squares line y = slope x + offset,
+        ``correlation`` (Pearson's r of x and y), ``rms`` the root-mean-square distance
+        from the identity, sqrt(mean((y - x)^2)), ``mean_offset`` mean(y - x), and ``n``
+        the number of cells (non-finite pairs left out).
+    """
+    x = np.asarray(x, dtype=np.float64).ravel()
+    y = np.asarray(y, dtype=np.float64).ravel()
+    keep = np.isfinite(x) & np.isfinite(y)
+    x, y = x[keep], y[keep]
+    if x.size < 2 or np.ptp(x) == 0.0:
+        raise ValueError(f"collapse_statistics: {x.size} point(s) with distinct x needed, at least 2")
+    slope, offset = np.polyfit(x, y, 1)
+    return {"slope": float(slope), "offset": float(offset), "correlation": float(np.corrcoef(x, y)[0, 1]),
+            "rms": float(np.sqrt(np.mean((y - x) ** 2))), "mean_offset": float(np.mean(y - x)), "n": int(x.size)}

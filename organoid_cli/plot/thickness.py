@@ -130,8 +130,9 @@ def _collapse(df, opts: Options, out: Path, what: str) -> Path:
     df = df[(df["_a"] + df["_b"]) < tmax - 1e-9]
     if df.empty:
         raise PlotError(f"{what}: no shapes with alpha + beta < {fmt(tmax)} in the selection")
-    hs, cs, diff, xs, ys = [], [], [], [], []
-    for a, b, p in zip(df["_a"], df["_b"], df["path"]):
+    hs, cs, diff, xs, ys, curved = [], [], [], [], [], []
+    labels = df["label"] if "label" in df.columns else [""] * len(df)
+    for a, b, p, lab in zip(df["_a"], df["_b"], df["path"], labels):
         cells = analysis_arrays(p, ("height", "curvature"), what)
         h, c = cells["height"].astype(float), cells["curvature"].astype(float)
         hs.append(h)
@@ -139,7 +140,8 @@ def _collapse(df, opts: Options, out: Path, what: str) -> Path:
         diff.append(np.full(h.shape, a - b))
         xs.append(slope_line(a, b) * c)
         ys.append(h - flat_height(a + b))
-    h, c, dd, x, y = (np.concatenate(v) for v in (hs, cs, diff, xs, ys))
+        curved.append(np.full(h.shape, lab != "spherical"))
+    h, c, dd, x, y, curved = (np.concatenate(v) for v in (hs, cs, diff, xs, ys, curved))
     fig, (ax1, ax2) = new_figure(9.6, 4.0, ncols=2, layout="constrained")
     lo, hi = float(dd.min()), float(dd.max())
     if hi - lo < 1e-9:
@@ -153,6 +155,8 @@ def _collapse(df, opts: Options, out: Path, what: str) -> Path:
     lim = np.array([min(x.min(), y.min()), max(x.max(), y.max())])
     ax2.plot(lim, lim, color="black", linewidth=1.0, label="identity")
     ax2.legend(loc="upper left", frameon=False)
+    ax2.text(0.98, 0.02, _collapse_summary(x, y, curved), transform=ax2.transAxes,
+             ha="right", va="bottom", fontsize=7)
     ax1.set_xlabel(f"{SYMBOLS['c']} {C_UNIT}")
     ax1.set_ylabel(f"{SYMBOLS['h']} {L_UNIT}")
     ax1.set_title(f"{h.size} cells of {len(df)} shapes with " + rf"$\alpha+\beta<{fmt(tmax)}$")
@@ -162,6 +166,23 @@ def _collapse(df, opts: Options, out: Path, what: str) -> Path:
     fig.colorbar(sc, ax=[ax1, ax2], label=SYMBOLS["differential"], shrink=0.9)
     fig.suptitle(f"Thickness-curvature collapse, {describe(df)}")
     return save(fig, out)
+
+
+def _collapse_summary(x, y, curved) -> str:
+    """The text box of the rescaled panel: the fit line, correlation and rms distance from
+    the identity (analysis.theory.collapse_statistics) over all cells, and over the cells
+    of the non-spherical shapes."""
+    from ..analysis.theory import collapse_statistics
+
+    lines = []
+    for name, keep in (("all", np.ones(x.shape, dtype=bool)), ("non-spherical", curved)):
+        try:
+            st = collapse_statistics(x[keep], y[keep])
+        except ValueError:
+            continue
+        lines.append(f"{name} ({st['n']} cells): y = {st['slope']:.3f} x {st['offset']:+.3f}, "
+                     f"r = {st['correlation']:.2f}, rms {st['rms']:.3f}")
+    return "\n".join(lines)
 
 
 def _fits(df, opts: Options, out: Path, what: str) -> Path:

@@ -34,3 +34,22 @@ def test_fit_ignores_missing_slopes_and_refuses_a_single_tension():
     assert law["n"] == 2 and np.isnan(law["se1"]) and law["lambda2"] == pytest.approx(0.2)
     with pytest.raises(ValueError, match="at least 2"):
         fit_slope_law([0.3, 0.3], [0.1, 0.2])
+
+
+def test_collapse_statistics_of_known_points():
+    """y = 0.9 x + 0.05 exactly: the line, r = 1, and the rms distance from the identity
+    sqrt(mean((0.05 - 0.1 x)^2)) by hand; a noisy copy lowers r as its variance says."""
+    from organoid_cli.analysis.theory import collapse_statistics
+
+    x = np.linspace(-0.4, 0.6, 101)
+    st = collapse_statistics(x, 0.9 * x + 0.05)
+    assert st["slope"] == pytest.approx(0.9, abs=1e-12) and st["offset"] == pytest.approx(0.05, abs=1e-12)
+    assert st["correlation"] == pytest.approx(1.0, abs=1e-12) and st["n"] == 101
+    assert st["rms"] == pytest.approx(np.sqrt(np.mean((0.05 - 0.1 * x) ** 2)), rel=1e-12)
+    assert st["mean_offset"] == pytest.approx(0.05 - 0.1 * x.mean(), abs=1e-12)
+    rng = np.random.default_rng(3)
+    xs = rng.normal(0.0, 0.2, 20000)
+    noisy = collapse_statistics(np.append(xs, np.nan), np.append(xs + rng.normal(0.0, 0.2, xs.size), 1.0))
+    assert noisy["n"] == 20000 and noisy["correlation"] == pytest.approx(np.sqrt(0.5), abs=0.01)
+    with pytest.raises(ValueError, match="at least 2"):
+        collapse_statistics([0.1, 0.1], [0.0, 1.0])

@@ -298,6 +298,14 @@ def check_collapse(results, fig):
     y = cells["height"] - flat_height(1.2)
     got = {(round(a, 9), round(b, 9)) for a, b in right.collections[0].get_offsets()}
     assert all((round(a, 9), round(b, 9)) in got for a, b in zip(x, y))
+    # the text box gives the fit of the rescaled points of all 400 cells
+    from organoid_cli.analysis.theory import collapse_statistics
+
+    pts = np.asarray(right.collections[0].get_offsets())
+    st = collapse_statistics(pts[:, 0], pts[:, 1])
+    text = next(t.get_text() for t in right.texts if t.get_text().startswith("all"))
+    assert text.startswith(f"all (400 cells): y = {st['slope']:.3f} x {st['offset']:+.3f}, "
+                           f"r = {st['correlation']:.2f}, rms {st['rms']:.3f}")
 
 
 def check_scatter(results, fig):
