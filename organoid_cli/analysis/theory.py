@@ -86,6 +86,18 @@ def shell_height_curvature(n_cells, v_lumen):
     return r_out - r_in, 2.0 / (r_in + r_out)
 
 
+def _finite_pairs(x, y, who: str, what: str):
+    """The pairs (x, y) with both finite, as flat float64 arrays, for a straight-line fit;
+    ValueError naming ``who`` unless at least 2 remain with distinct x."""
+    x = np.asarray(x, dtype=np.float64).ravel()
+    y = np.asarray(y, dtype=np.float64).ravel()
+    keep = np.isfinite(x) & np.isfinite(y)
+    x, y = x[keep], y[keep]
+    if x.size < 2 or np.ptp(x) == 0.0:
+        raise ValueError(f"{who}: {x.size} {what} needed, at least 2")
+    return x, y
+
+
 def fit_slope_law(differential, slope):
     """Least-squares fit of the slope law k = lambda1 + lambda2 (alpha - beta) to the
     slopes k of the h(c) fits of a set of shapes (the paper's Supp. Fig. 10b).
@@ -104,12 +116,7 @@ def fit_slope_law(differential, slope):
         residual variance, n - 2 degrees of freedom; NaN for fewer than 3 shapes),
         ``rms`` the root-mean-square residual and ``n`` the number of shapes.
     """
-    x = np.asarray(differential, dtype=np.float64).ravel()
-    y = np.asarray(slope, dtype=np.float64).ravel()
-    keep = np.isfinite(x) & np.isfinite(y)
-    x, y = x[keep], y[keep]
-    if x.size < 2 or np.ptp(x) == 0.0:
-        raise ValueError(f"fit_slope_law: {x.size} shape(s) with distinct alpha - beta needed, at least 2")
+    x, y = _finite_pairs(differential, slope, "fit_slope_law", "shape(s) with distinct alpha - beta")
     design = np.column_stack([np.ones_like(x), x])
     coef, *_ = np.linalg.lstsq(design, y, rcond=None)
     resid = y - design @ coef
@@ -139,12 +146,7 @@ def collapse_statistics(x, y):
         from the identity, sqrt(mean((y - x)^2)), ``mean_offset`` mean(y - x), and ``n``
         the number of cells (non-finite pairs left out).
     """
-    x = np.asarray(x, dtype=np.float64).ravel()
-    y = np.asarray(y, dtype=np.float64).ravel()
-    keep = np.isfinite(x) & np.isfinite(y)
-    x, y = x[keep], y[keep]
-    if x.size < 2 or np.ptp(x) == 0.0:
-        raise ValueError(f"collapse_statistics: {x.size} point(s) with distinct x needed, at least 2")
+    x, y = _finite_pairs(x, y, "collapse_statistics", "point(s) with distinct x")
     slope, offset = np.polyfit(x, y, 1)
     return {"slope": float(slope), "offset": float(offset), "correlation": float(np.corrcoef(x, y)[0, 1]),
             "rms": float(np.sqrt(np.mean((y - x) ** 2))), "mean_offset": float(np.mean(y - x)), "n": int(x.size)}
