@@ -25,6 +25,10 @@ from .sweepspec import SweepRun, SweepSpec, axis_fields, expand_points, expand_s
 COST_S_PER_CELL_STEP = 0.19e-6
 #: Per-run overhead (process start, loading compiled kernels, initial shell, writing).
 COST_OVERHEAD_S = 3.0
+#: Dispatch orders of ``organoid sweep --order``: ``point`` (the expansion's order: every
+#: replica of a point, point after point) or ``replica`` (replica 0 of every point, then
+#: replica 1, ...: a campaign stopped midway holds whole replica layers).
+ORDERS = ("point", "replica")
 
 
 # ----------------------------------------------------------------------------- cost
@@ -98,6 +102,7 @@ class Plan:
     imported: dict | None = None  # run id -> row (text) of the runs they hold as done (combine.load_done)
     imported_columns: tuple[str, ...] = ()
     only: tuple[str, ...] = ()  # --only: the run ids (resolved) this invocation runs, empty for all
+    order: str = "point"  # --order: the dispatch order of ``planned`` (ORDERS; dispatch_order)
 
     @property
     def todo(self) -> list[PlannedRun]:
@@ -114,6 +119,19 @@ class Plan:
         ids = {r.run_id for r in self.runs}
         runs_dir = self.out_dir / RUNS_DIR
         return sorted(p for p in runs_dir.glob("*.h5") if p.stem not in ids) if runs_dir.is_dir() else []
+
+
+def dispatch_order(planned: list[PlannedRun], order: str) -> list[PlannedRun]:
+    """``planned`` in the dispatch order ``order`` (one of :data:`ORDERS`): ``point`` keeps
+    the expansion's order (replicas innermost); ``replica`` sorts by (replica, index), so
+    every point gets replica r before any gets replica r + 1.  The runs, their ids and
+    seeds are the same in both orders; only the order in which workers start them differs.
+    Raises ValueError for an unknown order."""
+    if order not in ORDERS:
+        raise ValueError(f"order {order!r}: not one of {', '.join(ORDERS)}")
+    if order == "point":
+        return list(planned)
+    return sorted(planned, key=lambda p: (p.run.replica, p.run.index))
 
 
 # ----------------------------------------------------------------------------- refinement

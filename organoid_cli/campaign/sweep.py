@@ -25,7 +25,8 @@ from .execute import CLAIMED, SweepAborted, default_jobs, dispatch
 CLAIM_POLL_S = 1.0
 #: Seconds between two lines naming the claims a sweep waits for.
 WAIT_REPORT_S = 300.0
-from .plan import Plan, PlannedRun, Refinement, calibrate, estimate_seconds, refine_sweep, write_manifest
+from .plan import (ORDERS, Plan, PlannedRun, Refinement, calibrate, dispatch_order, estimate_seconds, refine_sweep,
+                   write_manifest)
 from .sweepspec import SweepRun, SweepSpec, expand_sweep, shard
 from .combine import write_imported
 from ..model.spec import SpecError
@@ -33,7 +34,7 @@ from ..model.spec import SpecError
 
 def plan_sweep(sweep: SweepSpec, base_dir: str | Path, out_dir: str | Path,
                shard_of: tuple[int, int] | None = None, retry_failed: bool = False,
-               done: tuple[str | Path, ...] = (), only: tuple[str, ...] = ()) -> Plan:
+               done: tuple[str | Path, ...] = (), only: tuple[str, ...] = (), order: str = "point") -> Plan:
     """Expand a sweep, select the shard and look at which runs already have a result.
     With ``refine:`` the runs are those of the refinement levels the results so far
     determine (:func:`refine_sweep`).  ``done``: catalog CSVs (--done) whose rows with
@@ -41,13 +42,16 @@ def plan_sweep(sweep: SweepSpec, base_dir: str | Path, out_dir: str | Path,
     imported.csv), unless a run file here says otherwise; ``only``: run ids or unique
     prefixes (--only) -- only these runs are planned, and they are run even when a
     catalog holds them as done (a reproducibility check), not when a run file here
-    does.  Reads only; raises SpecError (one line) for a bad sweep, catalog or id."""
+    does; ``order`` (--order): the dispatch order of the runs (plan.dispatch_order).
+    Reads only; raises SpecError (one line) for a bad sweep, catalog, id or order."""
     from .combine import load_done
 
     out_dir = Path(out_dir)
     check_own_results_dir(out_dir)
     if only and shard_of:
         raise SpecError("--only and --shard: choose one")
+    if order not in ORDERS:
+        raise SpecError(f"--order {order}: not one of {', '.join(ORDERS)}")
     columns, imported = load_done(done, out_dir)
     refinement = refine_sweep(sweep, base_dir, out_dir, imported=imported) if sweep.refine is not None else None
     runs = refinement.runs if refinement else expand_sweep(sweep, base_dir)
@@ -64,10 +68,11 @@ def plan_sweep(sweep: SweepSpec, base_dir: str | Path, out_dir: str | Path,
             state, message, todo, source = row["status"], row.get("message", ""), False, row.get("source") or "catalog"
         planned.append(PlannedRun(run=run, path=path, state=state, message=message,
                                   estimate_s=estimate_seconds(run.spec, rate), todo=todo, source=source))
-    return Plan(sweep=sweep, out_dir=out_dir, runs=runs, planned=planned, s_per_cell_step=rate, shard=shard_of,
+    return Plan(sweep=sweep, out_dir=out_dir, runs=runs, planned=dispatch_order(planned, order),
+                s_per_cell_step=rate, shard=shard_of,
                 refinement=refinement, base_dir=Path(base_dir), retry_failed=retry_failed,
                 done_files=tuple(Path(p) for p in done), imported=imported, imported_columns=tuple(columns),
-                only=tuple(sorted(only_ids)))
+                only=tuple(sorted(only_ids)), order=order)
 
 
 def resolve_only(runs: list[SweepRun], only: tuple[str, ...], refined: bool = False) -> set[str]:
@@ -177,7 +182,7 @@ def run_sweep(plan: Plan, jobs: int | None = None, backend: str = "loky", schedu
     attempted = {rid for rid, o in outcomes.items() if o.ran}
     while plan.refinement is not None and not report.aborted:
         plan = plan_sweep(plan.sweep, plan.base_dir, plan.out_dir, plan.shard, plan.retry_failed,
-                          plan.done_files, plan.only)
+                          plan.done_files, plan.only, plan.order)
         events.refined(plan.refinement)
         for p in plan.planned:
             if p.todo and p.run.run_id in attempted:

@@ -24,7 +24,7 @@ from .errors import check_results_target as _check_results_target
 from .errors import fail as _fail
 from .catalogs import catalog_app, report_reruns
 from .bench import bench
-from .choices import Backend
+from .choices import Backend, Order
 from ..store import SHAPE_STATUSES
 
 
@@ -171,6 +171,10 @@ def sweep(
         "--replicas", min=1, metavar="N", help="Replicas per point instead of the sweep's own count: replica r keeps "
                                                "its seed and run id, so --replicas 10 now and 20 later run the "
                                                "campaign in parts.")] = None,
+    order: Annotated[Order, typer.Option(
+        "--order", help="Dispatch order: point (every replica of a point, point after point) or replica "
+                        "(replica 0 of every point, then replica 1, ...: a campaign stopped midway holds "
+                        "whole replica layers).")] = Order.point,
 ) -> None:
     """Run a sweep: expand the grid, skip finished runs, dispatch the rest, rebuild the catalog."""
     from ..campaign import sweep as sw
@@ -186,7 +190,8 @@ def sweep(
         check_backend(backend, scheduler)
         spec, where = load_sweep(sweep_file, list(overrides or []), replicas)
         _check_results_target(output)
-        plan = sw.plan_sweep(spec, where, output, shard_of, retry_failed, tuple(done_files or ()), tuple(only or ()))
+        plan = sw.plan_sweep(spec, where, output, shard_of, retry_failed, tuple(done_files or ()), tuple(only or ()),
+                             order.value)
     except SpecError as err:
         raise _fail(str(err)) from None
     n_jobs = jobs or default_jobs()

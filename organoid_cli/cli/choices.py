@@ -6,6 +6,7 @@ import typing
 from enum import Enum
 
 from ..campaign.execute import BACKENDS
+from ..campaign.plan import ORDERS
 from ..model.spec import ModelParams, ProtocolParams
 
 
@@ -18,3 +19,4 @@ def choices(name: str, values) -> type[Enum]:
 Backend = choices("Backend", BACKENDS)
 Integrator = choices("Integrator", typing.get_args(ProtocolParams.model_fields["integrator"].annotation))
 FaceCentre = choices("FaceCentre", typing.get_args(ModelParams.model_fields["face_centre"].annotation))
+Order = choices("Order", ORDERS)

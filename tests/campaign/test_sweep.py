@@ -362,6 +362,38 @@ def test_dry_run_lists_runs_and_cost_and_writes_nothing(tmp_path):
     assert "shard 2/5: 3 runs of 12" in res.stdout  # indices 1, 6, 11
 
 
+def test_replica_order_dispatches_whole_replica_layers_first(tmp_path):
+    path = write_sweep(tmp_path, replicas=2, axes={"model.alpha": [0.7, 1.2], "model.beta": [0.5]},
+                       set={**TINY["set"], "protocol.t_max": 0.2})
+    out = tmp_path / "res"
+    default = cli("sweep", path, "-o", out, "--dry-run")
+    layered = cli("sweep", path, "-o", out, "--dry-run", "--order", "replica")
+    assert default.returncode == 0 and layered.returncode == 0, layered.stderr
+
+    def listing(res):  # (index, run id, replica) of the run lines, in the printed order
+        lines = res.stdout.splitlines()
+        at = lines[0].split().index("replica")  # the columns before it are one word each in pending rows
+        return [(int(r[0]), r[1], int(r[at])) for r in (line.split() for line in lines if " pending " in line)]
+
+    assert [i for i, _, _ in listing(default)] == [0, 1, 2, 3]
+    assert [(i, rep) for i, _, rep in listing(layered)] == [(0, 0), (2, 0), (1, 1), (3, 1)]
+    assert sorted(listing(layered)) == listing(default)  # the same runs, ids and seeds
+
+    class Order(sw.SweepEvents):
+        def __init__(self):
+            self.finished = []
+
+        def done(self, outcome):
+            self.finished.append(outcome.planned.run.replica)
+
+    events = Order()
+    plan = plan_for(path, out, order="replica")
+    report = sw.run_sweep(plan, jobs=1, events=events)
+    assert report.counts() == {"finished": 4} and events.finished == [0, 0, 1, 1]
+    with pytest.raises(sw.SpecError, match="--order sideways: not one of point, replica"):
+        plan_for(path, out, order="sideways")
+
+
 def test_cost_model_calibrates_on_finished_runs(tmp_path):
     runs = expand_sweep(SweepSpec.model_validate({**TINY, "axes": {"model.alpha": [0.7]}}))
     spec = runs[0].spec
@@ -379,6 +411,7 @@ def test_cost_model_calibrates_on_finished_runs(tmp_path):
     (["GOOD", "--shard", "3/2"], "--shard '3/2': need 1 <= I <= N"),
     (["GOOD", "--scheduler", "tcp://127.0.0.1:1"], "--scheduler: only with --backend dask"),
     (["GOOD", "--backend", "spark"], "'spark' is not one of 'loky', 'dask'"),
+    (["GOOD", "--order", "random"], "'random' is not one of 'point', 'replica'"),
     (["GOOD", "--out-is-file"], "exists and is not a directory"),
 ])
 def test_bad_sweep_input_is_one_line_exit_2_and_creates_nothing(tmp_path, args, message):
