@@ -134,7 +134,7 @@ def sides_balance(n_sides):
 #: modules whose tests share session fixtures: one xdist group, so the fixture runs are
 #: simulated once (make test runs pytest-xdist with --dist loadgroup)
 SHARED_FIXTURE_GROUPS = {"test_plot_diagrams": "plot_results", "test_plot_render": "plot_results",
-                         "test_report": "plot_results",
+                         "test_report": "plot_results", "test_plot_cell_shape": "plot_results",
                          "test_plot_growth": "growing_results", "test_growth_io": "growing_results"}
 
 

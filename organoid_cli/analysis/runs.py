@@ -30,7 +30,7 @@ import numpy as np
 from ..store import SHAPE_STATUSES
 
 #: Version of the analysis layout and definitions, stored with every section.
-ANALYSIS_VERSION = 1
+ANALYSIS_VERSION = 2  # 2: the cell shape by sidedness (shape.cell_shape_by_sidedness)
 
 
 class AnalysisError(RuntimeError):

@@ -18,6 +18,8 @@ distances of :mod:`organoid_cli.analysis.neighbours`.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..model.geometry import midplane_area_volume, polygon_counts, reduced_volume
@@ -27,6 +29,11 @@ from . import neighbours
 DELTA_PERCENTILES = (2.5, 97.5)
 #: polygon classes whose pair correlations :func:`observe` reports
 CORRELATION_CLASSES = (5, 7)
+#: polygon classes of the cell-shape statistics of :func:`cell_shape_by_sidedness`
+#: (pentagons, hexagons, heptagons: Fig. 2d, Supp. Fig. 9)
+SIDEDNESS_CLASSES = (5, 6, 7)
+#: the per-cell quantities of :func:`cell_shape_by_sidedness`, in Supp. Fig. 9's panel order
+SIDEDNESS_QUANTITIES = ("area_ratio", "axis_alignment", "kappa_basal", "kappa_apical")
 #: default largest topological distance of g_gamma(d) in :func:`observe` (fixed so that
 #: every shape gives arrays of the same length; ``scalars["diameter"]`` tells whether
 #: the tail was cut)
@@ -223,6 +230,73 @@ def face_anisometry(points, cell_ptr, cell_verts):
     return _anisometry_from_gyration(g)
 
 
+def cell_shape_by_sidedness(n_sides, apical_area, basal_area, apical_anisometry, basal_anisometry,
+                            apical_long_axis, basal_long_axis) -> dict[str, float]:
+    """Cell shape by sidedness (Fig. 2d, Supp. Fig. 9): mean and s.d. over the n-sided
+    cells, n in :data:`SIDEDNESS_CLASSES`, of four per-cell quantities.
+
+    - ``area_ratio`` = A_basal / A_apical (dimensionless; Supp. Fig. 9a);
+    - ``axis_alignment`` = |r_a . r_b|, the unit long axes of the apical and basal sides
+      (:func:`anisometry`; 1 parallel, 0 perpendicular; Supp. Fig. 9b);
+    - ``kappa_basal``, ``kappa_apical``: the side anisometries (Supp. Fig. 9c, d).
+
+    Parameters
+    ----------
+    n_sides : (Nc,) int
+        Sides of each cell (apical and basal sides have the same number).
+    apical_area, basal_area : (Nc,) float
+        Side areas [V_cell^(2/3)], positive.
+    apical_anisometry, basal_anisometry : (Nc,) float
+        kappa of each side.
+    apical_long_axis, basal_long_axis : (Nc, 3) float
+        Unit long axes.
+
+    Returns
+    -------
+    dict
+        ``{q}_n{n}_mean`` and ``{q}_n{n}_sd`` for every quantity q and class n: the mean
+        and the population s.d. (ddof = 0, so that the statistics of several shapes pool
+        exactly with the counts ``n{n}`` of :func:`observe`); NaN for a class without
+        cells.
+    """
+    n_sides = np.asarray(n_sides)
+    values = {
+        "area_ratio": np.asarray(basal_area, dtype=float) / np.asarray(apical_area, dtype=float),
+        "axis_alignment": np.abs(np.einsum("ij,ij->i", np.asarray(apical_long_axis, dtype=float),
+                                           np.asarray(basal_long_axis, dtype=float))),
+        "kappa_basal": np.asarray(basal_anisometry, dtype=float),
+        "kappa_apical": np.asarray(apical_anisometry, dtype=float),
+    }
+    out = {}
+    for q in SIDEDNESS_QUANTITIES:
+        for n in SIDEDNESS_CLASSES:
+            x = values[q][n_sides == n]
+            out[f"{q}_n{n}_mean"] = float(x.mean()) if x.size else float("nan")
+            out[f"{q}_n{n}_sd"] = float(x.std()) if x.size else float("nan")
+    return out
+
+
+def pooled_mean_sd(counts, means, sds) -> tuple[float, float, int]:
+    """Mean and population s.d. of the union of groups given by their sizes, means and
+    population s.d.s (the per-shape statistics of :func:`cell_shape_by_sidedness`):
+    M = sum n_i m_i / N, S^2 = sum n_i (s_i^2 + (m_i - M)^2) / N, N = sum n_i, exactly
+    the statistics of all the cells together.  Groups with n_i = 0 are left out.
+
+    Returns (M, S, N); (nan, nan, 0) when no group has a member.
+    """
+    n = np.asarray(counts, dtype=float)
+    m = np.asarray(means, dtype=float)
+    sd = np.asarray(sds, dtype=float)
+    keep = n > 0
+    n, m, sd = n[keep], m[keep], sd[keep]
+    total = n.sum()
+    if total == 0:
+        return float("nan"), float("nan"), 0
+    mean = float((n * m).sum() / total)
+    var = float((n * (sd ** 2 + (m - mean) ** 2)).sum() / total)
+    return mean, math.sqrt(max(var, 0.0)), int(total)
+
+
 # --------------------------------------------------------------------------------------
 # centres and the whole record
 # --------------------------------------------------------------------------------------
@@ -246,7 +320,9 @@ def observe(apical, basal, cell_ptr, cell_verts, d_max: int = D_MAX) -> dict:
         (:func:`thickness_modulation`), corr_ch (corr(c, h), nan if undefined), fit_n,
         fit_k (:func:`fit_h_of_c`), n3 .. n12, n13plus (polygon classes),
         topological_charge (sum_c (6 - n_c), 12 on a closed shell), charge_ok (1 if it
-        is 12, else 0), diameter (largest topological distance; g below is cut at d_max).
+        is 12, else 0), diameter (largest topological distance; g below is cut at d_max),
+        and the cell shape by sidedness of :func:`cell_shape_by_sidedness`
+        (area_ratio_n5_mean, ..., kappa_apical_n7_sd).
     ``cells`` (one row per cell)
         height, curvature, apical_area, basal_area, n_sides (int64),
         apical_anisometry, basal_anisometry, apical_long_axis (Nc, 3),
@@ -283,6 +359,7 @@ def observe(apical, basal, cell_ptr, cell_verts, d_max: int = D_MAX) -> dict:
         "topological_charge": charge,
         "charge_ok": int(charge == neighbours.CLOSED_SHELL_CHARGE),
         "diameter": int(dist.max()),
+        **cell_shape_by_sidedness(n_sides, aa, ab, ka, kb, axa, axb),
     }
     cells = {
         "height": h,

@@ -12,7 +12,7 @@ saving), options (the ``--set`` parser of every kind), selection (which runs a d
 shows, replica summaries), plane (the (alpha, beta) plane of the maps), mesh3d (the
 geometry of a 3D render: faces, frames, camera, shading), render (3D shapes on axes;
 kinds shape, gallery), and one module per figure family, each with a ``KINDS`` dict:
-phase, reduced_volume, energy_activity, correlations, thickness, vesicle, growth,
+phase, reduced_volume, energy_activity, correlations, cell_shape, thickness, vesicle, growth,
 size_series, render, movie.  The VTK export is organoid_cli/export.py.
 """
 from __future__ import annotations
@@ -22,7 +22,7 @@ from importlib import import_module
 from .data import PlotError
 
 #: the modules whose KINDS make up the figure kinds, in the order `organoid plot list` shows them
-FIGURE_MODULES = ("phase", "reduced_volume", "energy_activity", "correlations", "thickness", "vesicle",
+FIGURE_MODULES = ("phase", "reduced_volume", "energy_activity", "correlations", "cell_shape", "thickness", "vesicle",
                   "growth", "size_series", "render", "movie")
 
 

@@ -265,6 +265,61 @@ def test_face_anisometry_matches_single_faces(shell300):
             np.testing.assert_allclose(axes[c], ax1, atol=1e-8)
 
 
+def _ellipse_ring(n, a_len, b_len, z, along_x=True):
+    """n corners at uniform angles on an ellipse with semi-axes a (long) and b in the plane
+    z; for n >= 3 the gyration tensor is diag(a^2, b^2, 0)/2, so kappa = (a^2 - b^2)/(a^2 + b^2)."""
+    t = 2.0 * np.pi * np.arange(n) / n
+    x, y = a_len * np.cos(t), b_len * np.sin(t)
+    if not along_x:
+        x, y = -y, x  # the same ellipse turned by 90 degrees
+    return np.column_stack([x, y, np.full(n, z)])
+
+
+def test_cell_shape_by_sidedness_of_known_cells():
+    """Three cells: a pentagonal frustum (basal radius twice the apical: area ratio 4,
+    kappa 0 on both sides), and two heptagons whose apical side is an ellipse along x
+    and whose basal side is one along y (axes perpendicular, kappa (a^2-b^2)/(a^2+b^2)),
+    one with areas 1:1 and one with the basal side scaled by 3 (ratio 9). Hexagons: none."""
+    rings = [(regular_polygon(5, 1.0), regular_polygon(5, 2.0, center=(0, 0, 1.5))),
+             (_ellipse_ring(7, 2.0, 1.0, 0.0), _ellipse_ring(7, 2.0, 1.0, 1.0, along_x=False)),
+             (_ellipse_ring(7, 2.0, 1.0, 0.0), 3.0 * _ellipse_ring(7, 2.0, 1.0, 1.0 / 3.0, along_x=False))]
+    apical = np.vstack([r[0] for r in rings])
+    basal = np.vstack([r[1] for r in rings])
+    ptr = np.array([0, 5, 12, 19], dtype=np.int64)
+    verts = np.arange(19, dtype=np.int64)
+    ca, aa, _ = shape.face_centroids_areas(apical, ptr, verts)
+    cb, ab, _ = shape.face_centroids_areas(basal, ptr, verts)
+    ka, axa = shape.face_anisometry(apical, ptr, verts)
+    kb, axb = shape.face_anisometry(basal, ptr, verts)
+    out = shape.cell_shape_by_sidedness(np.diff(ptr), aa, ab, ka, kb, axa, axb)
+    assert set(out) == {f"{q}_n{n}_{s}" for q in shape.SIDEDNESS_QUANTITIES for n in shape.SIDEDNESS_CLASSES
+                        for s in ("mean", "sd")}
+    assert out["area_ratio_n5_mean"] == pytest.approx(4.0, rel=EXACT) and out["area_ratio_n5_sd"] == pytest.approx(0.0, abs=EXACT)
+    assert out["kappa_apical_n5_mean"] == pytest.approx(0.0, abs=EXACT)
+    assert out["area_ratio_n7_mean"] == pytest.approx(5.0, rel=EXACT)  # ratios 1 and 9
+    assert out["area_ratio_n7_sd"] == pytest.approx(4.0, rel=EXACT)
+    assert out["axis_alignment_n7_mean"] == pytest.approx(0.0, abs=EXACT)
+    for side in ("apical", "basal"):
+        assert out[f"kappa_{side}_n7_mean"] == pytest.approx(3.0 / 5.0, rel=EXACT)
+        assert out[f"kappa_{side}_n7_sd"] == pytest.approx(0.0, abs=EXACT)
+    assert all(math.isnan(out[f"{q}_n6_{s}"]) for q in shape.SIDEDNESS_QUANTITIES for s in ("mean", "sd"))
+
+
+def test_pooled_statistics_equal_those_of_all_members():
+    """Pooling per-group (n, mean, population s.d.) gives the statistics of the union, to
+    rounding; empty groups are ignored; no members at all: NaN."""
+    rng = np.random.default_rng(3)
+    groups = [rng.normal(loc, scale, size) for loc, scale, size in ((1.0, 0.2, 40), (1.4, 0.1, 7), (0.8, 0.5, 1))]
+    groups.append(np.array([]))
+    stats = [(len(g), g.mean() if len(g) else np.nan, g.std() if len(g) else np.nan) for g in groups]
+    mean, sd, n = shape.pooled_mean_sd(*zip(*stats))
+    union = np.concatenate(groups)
+    assert n == len(union) == 48
+    assert mean == pytest.approx(union.mean(), rel=1e-13) and sd == pytest.approx(union.std(), rel=1e-12)
+    nan_mean, nan_sd, zero = shape.pooled_mean_sd([0], [np.nan], [np.nan])
+    assert zero == 0 and math.isnan(nan_mean) and math.isnan(nan_sd)
+
+
 # --------------------------------------------------------------------------------------
 # thickness modulation and the h(c) fit
 # --------------------------------------------------------------------------------------
@@ -340,6 +395,13 @@ def test_observe_structure_and_consistency(geom):
     assert sc["topological_charge"] == 12 and sc["charge_ok"] == 1
     assert corr["g5"].sum() == pytest.approx(sc["n5"] - 1, rel=EXACT)  # diameter < D_MAX here
     assert sc["diameter"] < shape.D_MAX
+    by_class = shape.cell_shape_by_sidedness(cells["n_sides"], cells["apical_area"], cells["basal_area"],
+                                             cells["apical_anisometry"], cells["basal_anisometry"],
+                                             cells["apical_long_axis"], cells["basal_long_axis"])
+    assert {k: sc[k] for k in by_class} == pytest.approx(by_class, rel=EXACT, nan_ok=True)
+    hexagons = cells["n_sides"] == 6
+    assert sc["area_ratio_n6_mean"] == pytest.approx(
+        (cells["basal_area"][hexagons] / cells["apical_area"][hexagons]).mean(), rel=EXACT)
 
 
 # --------------------------------------------------------------------------------------

@@ -18,7 +18,7 @@ from organoid_cli.plot.style import MORPHOLOGY_COLORS, UNSTABLE
 
 KINDS = kinds()
 DIAGRAM_KINDS = {"phase-diagram", "reduced-volume", "energy-activity", "defect-correlations", "thickness",
-                 "vesicle-plane"}
+                 "vesicle-plane", "cell-shape"}
 
 # (kind, options) of every kind and mode, with the command the raw results lack
 CASES = [
@@ -34,6 +34,7 @@ CASES = [
     ("thickness", {"mode": "collapse", "k_t1": 100}, "organoid analyze"),
     ("thickness", {"mode": "fits", "k_t1": 100}, "organoid analyze"),
     ("vesicle-plane", {}, "organoid analyze"),
+    ("cell-shape", {"k_t1": 100}, "organoid analyze"),  # the values: test_plot_cell_shape.py
 ]
 IDS = [f"{k}-{o.get('mode', 'default')}" for k, o, _ in CASES]
 
