@@ -48,7 +48,7 @@ def plot_vesicle_plane(path: Path, out: Path, options: dict) -> Path:
         ax.set_xlabel(SYMBOLS["v"])
         ax.set_title(f"{KT1} = {fmt(k)}, {len(rows)} shapes")
     axes[0, 0].set_ylabel(f"{SYMBOLS['c0']} {C_UNIT}")
-    fig.legend(handles=label_handles(seen, seen), loc="outside right upper", frameon=False, title="label (shapes)")
+    fig.legend(handles=label_handles(seen, seen), loc="outside right center", frameon=False, title="label (shapes)")
     fig.suptitle(f"Shapes in the $(v, c_0)$ plane, {NC} = {int(df['_n'].iloc[0])}\n"
                  r"$c_0 = 2(\alpha+\beta)^{1/3}(\alpha-\beta)$")
     return save(fig, out)
