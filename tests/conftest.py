@@ -135,6 +135,7 @@ def sides_balance(n_sides):
 #: simulated once (make test runs pytest-xdist with --dist loadgroup)
 SHARED_FIXTURE_GROUPS = {"test_plot_diagrams": "plot_results", "test_plot_render": "plot_results",
                          "test_report": "plot_results", "test_plot_cell_shape": "plot_results",
+                         "test_snapshot_labels": "plot_results", "test_plot_sequence": "plot_results",
                          "test_plot_growth": "growing_results", "test_growth_io": "growing_results"}
 
 

@@ -133,28 +133,66 @@ def analyze_file(path: str | Path) -> dict[str, Any]:
             "delta": s["delta"], "self_overlap": bool(o["self_overlap"]), "nonphysical": bool(o["nonphysical"])}
 
 
+def _classify(cells: dict, reduced_volume: float, midplane_volume: float, nonphysical: bool,
+              apical, basal, cell_ptr, cell_verts, thresholds=None) -> dict[str, Any]:
+    """classify.classify_shape of one shape from its per-cell observables and geometry."""
+    from .classify import THRESHOLDS, classify_shape
+    from .neighbours import cell_adjacency
+    from .shape import midplane
+
+    return classify_shape(
+        center=np.asarray(cells["center"]), curvature=np.asarray(cells["curvature"]),
+        n_sides=np.asarray(cells["n_sides"]), adjacency=cell_adjacency(cell_ptr, cell_verts),
+        reduced_volume=float(reduced_volume), midplane_volume=float(midplane_volume),
+        midplane_points=midplane(apical, basal), nonphysical=bool(nonphysical),
+        thresholds=thresholds or THRESHOLDS)
+
+
 def classify_run(run: dict, thresholds=None) -> dict[str, Any]:
     """The ``classification`` section of one analysed run (read_run dict), not written."""
-    from .classify import THRESHOLDS, classify_shape
-    from .shape import midplane
-    from .neighbours import cell_adjacency
-
     analysis = run.get("analysis") or {}
     if "shape" not in analysis or "overlap" not in analysis:
         raise AnalysisError(f"{run['path']}: not analysed yet; run `organoid analyze` on it first")
     shape, overlap = analysis["shape"], analysis["overlap"]
-    apical, basal, cell_ptr, cell_verts = _final(run)
-    cells = shape["cells"]
-    result = classify_shape(
-        center=np.asarray(cells["center"]), curvature=np.asarray(cells["curvature"]),
-        n_sides=np.asarray(cells["n_sides"]), adjacency=cell_adjacency(cell_ptr, cell_verts),
-        reduced_volume=float(shape["reduced_volume"]), midplane_volume=float(shape["midplane_volume"]),
-        midplane_points=midplane(apical, basal),
-        nonphysical=bool(overlap["self_overlap"]) or bool(overlap["nonphysical"]),
-        thresholds=thresholds or THRESHOLDS)
+    result = _classify(shape["cells"], shape["reduced_volume"], shape["midplane_volume"],
+                       bool(overlap["self_overlap"]) or bool(overlap["nonphysical"]), *_final(run), thresholds)
     return {"label": result["label"], "reason": result["reason"], **result["features"],
             "thresholds": json.dumps(result["thresholds"], sort_keys=True),
             "analysis_version": ANALYSIS_VERSION, "cells": result["cells"]}
+
+
+def label_shape(apical, basal, cell_ptr, cell_verts, thresholds=None) -> dict[str, Any]:
+    """The label of one shape given by its arrays, as ``analyze`` then ``classify`` would
+    give it (shape.observe, overlap.check_shape, classify.classify_shape), for shapes
+    that are not /final: the snapshots of a run.
+
+    Returns
+    -------
+    dict
+        ``label``, ``reason``, the classifier's scalar features (``n_branches``,
+        ``n_buds``, ``n_invaginations``, ``reduced_volume``, ...) and ``nonphysical``
+        (self-overlap or non-physical cells).
+    """
+    from .overlap import check_shape
+    from .shape import observe
+
+    obs = observe(apical, basal, cell_ptr, cell_verts)
+    overlap = check_shape(apical, basal, cell_ptr, cell_verts)
+    nonphysical = bool(overlap["self_overlap"]) or bool(overlap["nonphysical"])
+    result = _classify(obs["cells"], obs["scalars"]["reduced_volume"], obs["scalars"]["midplane_volume"],
+                       nonphysical, apical, basal, cell_ptr, cell_verts, thresholds)
+    return {"label": result["label"], "reason": result["reason"], **result["features"], "nonphysical": nonphysical}
+
+
+def snapshot_labels(run: dict, thresholds=None) -> list[dict[str, Any]]:
+    """:func:`label_shape` of every snapshot of a run (read_run dict), in time order,
+    each with its time ``t`` [tau_0] and cell count ``n_cells``."""
+    out = []
+    for snap in run.get("snapshots") or []:
+        arrays = (snap["apical"], snap["basal"], snap["cell_ptr"], snap["cell_verts"])
+        out.append({"t": float(snap["t"]), "n_cells": len(snap["cell_ptr"]) - 1,
+                    **label_shape(*arrays, thresholds=thresholds)})
+    return out
 
 
 def classify_file(path: str | Path, thresholds=None) -> dict[str, Any]:

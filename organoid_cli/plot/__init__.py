@@ -13,7 +13,7 @@ shows, replica summaries), plane (the (alpha, beta) plane of the maps), mesh3d (
 geometry of a 3D render: faces, frames, camera, shading), render (3D shapes on axes;
 kinds shape, gallery), and one module per figure family, each with a ``KINDS`` dict:
 phase, reduced_volume, energy_activity, correlations, cell_shape, thickness, vesicle, growth,
-size_series, render, movie.  The VTK export is organoid_cli/export.py.
+size_series, render, sequence, movie.  The VTK export is organoid_cli/export.py.
 """
 from __future__ import annotations
 
@@ -23,7 +23,7 @@ from .data import PlotError
 
 #: the modules whose KINDS make up the figure kinds, in the order `organoid plot list` shows them
 FIGURE_MODULES = ("phase", "reduced_volume", "energy_activity", "correlations", "cell_shape", "thickness", "vesicle",
-                  "growth", "size_series", "render", "movie")
+                  "growth", "size_series", "render", "sequence", "movie")
 
 
 def kinds() -> dict:

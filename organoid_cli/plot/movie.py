@@ -12,11 +12,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .data import PlotError, need_run_files, read_final_run
+from .data import PlotError
 from .mesh3d import drawn_faces, limits_of, principal_frame, view_angles
 from .options import Options
-from .render import (VIEW_KEYS, draw_faces_3d, edge_width, resolve_run, run_title, setup_3d, side_colors, sides_legend,
-                     view_options)
+from .render import (VIEW_KEYS, draw_faces_3d, edge_width, run_title, run_with_snapshots, setup_3d, side_colors,
+                     sides_legend, view_options)
 from .style import check_output, new_figure
 
 MOVIE_FORMATS = (".gif", ".mp4")
@@ -71,12 +71,8 @@ def plot_movie(path: Path, out: Path, options: dict) -> Path:
         raise PlotError(f"movie: color={opts['color']} is not available (cell heights are stored for /final only); "
                         "use color=sides")
     out, ffmpeg = _check_movie_output(out)
-    need_run_files(path, "movie")
-    run_path = resolve_run(path, opts["run"])
-    run = read_final_run(run_path)
+    _, run = run_with_snapshots(path, opts["run"], "movie")
     snaps = run["snapshots"]
-    if not snaps:
-        raise PlotError(f"{run_path}: the run has no snapshots: set output.snapshot_dt")
     cut = opts["cut"]
     if cut == "auto":  # one frame for the whole movie: the final snapshot's
         frame = principal_frame(snaps[-1])

@@ -110,6 +110,17 @@ def resolve_run(path: str | Path, prefix: str | None) -> Path:
     return hits[0]
 
 
+def run_with_snapshots(path: str | Path, prefix: str | None, what: str) -> tuple[Path, dict]:
+    """(run file, read_final_run dict) of the run meant by PATH and ``run=`` (:func:`resolve_run`)
+    for a kind that draws its /snapshots; PlotError when the run has none."""
+    need_run_files(path, what)
+    run_path = resolve_run(path, prefix)
+    run = read_final_run(run_path)
+    if not run["snapshots"]:
+        raise PlotError(f"{run_path}: the run has no snapshots: set output.snapshot_dt")
+    return run_path, run
+
+
 def _shape_of(run_or_shape: dict) -> dict:
     return run_or_shape["final"] if "final" in run_or_shape else run_or_shape
 
@@ -300,8 +311,9 @@ def draw_shape_thumbnail(ax, run_path, color: str = "sides", cut: str = "none", 
                       linewidth=linewidth)
 
 
-def sides_legend(fig, n_sides_list: list[np.ndarray], **kw) -> None:
-    """Legend of the side colours present in the shapes (number of sides of each cell)."""
+def sides_legend(fig, n_sides_list: list[np.ndarray], loc: str = "lower center", **kw) -> None:
+    """Legend of the side colours present in the shapes (number of sides of each cell);
+    ``loc`` "outside lower center" for a figure with a constrained layout."""
     from matplotlib.patches import Patch
 
     present = sorted(set(np.concatenate([np.asarray(n) for n in n_sides_list]).tolist()))
@@ -310,7 +322,7 @@ def sides_legend(fig, n_sides_list: list[np.ndarray], **kw) -> None:
                for n in present if n in SIDE_COLORS]
     if any(n not in SIDE_COLORS for n in present):
         handles.append(Patch(facecolor=OTHER_SIDES_COLOR, edgecolor="0.3", linewidth=0.6, label="other"))
-    fig.legend(handles=handles, loc="lower center", ncol=len(handles), frameon=False,
+    fig.legend(handles=handles, loc=loc, ncol=len(handles), frameon=False,
                handlelength=1.2, columnspacing=1.0, **kw)
 
 

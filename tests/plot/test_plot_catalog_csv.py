@@ -67,7 +67,7 @@ def test_kinds_that_draw_no_shapes_draw_from_a_csv(cat, tmp_path, kind, opts):
 
 
 @pytest.mark.parametrize("kind, opts", [
-    ("shape", {}), ("gallery", {}), ("movie", {}), ("thickness", {"mode": "portrait"}),
+    ("shape", {}), ("gallery", {}), ("movie", {}), ("sequence", {}), ("thickness", {"mode": "portrait"}),
     ("thickness", {"mode": "collapse"}), ("phase-diagram", {"thumbnails": "0.5,0.5"}),
 ])
 def test_kinds_that_draw_shapes_say_so_in_one_line(cat, tmp_path, kind, opts):

@@ -70,8 +70,8 @@ def figures(monkeypatch):
 
 
 def test_kinds_registered():
-    # growth: test_plot_growth.py; size-series: test_plot_size_series.py
-    assert set(KINDS) == DIAGRAM_KINDS | {"shape", "gallery", "movie", "growth", "size-series"}
+    # growth: test_plot_growth.py; size-series: test_plot_size_series.py; sequence: test_plot_sequence.py
+    assert set(KINDS) == DIAGRAM_KINDS | {"shape", "gallery", "movie", "growth", "size-series", "sequence"}
     for fn in KINDS.values():
         assert fn.__doc__ and fn.__doc__.strip().splitlines()[0]
 
