@@ -8,16 +8,19 @@
 #   and (0.55, 0.7), multiple invaginations, a discocyte-like shape; hybrids appear at
 #   alpha ~ beta.
 # - All three at N_c = 100 and v_lumen = 100.
-# What the paper does not say, and what we chose: the lumen and the rate are taken as
-# the caption gives them, v_lumen = 100 and k_T1^(0) = 200, not rescaled to N_c = 100
-# (Supp. Fig. 3 rescales both; this caption names the values). The protocol is that of
+# What the paper does not say, and what we chose: the rate is taken as the caption gives
+# it, k_T1^(0) = 200, not rescaled to N_c = 100. The lumen in two arms: v_lumen = 100 as
+# the caption says, and the Methods rescaling to N_c = 100 (v_lumen = 8.53, as Supp.
+# Fig. 3), because with v_lumen = 100 the 100 cells cannot cover the lumen at their
+# preferred area and all three runs end spherical (docs/validation/suppfig1cd.md).
+# The protocol is that of
 # Fig. 1c (k = 0: no activity, t_max = 2000) and Fig. 1d (k = 200: linear profile,
 # t_max = 1000), t_pre = 5 and dt = 1e-4. One run per shape (seed from sweep_seed), as
 # the figure shows single shapes.
-# The three (alpha, beta, k) triples form one zipped axis.
+# The three (alpha, beta, k) triples form one zipped axis, the two lumen choices another.
 #
-# Runs: 3.
-# Cost (organoid sweep --dry-run, default cost model): 0.214 core-hours for 3 runs.
+# Runs: 3 shapes x 2 lumens = 6.
+# Cost (organoid sweep --dry-run, default cost model): 0.429 core-hours for 6 runs.
 
 name: suppfig1cd                  # free label of the sweep (the manifest records it)
 base: fig1d_branched.yaml         # (0.7, 0.5), k0 = 200 linear, t_max = 1000
@@ -37,6 +40,7 @@ set:                              # dotted overrides applied to the base before 
 
 axes:
   model.alpha, model.beta, activity.k_t1: [[1.1, 0.4, 0.0], [0.7, 0.65, 200.0], [0.55, 0.7, 200.0]]
+  model.v_lumen, model.lumen_rescaling: [[100.0, false], [null, true]]   # the caption's lumen; the rescaled one
 
 replicas: 1                       # one run per shape
 
