@@ -36,6 +36,8 @@ RUN_COUNTS = {
     "fig2a": 5 * 100 + 1,
     "fig2e": 5,
     "suppfig3": 5 * 4,
+    "suppfig1cd": 3 * 2,  # the three hybrids x (the caption's v_lumen = 100, the rescaled lumen)
+    "suppfig4a": 4 * 5,  # the Fig. 1d pairs x K_lumen
     "suppfig5": 4 * 300,
     "grid_k0_nc100": 5 * 5 - 3,  # alpha + beta <= 2.6 drops (1.2, 1.5), (1.5, 1.2), (1.5, 1.5)
     "grid_k0_nc300": 6,
