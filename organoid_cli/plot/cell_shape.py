@@ -60,13 +60,12 @@ def plot_cell_shape(path: Path, out: Path, options: dict) -> Path:
     width = 0.5 / max(1, len(groups))
     for i, ((k, a, b), g) in enumerate(groups):
         shift = (i - (len(groups) - 1) / 2.0) * width
-        n_cells = 0
+        n_cells = int(g[[f"n{n}" for n in SIDEDNESS_CLASSES]].astype(float).to_numpy().sum())
         for ax, (q, _) in zip(axes.flat, PANELS):
             stats = [pooled_mean_sd(g[f"n{n}"].astype(float), g[f"{q}_n{n}_mean"].astype(float),
                                     g[f"{q}_n{n}_sd"].astype(float)) for n in SIDEDNESS_CLASSES]
             mean = np.array([s[0] for s in stats])
             sd = np.array([s[1] for s in stats])
-            n_cells = sum(s[2] for s in stats)
             ax.errorbar(classes + shift, mean, yerr=sd, fmt=markers[i % len(markers)], markersize=6, capsize=3,
                         linewidth=1.2, color=colors[i % len(colors)])
         label = mode_label(g["label"]) if "label" in g else None
