@@ -126,12 +126,10 @@ def dispatch_order(planned: list[PlannedRun], order: str) -> list[PlannedRun]:
     the expansion's order (replicas innermost); ``replica`` sorts by (replica, index), so
     every point gets replica r before any gets replica r + 1.  The runs, their ids and
     seeds are the same in both orders; only the order in which workers start them differs.
-    Raises ValueError for an unknown order."""
-    if order not in ORDERS:
-        raise ValueError(f"order {order!r}: not one of {', '.join(ORDERS)}")
-    if order == "point":
-        return list(planned)
-    return sorted(planned, key=lambda p: (p.run.replica, p.run.index))
+    ``order`` is checked by its caller (sweep.plan_sweep)."""
+    if order == "replica":
+        return sorted(planned, key=lambda p: (p.run.replica, p.run.index))
+    return list(planned)
 
 
 # ----------------------------------------------------------------------------- refinement

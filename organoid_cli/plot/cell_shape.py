@@ -46,8 +46,10 @@ def plot_cell_shape(path: Path, out: Path, options: dict) -> Path:
     if len(groups) > MAX_SERIES:
         raise PlotError(f"{what}: {len(groups)} (alpha, beta, k_t1) points; select at most {MAX_SERIES} "
                         f"with --set points='a1,b1;a2,b2' (or alpha, beta, k_t1)")
+    n_cells = []  # five- to seven-sided cells of each series
     for (k, a, b), g in groups:
         counts = g[[f"n{n}" for n in SIDEDNESS_CLASSES]].astype(float).to_numpy()
+        n_cells.append(int(counts.sum()))
         means = g[[f"{q}_n{n}_mean" for q in SIDEDNESS_QUANTITIES for n in SIDEDNESS_CLASSES]].astype(float)
         if (np.isnan(means.to_numpy()) & (np.tile(counts, len(SIDEDNESS_QUANTITIES)) > 0)).any():
             raise PlotError(f"{what} needs the cell-shape columns of every analysed run at ({fmt(a)}, {fmt(b)}); "
@@ -60,7 +62,6 @@ def plot_cell_shape(path: Path, out: Path, options: dict) -> Path:
     width = 0.5 / max(1, len(groups))
     for i, ((k, a, b), g) in enumerate(groups):
         shift = (i - (len(groups) - 1) / 2.0) * width
-        n_cells = int(g[[f"n{n}" for n in SIDEDNESS_CLASSES]].astype(float).to_numpy().sum())
         for ax, (q, _) in zip(axes.flat, PANELS):
             stats = [pooled_mean_sd(g[f"n{n}"].astype(float), g[f"{q}_n{n}_mean"].astype(float),
                                     g[f"{q}_n{n}_sd"].astype(float)) for n in SIDEDNESS_CLASSES]
@@ -72,7 +73,7 @@ def plot_cell_shape(path: Path, out: Path, options: dict) -> Path:
         axes.flat[0].plot([], [], markers[i % len(markers)], color=colors[i % len(colors)],
                           label=rf"$\alpha$ = {fmt(a)}, $\beta$ = {fmt(b)}, {KT1} = {fmt(k)}"
                                 + (f", {label}" if label else "")
-                                + f": {len(g)} shape{'s' if len(g) != 1 else ''}, {n_cells} five- to seven-sided cells")
+                                + f": {len(g)} shape{'s' if len(g) != 1 else ''}, {n_cells[i]} five- to seven-sided cells")
     axes[0, 0].axhline(1.0, color="#999999", linewidth=0.8, zorder=0)
     axes[0, 1].axhline(RANDOM_ALIGNMENT, color="#999999", linestyle=":", linewidth=1.0, zorder=0,
                        label=r"random in-plane axes ($2/\pi$)")

@@ -71,7 +71,7 @@ def plot_movie(path: Path, out: Path, options: dict) -> Path:
         raise PlotError(f"movie: color={opts['color']} is not available (cell heights are stored for /final only); "
                         "use color=sides")
     out, ffmpeg = _check_movie_output(out)
-    _, run = run_with_snapshots(path, opts["run"], "movie")
+    run = run_with_snapshots(path, opts["run"], "movie")
     snaps = run["snapshots"]
     cut = opts["cut"]
     if cut == "auto":  # one frame for the whole movie: the final snapshot's

@@ -110,15 +110,15 @@ def resolve_run(path: str | Path, prefix: str | None) -> Path:
     return hits[0]
 
 
-def run_with_snapshots(path: str | Path, prefix: str | None, what: str) -> tuple[Path, dict]:
-    """(run file, read_final_run dict) of the run meant by PATH and ``run=`` (:func:`resolve_run`)
+def run_with_snapshots(path: str | Path, prefix: str | None, what: str) -> dict:
+    """The read_final_run dict of the run meant by PATH and ``run=`` (:func:`resolve_run`)
     for a kind that draws its /snapshots; PlotError when the run has none."""
     need_run_files(path, what)
     run_path = resolve_run(path, prefix)
     run = read_final_run(run_path)
     if not run["snapshots"]:
         raise PlotError(f"{run_path}: the run has no snapshots: set output.snapshot_dt")
-    return run_path, run
+    return run
 
 
 def _shape_of(run_or_shape: dict) -> dict:

@@ -70,7 +70,7 @@ def plot_sequence(path: Path, out: Path, options: dict) -> Path:
     given = Options("sequence", options, SEQUENCE_KEYS)
     opts = {"run": given.text("run"), "times": _times_option(given), **view_options(given)}
     check_output(out)
-    _, run = run_with_snapshots(path, opts["run"], "sequence")
+    run = run_with_snapshots(path, opts["run"], "sequence")
     snaps = run["snapshots"]
     chosen = pick_snapshots([s["t"] for s in snaps], opts["times"])
     labels = snapshot_labels(run)
