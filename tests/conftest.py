@@ -136,6 +136,7 @@ def sides_balance(n_sides):
 SHARED_FIXTURE_GROUPS = {"test_plot_diagrams": "plot_results", "test_plot_render": "plot_results",
                          "test_report": "plot_results", "test_plot_cell_shape": "plot_results",
                          "test_snapshot_labels": "plot_results", "test_plot_sequence": "plot_results",
+                         "test_catalog_table": "plot_results",
                          "test_plot_growth": "growing_results", "test_growth_io": "growing_results"}
 
 

@@ -184,6 +184,22 @@ def merge_catalogs(inputs: Iterable[str | Path], out: str | Path) -> tuple[Path,
 # ----------------------------------------------------------------------------- --done
 
 
+def unique_runs(df):
+    """``df`` without the rows whose ``final_digest`` an earlier row already has.
+
+    Two run ids with one final digest are one run made twice under two names. Two
+    presets with the same physics and seed give different run ids, because the run
+    name is part of the id. Supp. Fig. 5's replica 0 and the Fig. 1f runs at the same
+    points are such a pair. A merged catalog keeps both rows; a figure or a statistic
+    counts the shape once. Rows without a digest are all kept.
+    """
+    if "final_digest" not in df.columns:
+        return df
+    digest = df["final_digest"]
+    repeated = digest.notna() & (digest.astype(str) != "") & digest.duplicated(keep="first")
+    return df[~repeated]
+
+
 def imported_path(out_dir: str | Path) -> Path:
     """results/NAME/imported.csv."""
     return Path(out_dir) / IMPORTED

@@ -7,6 +7,7 @@ from enum import Enum
 
 from ..campaign.execute import BACKENDS
 from ..campaign.plan import ORDERS
+from ..campaign.summary import FORMATS
 from ..model.spec import ModelParams, ProtocolParams
 
 
@@ -20,3 +21,4 @@ Backend = choices("Backend", BACKENDS)
 Integrator = choices("Integrator", typing.get_args(ProtocolParams.model_fields["integrator"].annotation))
 FaceCentre = choices("FaceCentre", typing.get_args(ModelParams.model_fields["face_centre"].annotation))
 Order = choices("Order", ORDERS)
+TableFormat = choices("TableFormat", FORMATS)

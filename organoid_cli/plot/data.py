@@ -10,6 +10,7 @@ from typing import Any, Iterable
 
 import pandas as pd
 
+from ..campaign.combine import unique_runs
 from ..store import SHAPE_STATUSES
 
 #: Words accepted for on/off options of the figures (compared lower-case).
@@ -38,7 +39,7 @@ def load_catalog(path: str | Path, include_nonphysical: bool = False,
     (analysis.runs.physical_only).  Column ``path`` is each run file's absolute path
     (None for the rows of a catalog CSV, and for rows a results directory imported from
     one with ``organoid sweep --done``).  A run made twice under two run ids (the same
-    ``final_digest``) is one row (:func:`unique_runs`)."""
+    ``final_digest``) is one row (campaign.combine.unique_runs)."""
     from ..analysis.runs import physical_only
     from ..campaign.catalog import build_results_catalog
     from ..campaign.combine import read_catalog_csv
@@ -61,22 +62,6 @@ def load_catalog(path: str | Path, include_nonphysical: bool = False,
     if df.empty or not df["status"].isin(SHAPE_STATUSES).any():
         raise PlotError(f"{path}: no finished runs")
     return physical_only(df, include_nonphysical).reset_index(drop=True)
-
-
-def unique_runs(df: pd.DataFrame) -> pd.DataFrame:
-    """``df`` without the rows whose ``final_digest`` an earlier row already has.
-
-    Two run ids with one final digest are one run made twice under two names. Two
-    presets with the same physics and seed give different run ids, because the run
-    name is part of the id. Supp. Fig. 5's replica 0 and the Fig. 1f runs at the same
-    points are such a pair. A merged catalog keeps both rows; a figure or a statistic
-    counts the shape once. Rows without a digest are all kept.
-    """
-    if "final_digest" not in df.columns:
-        return df
-    digest = df["final_digest"]
-    repeated = digest.notna() & (digest.astype(str) != "") & digest.duplicated(keep="first")
-    return df[~repeated]
 
 
 def is_catalog_csv(path: str | Path) -> bool:
