@@ -93,9 +93,13 @@ def cli_page() -> str:
     parts = ["# Command reference\n\nThe `--help` of every command, generated from the command line itself.\n"]
     out = runner.invoke(app, ["--help"], prog_name="organoid", terminal_width=100).stdout
     parts.append(f"## organoid\n\n```text\n{out}```\n")
-    for name in typer.main.get_command(app).commands:
+    for name, command in typer.main.get_command(app).commands.items():
         out = runner.invoke(app, [name, "--help"], prog_name="organoid", terminal_width=100).stdout
         parts.append(f"## organoid {name}\n\n```text\n{out}```\n")
+        subs = command.list_commands(None) if hasattr(command, "list_commands") else []
+        for sub in subs:  # a group (organoid catalog): each subcommand too, in the group's --help order
+            out = runner.invoke(app, [name, sub, "--help"], prog_name="organoid", terminal_width=100).stdout
+            parts.append(f"### organoid {name} {sub}\n\n```text\n{out}```\n")
     return "\n".join(parts)
 
 

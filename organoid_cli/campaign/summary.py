@@ -30,9 +30,25 @@ UNLABELLED = "unclassified"
 
 
 def read_catalog(path: str | Path):
-    """The catalog of a catalog CSV (read as it is) or of a results directory (rebuilt
-    from its run files and imported rows: catalog.build_results_catalog); CatalogError
-    (one line) for anything else."""
+    """A campaign's catalog, from a CSV or from a results directory.
+
+    Parameters
+    ----------
+    path : str or Path
+        A catalog CSV (read as it is, e.g. a committed one of docs/validation) or a
+        results directory (its catalog rebuilt from the run files and the imported rows:
+        catalog.build_results_catalog).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per run; columns as docs/DESIGN.md lists them.
+
+    Raises
+    ------
+    CatalogError
+        One line, for anything else or a CSV that is not a catalog.
+    """
     from .catalog import build_results_catalog
 
     path = Path(path)
