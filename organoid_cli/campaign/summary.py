@@ -4,8 +4,8 @@ One row per group of runs (the distinct values of the ``by`` columns, e.g. ``k_t
 Fig. 2a, ``alpha, beta`` for Supp. Fig. 5): how many runs have a final status, how many
 stopped as unstable, how many finished shapes there are and how many of them are
 physical, the mean, sample standard deviation (ddof = 1), minimum and maximum of each
-value column over the kept shapes (the physical ones by default:
-analysis.runs.physical_only), the label mix of all finished shapes, and the core-hours
+value column over the kept shapes (by default the physical ones, analysis.runs.physical_only,
+of those the overlap check has seen: a shape not analysed yet is not kept), the label mix of all finished shapes, and the core-hours
 (sum of ``wall_s`` over the final rows / 3600).  A run made twice under two run ids (one
 ``final_digest``) counts once (:func:`organoid_cli.campaign.combine.unique_runs`).
 
@@ -159,6 +159,8 @@ def group_table(df, by: list[str], values: list[str] = (), include_nonphysical: 
         g = final[keys == key]
         shapes = g[g["status"].isin(SHAPE_STATUSES)]
         kept = physical_only(shapes, include_nonphysical)
+        if not include_nonphysical and "nonphysical" in kept:  # not analysed: not known to be physical
+            kept = kept[kept["nonphysical"].notna() & (kept["nonphysical"].astype(str) != "")]
         row = dict(zip(by, key))
         row.update(runs=len(g), unstable=int((g["status"] == "unstable").sum()), shapes=len(shapes), kept=len(kept))
         for v in values:

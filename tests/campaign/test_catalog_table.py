@@ -26,6 +26,7 @@ ROWS = (
     "a7,pending,200,0.7,,,,,,",
     "a8,finished,200,0.7,913.0,0.58,branched,False,d4,700",   # a4 made again under another id
     "a9,finished,250,1.1,917.0,0.57,,False,d9,900",           # not classified
+    "b0,finished,250,1.1,930.0,0.55,,,e0,900",                # not analysed: not kept
 )
 
 
@@ -61,13 +62,15 @@ def test_the_statistics_of_each_group_are_those_worked_out_by_hand(tmp_path):
     assert r.energy_mean == 913.0 and np.isnan(r.energy_sd) and r.energy_n == 1
     assert r.labels == "1 branched, 1 non-physical"
     assert r.core_h == pytest.approx((720 + 720 + 360) / 3600)
-    assert t.loc[250].labels == "1 unclassified"
+    r = t.loc[250]
+    assert (r.shapes, r.kept, r.energy_mean, r.labels) == (2, 1, 917.0, "2 unclassified")
 
 
 def test_include_nonphysical_keeps_the_touching_shapes_in_the_statistics(tmp_path):
     df = pd.read_csv(catalog(tmp_path))
     r = group_table(df, ["k_t1"], ["energy"], include_nonphysical=True).set_index("k_t1").loc[200]
     assert r.kept == 2
+    assert group_table(df, ["k_t1"], [], include_nonphysical=True).set_index("k_t1").loc[250].kept == 2
     assert r.energy_mean == pytest.approx((913 + 999) / 2) and r.energy_sd == pytest.approx(np.std([913, 999], ddof=1))
 
 
