@@ -2,15 +2,17 @@
 
 One row per group of runs (the distinct values of the ``by`` columns, e.g. ``k_t1`` for
 Fig. 2a, ``alpha, beta`` for Supp. Fig. 5): how many runs have a final status, how many
-stopped as unstable, how many finished shapes there are and how many of them are
-physical, the mean, sample standard deviation (ddof = 1), minimum and maximum of each
-value column over the kept shapes (by default the physical ones, analysis.runs.physical_only,
-of those the overlap check has seen: a shape not analysed yet is not kept), the label mix of all finished shapes, and the core-hours
-(sum of ``wall_s`` over the final rows / 3600).  A run made twice under two run ids (one
-``final_digest``) counts once (:func:`organoid_cli.campaign.combine.unique_runs`).
+stopped as unstable, how many finished shapes there are and how many are kept; the mean,
+sample standard deviation (ddof = 1), minimum and maximum of each value column over the
+kept shapes; the label mix of all finished shapes; and the core-hours (sum of
+``wall_s`` over the final rows / 3600).  Kept are, by default, the physical shapes
+(analysis.runs.physical_only) that the overlap check has seen: a shape not analysed yet
+is not kept.  A run made twice under two run ids (one ``final_digest``) counts once
+(:func:`organoid_cli.campaign.combine.unique_runs`).
 
 The table is computed from the catalog alone, so a page's table can be regenerated from
-the committed CSV and checked against it (tests/plot/test_validation_figures.py).
+the committed CSV and checked against it (tests/campaign/test_validation_tables.py;
+bench/page_tables.py redraws them).
 """
 from __future__ import annotations
 
@@ -172,7 +174,8 @@ def group_table(df, by: list[str], values: list[str] = (), include_nonphysical: 
         labels = shapes["label"].fillna("").astype(str).replace("", UNLABELLED) if "label" in shapes else \
             pd.Series([UNLABELLED] * len(shapes), dtype=str)
         counts = labels.value_counts()
-        order = [lab for lab in (*LABELS, UNLABELLED) if lab in counts] + sorted(set(counts.index) - {*LABELS, UNLABELLED})
+        known = (*LABELS, UNLABELLED)
+        order = [lab for lab in known if lab in counts] + sorted(set(counts.index) - set(known))
         row["labels"] = ", ".join(f"{counts[lab]} {lab}" for lab in order)
         wall = pd.to_numeric(g["wall_s"], errors="coerce") if "wall_s" in g else pd.Series(dtype=float)
         row["core_h"] = float(wall.sum()) / 3600.0
@@ -198,7 +201,8 @@ def markdown_table(table, by: list[str], values: list[str], decimals: int = 3) -
         for v in values:
             n, mean, sd = int(r[f"{v}_n"]), r[f"{v}_mean"], r[f"{v}_sd"]
             cells.append(_number(mean, decimals) if n < 2 else f"{_number(mean, decimals)} +- {_number(sd, decimals)}")
-            cells.append("-" if n == 0 else f"{_number(r[f'{v}_min'], decimals)} ... {_number(r[f'{v}_max'], decimals)}")
+            low, high = _number(r[f"{v}_min"], decimals), _number(r[f"{v}_max"], decimals)
+            cells.append("-" if n == 0 else f"{low} ... {high}")
         cells += [r["labels"] or "-", f"{r['core_h']:.2f}"]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)

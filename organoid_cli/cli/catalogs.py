@@ -94,7 +94,8 @@ def table(
         show_default=False)] = None,
     include_nonphysical: Annotated[bool, typer.Option(
         "--include-nonphysical", help="Keep self-overlapping and non-physical shapes in the statistics.")] = False,
-    decimals: Annotated[int, typer.Option("--decimals", min=0, max=12, metavar="N", help="Decimals of the Markdown numbers.")] = 3,
+    decimals: Annotated[int, typer.Option("--decimals", min=0, max=12, metavar="N",
+                                          help="Decimals of the Markdown numbers.")] = 3,
     fmt: Annotated[TableFormat, typer.Option("--format", help="Markdown for a page, CSV for a program.")] =
         TableFormat("markdown"),
     output: Annotated[Optional[Path], typer.Option("--output", "-o", metavar="FILE",
