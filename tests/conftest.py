@@ -131,6 +131,19 @@ def sides_balance(n_sides):
     return int(np.sum(6 - np.asarray(n_sides, dtype=np.int64)))
 
 
+def invoke_cli(*args):
+    """Run the organoid CLI in-process with ``args`` (each made a str); stderr kept apart
+    from stdout where click allows it (click < 8.2 mixes them unless told not to)."""
+    from typer.testing import CliRunner
+
+    from organoid_cli.cli.app import app
+
+    try:
+        runner = CliRunner(mix_stderr=False)
+    except TypeError:
+        runner = CliRunner()
+    return runner.invoke(app, [str(a) for a in args])
+
 #: modules whose tests share session fixtures: one xdist group, so the fixture runs are
 #: simulated once (make test runs pytest-xdist with --dist loadgroup)
 SHARED_FIXTURE_GROUPS = {"test_plot_diagrams": "plot_results", "test_plot_render": "plot_results",

@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import pandas as pd
 import pytest
-from typer.testing import CliRunner
 
 from organoid_cli.campaign.combine import CatalogError, load_done, merge_tables, read_catalog_text, same_value
-from organoid_cli.cli.app import app
+from conftest import invoke_cli as invoke
 
 HEADER = "run_id,status,message,index,replica,alpha,beta,energy,reduced_volume,label,wall_s,created,file"
 
@@ -16,14 +15,6 @@ def write(tmp_path, name, *rows, header=HEADER):
     path = tmp_path / name
     path.write_text("\n".join([header, *rows]) + "\n")
     return path
-
-
-def invoke(*args):
-    try:
-        runner = CliRunner(mix_stderr=False)
-    except TypeError:
-        runner = CliRunner()
-    return runner.invoke(app, [str(a) for a in args])
 
 
 def merged(tmp_path, *paths):

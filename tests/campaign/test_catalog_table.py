@@ -8,11 +8,10 @@ import io
 import numpy as np
 import pandas as pd
 import pytest
-from typer.testing import CliRunner
 
 from organoid_cli.campaign.combine import CatalogError
 from organoid_cli.campaign.summary import group_table, markdown_table, parse_where, select_rows
-from organoid_cli.cli.app import app
+from conftest import invoke_cli as invoke
 
 HEADER = "run_id,status,k_t1,alpha,energy,shape_reduced_volume,label,nonphysical,final_digest,wall_s"
 ROWS = (
@@ -34,14 +33,6 @@ def catalog(tmp_path, rows=ROWS, header=HEADER):
     path = tmp_path / "cat.csv"
     path.write_text("\n".join([header, *rows]) + "\n")
     return path
-
-
-def invoke(*args):
-    try:
-        runner = CliRunner(mix_stderr=False)
-    except TypeError:
-        runner = CliRunner()
-    return runner.invoke(app, [str(a) for a in args])
 
 
 def test_the_statistics_of_each_group_are_those_worked_out_by_hand(tmp_path):
