@@ -6,16 +6,16 @@ One row per group (catalog column ``--by``) and sidedness class n = 5, 6, 7: the
 and their labels, the n-sided cells, and the mean +- s.d. over those cells of A_b/A_a,
 |r_a . r_b|, kappa_b and kappa_a, pooled exactly from the per-shape statistics of the
 catalog (analysis.shape.pooled_mean_sd, as `organoid plot cell-shape` draws them).
-Physical shapes only (analysis.runs.physical_only); a run made twice under two ids counts
+Physical, analysed shapes only (campaign.summary.kept_shapes); a run made twice under two ids counts
 once (campaign.combine.unique_runs).
 """
 from __future__ import annotations
 
 import argparse
 
-from organoid_cli.analysis.runs import physical_only
 from organoid_cli.analysis.shape import SIDEDNESS_CLASSES, SIDEDNESS_QUANTITIES, pooled_mean_sd
 from organoid_cli.campaign.combine import read_catalog_csv, unique_runs
+from organoid_cli.campaign.summary import kept_shapes
 from organoid_cli.store import SHAPE_STATUSES
 
 HEADER = ("| {by} | shapes (labels) | n | cells | A_b/A_a | \\|r_a . r_b\\| | kappa_b | kappa_a |\n"
@@ -24,8 +24,7 @@ HEADER = ("| {by} | shapes (labels) | n | cells | A_b/A_a | \\|r_a . r_b\\| | ka
 
 def cell_shape_table(df, by: str = "k_t1") -> str:
     """The Markdown table of the module docstring for the catalog rows ``df``."""
-    shapes = physical_only(unique_runs(df[df["status"].isin(SHAPE_STATUSES)]))
-    shapes = shapes[shapes["nonphysical"].notna()] if "nonphysical" in shapes else shapes
+    shapes = kept_shapes(unique_runs(df[df["status"].isin(SHAPE_STATUSES)]))
     lines = [HEADER.format(by=by)]
     for key, g in shapes.groupby(by, sort=True):
         labels = ", ".join(f"{n} {lab}" for lab, n in g["label"].value_counts().items())

@@ -115,6 +115,18 @@ def _key(value):
     return "" if value is None or (isinstance(value, float) and math.isnan(value)) else str(value)
 
 
+def kept_shapes(shapes, include_nonphysical: bool = False):
+    """The rows of ``shapes`` (finished runs) that the statistics are over: all of them
+    with ``include_nonphysical``, else the physical ones (analysis.runs.physical_only) that
+    the overlap check has seen (a shape not analysed yet is not known to be physical)."""
+    from ..analysis.runs import physical_only
+
+    kept = physical_only(shapes, include_nonphysical)
+    if not include_nonphysical and "nonphysical" in kept:
+        kept = kept[kept["nonphysical"].notna() & (kept["nonphysical"].astype(str) != "")]
+    return kept
+
+
 def group_table(df, by: list[str], values: list[str] = (), include_nonphysical: bool = False):
     """The grouped statistics of the module docstring, as a pandas DataFrame.
 
@@ -142,7 +154,6 @@ def group_table(df, by: list[str], values: list[str] = (), include_nonphysical: 
     import pandas as pd
 
     from ..analysis.classify import LABELS
-    from ..analysis.runs import physical_only
 
     if not by:
         raise CatalogError("give at least one --by column")
@@ -150,8 +161,7 @@ def group_table(df, by: list[str], values: list[str] = (), include_nonphysical: 
     values = [_column(df, c, "--value") for c in values]
     final = unique_runs(df[df["status"].isin(DONE)])
     for v in values:
-        if not pd.api.types.is_numeric_dtype(final[v]) and not final[v].map(
-                lambda c: _is_number(c) or c is None or (isinstance(c, float) and math.isnan(c))).all():
+        if (pd.to_numeric(final[v], errors="coerce").isna() & final[v].notna()).any():
             raise CatalogError(f"--value {v!r}: not a numeric column")
     if final.empty:
         raise CatalogError("no run with a final status in the selection")
@@ -160,9 +170,7 @@ def group_table(df, by: list[str], values: list[str] = (), include_nonphysical: 
     for key in sorted(set(keys), key=lambda k: tuple((isinstance(x, str), x) for x in k)):
         g = final[keys == key]
         shapes = g[g["status"].isin(SHAPE_STATUSES)]
-        kept = physical_only(shapes, include_nonphysical)
-        if not include_nonphysical and "nonphysical" in kept:  # not analysed: not known to be physical
-            kept = kept[kept["nonphysical"].notna() & (kept["nonphysical"].astype(str) != "")]
+        kept = kept_shapes(shapes, include_nonphysical)
         row = dict(zip(by, key))
         row.update(runs=len(g), unstable=int((g["status"] == "unstable").sum()), shapes=len(shapes), kept=len(kept))
         for v in values:
