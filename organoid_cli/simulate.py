@@ -78,14 +78,46 @@ def unstable_hint(code: int, dt: float, integrator: str) -> str:
         return ("the numbers overflowed: look for an extreme model parameter (alpha, beta, k_cell, k_lumen, "
                 "v_lumen) or activity amplitude first; a far too large protocol.dt does it too")
     if code == mk.STEP_ENERGY_RISING:
-        return ("the energy rose on most steps: the activity (activity.k_t1 or sigma) or growth may pump it "
-                f"faster than it relaxes, or dt = {dt:g} makes the step oscillate (then lower protocol.dt); "
-                "protocol.rise_window sets the test")
+        return ("the energy rose on most steps: passive T1s far above the active ones (rates at the end) are "
+                "junctions flipping back and forth (see t1.flip_back); else the activity (activity.k_t1 or "
+                f"sigma) or growth may pump it faster than it relaxes, or dt = {dt:g} makes the step oscillate "
+                "(then lower protocol.dt); protocol.rise_window sets the test")
     limit = ("explicit Euler needs dt < 2/lambda_max; protocol.integrator lumen_implicit lifts the lumen "
              "mode's limit" if integrator == "euler" else
              "the lumen mode is implicit, the cell-volume and tension modes are not")
     return (f"dt = {dt:g} is likely too large for this organoid ({limit}): lower protocol.dt, or raise "
             f"protocol.max_step if the forces are meant to be this strong")
+
+
+#: Trace rows (at most; ten intervals) over which an unstable run's message gives its recent T1 rates.
+RATE_ROWS = 11
+
+
+def recent_t1_rates(columns: dict[str, np.ndarray]) -> str:
+    """The T1 rates of the last trace rows, for the message of an unstable run.
+
+    Parameters
+    ----------
+    columns : dict of arrays
+        Trace columns of the last rows (:meth:`_Recorder.columns`), with ``t`` and the
+        cumulative counts ``t1_passive`` and ``t1_active``.
+
+    Returns
+    -------
+    str
+        "P passive and A active T1s per unit time over t = t0 ... t1", the rates being
+        count differences over the time span (1/tau_0), or "" when the rows span no time.
+        Passive T1s far above the active ones are junctions flipping back and forth
+        (the churn that precedes the energy-rise and storm stops in docs/validation/fig1f.md).
+    """
+    t = columns["t"]
+    if len(t) < 2 or not t[-1] > t[0]:
+        return ""
+    span = float(t[-1] - t[0])
+    passive = float(columns["t1_passive"][-1] - columns["t1_passive"][0]) / span
+    active = float(columns["t1_active"][-1] - columns["t1_active"][0]) / span
+    start, end = float(t[0]) + 0.0, float(t[-1]) + 0.0  # + 0.0 turns -0.0 into 0.0
+    return f"{passive:.4g} passive and {active:.4g} active T1s per unit time over t = {start:.6g} ... {end:.6g}"
 
 
 def initial_noise(seed: int, shape) -> np.ndarray:
@@ -399,6 +431,9 @@ def simulate_at_dt(spec, progress=None, snapshot_sink=None) -> SimulationResult:
                 integ.resolve_rosettes()
                 if applied or had_rosettes:  # the stored final state is the last trace row
                     rec.trace(t, phase, integ, replace_last=not applied)
+                rates = recent_t1_rates(rec.columns(min(RATE_ROWS, len(rec.rows))))
+                if rates:
+                    message = f"{message} ({rates})"
                 break
             if k == n_phase and phase == PHASE_MAIN:
                 integ.resolve_rosettes()

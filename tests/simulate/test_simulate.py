@@ -16,7 +16,7 @@ from organoid_cli.model.dynamics import STEP_MESSAGES
 from organoid_cli.model.energy import ENERGY_COLUMNS
 from organoid_cli.kernels import mechanics as mk
 from organoid_cli.model.protocol import rescaled_lumen_volume
-from organoid_cli.simulate import TRACE_COLUMNS, simulate
+from organoid_cli.simulate import RATE_ROWS, TRACE_COLUMNS, recent_t1_rates, simulate
 from organoid_cli.model.spec import spec_from_dict
 
 T_PRE, T_MAX, TRACE_DT, DT = 0.5, 1.0, 0.05, 1e-4
@@ -333,6 +333,17 @@ def test_unstable_messages_name_the_guard():
     assert "max_step" in STEP_MESSAGES[mk.STEP_TOO_LARGE] and "rising" in STEP_MESSAGES[mk.STEP_ENERGY_RISING]
 
 
+def test_recent_t1_rates_are_count_differences_over_the_span():
+    """The rates in an unstable run's message: differences of the cumulative counts over
+    the rows' time span, stated with the span; nothing for rows that span no time."""
+    cols = {"t": np.array([10.0, 11.0, 14.0]), "t1_passive": np.array([100, 150, 4100]),
+            "t1_active": np.array([7, 9, 27])}
+    assert recent_t1_rates(cols) == "1000 passive and 5 active T1s per unit time over t = 10 ... 14"
+    one = {name: values[-1:] for name, values in cols.items()}
+    assert recent_t1_rates(one) == ""
+    assert recent_t1_rates({name: values[[0, 0]] for name, values in cols.items()}) == ""
+
+
 @pytest.mark.parametrize("dt, k_t1, storm", [(1e-4, 5e4, True), (1e-4, 2e3, False), (5e-4, 5e3, True)])
 def test_t1_storm_guard_counts_per_step(dt, k_t1, storm):
     """The T1-storm guard: more than one T1 per step, averaged over the rise window, stops
@@ -347,6 +358,11 @@ def test_t1_storm_guard_counts_per_step(dt, k_t1, storm):
     if storm:
         assert r.status == "unstable" and "T1 storm" in r.message and "T1 guard" in r.message
         assert r.trace["t"][-1] < 0.2
+        # the message ends with the T1 rates of the last trace rows, which the trace repeats
+        last = {name: r.trace[name][-RATE_ROWS:] for name in ("t", "t1_passive", "t1_active")}
+        assert r.message.endswith(f"({recent_t1_rates(last)})")
+        span = last["t"][-1] - last["t"][0]
+        assert (last["t1_active"][-1] - last["t1_active"][0]) / span > 1.0 / dt  # over one T1 per step
     else:
         assert r.status == "finished", r.message
         assert r.trace["t1_active"][-1] > 0.5 * k_t1 * 0.2
