@@ -301,7 +301,8 @@ class _Recorder:
             self.snapshots.append(dict(t=t, apical=a, basal=b, cell_ptr=ptr, cell_verts=verts))
 
     def columns(self, last: int) -> dict[str, np.ndarray]:
-        """The last ``last`` rows as float arrays by column name (for the convergence test)."""
+        """The last ``last`` rows (all, if fewer) as float arrays by column name (the convergence
+        test; the T1 rates of an unstable run's message)."""
         arr = np.asarray(self.rows[-last:], dtype=np.float64).reshape(-1, len(TRACE_COLUMNS))
         return {name: arr[:, i] for i, name in enumerate(TRACE_COLUMNS)}
 
@@ -431,7 +432,7 @@ def simulate_at_dt(spec, progress=None, snapshot_sink=None) -> SimulationResult:
                 integ.resolve_rosettes()
                 if applied or had_rosettes:  # the stored final state is the last trace row
                     rec.trace(t, phase, integ, replace_last=not applied)
-                rates = recent_t1_rates(rec.columns(min(RATE_ROWS, len(rec.rows))))
+                rates = recent_t1_rates(rec.columns(RATE_ROWS))
                 if rates:
                     message = f"{message} ({rates})"
                 break

@@ -144,6 +144,7 @@ def invoke_cli(*args):
         runner = CliRunner()
     return runner.invoke(app, [str(a) for a in args])
 
+
 #: modules whose tests share session fixtures: one xdist group, so the fixture runs are
 #: simulated once (make test runs pytest-xdist with --dist loadgroup)
 SHARED_FIXTURE_GROUPS = {"test_plot_diagrams": "plot_results", "test_plot_render": "plot_results",
